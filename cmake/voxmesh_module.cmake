@@ -1,0 +1,15 @@
+# voxmesh_module(NAME SOURCES ... PUBLIC_DEPS ... PRIVATE_DEPS ...)
+# One static library per module, with its public header folder and a voxmesh:: alias.
+function(voxmesh_module name)
+  cmake_parse_arguments(M "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  if(M_SOURCES)
+    add_library(voxmesh_${name} STATIC ${M_SOURCES})
+    target_include_directories(voxmesh_${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(voxmesh_${name} PUBLIC ${M_PUBLIC_DEPS} PRIVATE ${M_PRIVATE_DEPS})
+  else()  # header-only module
+    add_library(voxmesh_${name} INTERFACE)
+    target_include_directories(voxmesh_${name} INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
+    target_link_libraries(voxmesh_${name} INTERFACE ${M_PUBLIC_DEPS})
+  endif()
+  add_library(voxmesh::${name} ALIAS voxmesh_${name})
+endfunction()

@@ -1,0 +1,10 @@
+# Modules in dependency order; each links only modules below it.
+add_subdirectory(core)
+add_subdirectory(image)
+add_subdirectory(mesh)
+add_subdirectory(voxel)
+add_subdirectory(boundary)
+add_subdirectory(quality)
+add_subdirectory(order)
+add_subdirectory(validate)
+add_subdirectory(io)

@@ -1,0 +1,1 @@
+voxmesh_module(core SOURCES src/status.cpp)

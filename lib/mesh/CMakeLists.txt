@@ -1,0 +1,3 @@
+voxmesh_module(mesh
+  SOURCES src/cell_type.cpp src/mesh.cpp
+  PUBLIC_DEPS voxmesh::core)
