@@ -1,1 +1,1 @@
-voxmesh_module(core SOURCES src/status.cpp)
+voxmesh_module(core SOURCES src/status.cpp src/system.cpp)

@@ -12,6 +12,7 @@
 #include <cstdint>
 
 #include <Eigen/Core>
+#include <Eigen/LU>
 
 #include "voxmesh/core/status.h"
 

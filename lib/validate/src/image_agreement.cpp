@@ -1,0 +1,83 @@
+#include "voxmesh/validate/image_agreement.h"
+
+#include <cmath>
+
+#include "voxmesh/quality/report.h"
+#include "voxmesh/validate/conformity.h"
+
+namespace voxmesh::validate {
+
+CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image,
+                                        image::Convention convention) {
+  CentroidAgreement a;
+  const auto& g = image.geometry();
+  for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
+    const Index* v = mesh.cell_nodes(c);
+    const int n = mesh.cell_size(c);
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (int i = 0; i < n; ++i) centroid += Eigen::Map<const Eigen::Vector3d>(mesh.point(v[i]));
+    centroid /= n;
+    const Eigen::Vector3d idx = g.physical_to_index(image::to_lps(convention, centroid));
+    ++a.cells;
+    std::int64_t ijk[3];
+    bool inside = true;
+    for (int d = 0; d < 3; ++d) {
+      ijk[d] = static_cast<std::int64_t>(std::floor(idx[d] + 0.5));
+      inside &= ijk[d] >= 0 && ijk[d] < g.size()[d];
+    }
+    if (!inside) {
+      ++a.outside_image;
+      continue;
+    }
+    a.wrong_label += image.at(ijk[0], ijk[1], ijk[2]) != mesh.labels[c];
+  }
+  return a;
+}
+
+std::map<Label, LabelVolume> compare_label_volumes(const mesh::Mesh& mesh,
+                                                   const image::LabelImage& image) {
+  std::map<Label, LabelVolume> out;
+  const auto q = quality::measure_quality(mesh);
+  for (const auto& s : q.per_label) out[s.label].mesh = s.volume;
+  for (auto [label, count] : image::label_counts(image)) {
+    if (label != kBackground) out[label].image = count * image.geometry().voxel_volume();
+  }
+  return out;
+}
+
+SphereInterfaceError sphere_interface_error(const mesh::Mesh& mesh, const Eigen::Vector3d& centre,
+                                            const std::vector<double>& radii, double unit_mm) {
+  const std::int64_t np = mesh.num_points();
+  // Smallest and largest label around each node; outer-surface nodes get label N + 1.
+  std::vector<int> lo(static_cast<std::size_t>(np), 1 << 30), hi(static_cast<std::size_t>(np), 0);
+  for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
+    const Index* v = mesh.cell_nodes(c);
+    for (int i = 0; i < mesh.cell_size(c); ++i) {
+      lo[v[i]] = std::min<int>(lo[v[i]], mesh.labels[c]);
+      hi[v[i]] = std::max<int>(hi[v[i]], mesh.labels[c]);
+    }
+  }
+  const int outside = static_cast<int>(radii.size()) + 1;
+  for (const auto& f : boundary_faces(mesh)) {
+    for (Index n : f.nodes)
+      if (n >= 0) hi[n] = outside;
+  }
+  SphereInterfaceError e;
+  double sum = 0, sum2 = 0;
+  for (std::int64_t p = 0; p < np; ++p) {
+    if (hi[p] == lo[p] || lo[p] < 1 || lo[p] > static_cast<int>(radii.size())) continue;
+    const double r = (Eigen::Map<const Eigen::Vector3d>(mesh.point(p)) - centre).norm();
+    const double d = std::abs(r - radii[static_cast<std::size_t>(lo[p] - 1)]) / unit_mm;
+    ++e.nodes;
+    sum += d;
+    sum2 += d * d;
+    e.max = std::max(e.max, d);
+  }
+  if (e.nodes) {
+    e.mean = sum / e.nodes;
+    e.rms = std::sqrt(sum2 / e.nodes);
+  }
+  return e;
+}
+
+}  // namespace voxmesh::validate

@@ -1,0 +1,38 @@
+// Conforming elements from a BrickGrid: one hexahedron, five or six tetrahedra per
+// meshed brick. Elements are emitted brick by brick in slice order (z, y, x).
+//
+// tet5: the brick is cut into a central tetrahedron on four alternate corners and four
+//       corner tetrahedra. Bricks with odd (i + j + k) use the mirror-image split, so
+//       every face diagonal joins two lattice nodes of odd (li + lj + lk): shared faces
+//       of neighbouring bricks are split the same way (conforming).
+// tet6: Kuhn (Freudenthal) split: six tetrahedra around the diagonal c0-c6; every face
+//       diagonal runs from the face's lowest to its highest corner, so translates match.
+//
+// Orientation: elements are positive in voxel-corner index space; when the image frame
+// is mirrored (det of direction * spacing < 0) the node order is flipped so volumes
+// stay positive in physical space.
+#pragma once
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/mesh/mesh.h"
+#include "voxmesh/voxel/brick_grid.h"
+#include "voxmesh/voxel/lattice.h"
+
+namespace voxmesh::voxel {
+
+enum class ElementType { kHex, kTet5, kTet6 };
+
+const char* element_type_name(ElementType t);
+// Parses "hex", "tet5", "tet6"; kInvalidArgument otherwise.
+Result<ElementType> parse_element_type(const std::string& name);
+int elements_per_brick(ElementType t);
+
+// Cells and labels of the mesh (mesh.points is left empty: nodes are `lattice`).
+// kTooLarge when the connectivity would overflow.
+Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
+                                       ElementType type);
+
+// Number of meshed (non-background) bricks.
+std::int64_t count_meshed_bricks(const BrickGrid& grid);
+
+}  // namespace voxmesh::voxel

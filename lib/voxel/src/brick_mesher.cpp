@@ -1,0 +1,164 @@
+#include "voxmesh/voxel/brick_mesher.h"
+
+#include <array>
+#include <numeric>
+
+#include <tbb/parallel_for.h>
+
+namespace voxmesh::voxel {
+
+namespace {
+
+using Tet = std::array<int, 4>;
+
+// Signed volume sign of a tet on hex corners, in unit-cube coordinates.
+int orientation(const Tet& t) {
+  double a[3], b[3], c[3];
+  for (int d = 0; d < 3; ++d) {
+    a[d] = kHexCorner[t[1]][d] - kHexCorner[t[0]][d];
+    b[d] = kHexCorner[t[2]][d] - kHexCorner[t[0]][d];
+    c[d] = kHexCorner[t[3]][d] - kHexCorner[t[0]][d];
+  }
+  double det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+               a[2] * (b[0] * c[1] - b[1] * c[0]);
+  return det > 0 ? 1 : det < 0 ? -1 : 0;
+}
+
+// Local splits; made positive below (and flipped for mirrored frames) once.
+struct SplitTables {
+  std::array<Tet, 5> tet5_even, tet5_odd;
+  std::array<Tet, 6> tet6;
+  std::array<int, 8> hex;
+};
+
+template <std::size_t N>
+std::array<Tet, N> oriented(std::array<Tet, N> tets, bool mirrored) {
+  for (auto& t : tets) {
+    int want = mirrored ? -1 : 1;
+    if (orientation(t) != want) std::swap(t[1], t[2]);
+  }
+  return tets;
+}
+
+SplitTables make_tables(bool mirrored) {
+  SplitTables s;
+  // Even bricks: central tet on the odd-parity corners c1 c3 c4 c6; corner tets cut off
+  // c0 c2 c5 c7 (each with its three edge neighbours).
+  s.tet5_even = oriented<5>({Tet{1, 3, 4, 6}, Tet{0, 1, 3, 4}, Tet{2, 1, 3, 6}, Tet{5, 1, 4, 6},
+                             Tet{7, 3, 4, 6}},
+                            mirrored);
+  // Odd bricks: the mirror split, central tet on c0 c2 c5 c7.
+  s.tet5_odd = oriented<5>({Tet{0, 2, 5, 7}, Tet{1, 0, 2, 5}, Tet{3, 0, 2, 7}, Tet{4, 0, 5, 7},
+                            Tet{6, 2, 5, 7}},
+                           mirrored);
+  // Kuhn: paths c0 -> c6 along the axes in each of the 6 orders.
+  s.tet6 = oriented<6>({Tet{0, 1, 2, 6}, Tet{0, 1, 5, 6}, Tet{0, 3, 2, 6}, Tet{0, 3, 7, 6},
+                        Tet{0, 4, 5, 6}, Tet{0, 4, 7, 6}},
+                       mirrored);
+  // A mirrored frame turns the hex inside out; swapping bottom and top restores it.
+  s.hex = mirrored ? std::array<int, 8>{4, 5, 6, 7, 0, 1, 2, 3}
+                   : std::array<int, 8>{0, 1, 2, 3, 4, 5, 6, 7};
+  return s;
+}
+
+}  // namespace
+
+const char* element_type_name(ElementType t) {
+  switch (t) {
+    case ElementType::kHex: return "hex";
+    case ElementType::kTet5: return "tet5";
+    case ElementType::kTet6: return "tet6";
+  }
+  return "?";
+}
+
+Result<ElementType> parse_element_type(const std::string& name) {
+  if (name == "hex") return ElementType::kHex;
+  if (name == "tet5") return ElementType::kTet5;
+  if (name == "tet6") return ElementType::kTet6;
+  return Status::error(ErrorCode::kInvalidArgument,
+                       "unknown element type '" + name + "' (expected hex, tet5 or tet6)");
+}
+
+int elements_per_brick(ElementType t) {
+  switch (t) {
+    case ElementType::kHex: return 1;
+    case ElementType::kTet5: return 5;
+    case ElementType::kTet6: return 6;
+  }
+  return 0;
+}
+
+std::int64_t count_meshed_bricks(const BrickGrid& grid) {
+  std::int64_t n = 0;
+  for (Label l : grid.labels()) n += (l != kBackground);
+  return n;
+}
+
+Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
+                                       ElementType type) {
+  const auto& nb = grid.size();
+  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1);
+  // Meshed bricks per slab, prefix-summed, so slabs fill their own ranges in parallel
+  // and the output is the same whatever the number of threads.
+  std::vector<std::int64_t> per_slab(static_cast<std::size_t>(nb[2]) + 1, 0);
+  tbb::parallel_for(std::int64_t{0}, nb[2], [&](std::int64_t k) {
+    const Label* slab = grid.labels().data() + k * nb[0] * nb[1];
+    std::int64_t c = 0;
+    for (std::int64_t b = 0; b < nb[0] * nb[1]; ++b) c += (slab[b] != kBackground);
+    per_slab[static_cast<std::size_t>(k) + 1] = c;
+  });
+  std::partial_sum(per_slab.begin(), per_slab.end(), per_slab.begin());
+  const std::int64_t bricks = per_slab.back();
+  const int per_brick = elements_per_brick(type);
+  const mesh::CellType cell = type == ElementType::kHex ? mesh::CellType::kHexahedron
+                                                         : mesh::CellType::kTetrahedron;
+  const int nodes_per_cell = mesh::num_cell_nodes(cell);
+  auto cells_ok = checked_index(bricks * per_brick, "number of elements");
+  if (!cells_ok) return cells_ok.status();
+
+  mesh::Mesh out;
+  out.set_uniform(cell);
+  out.connectivity.resize(static_cast<std::size_t>(bricks * per_brick * nodes_per_cell));
+  out.labels.resize(static_cast<std::size_t>(bricks * per_brick));
+  const SplitTables tables = make_tables(grid.geometry().is_mirrored());
+  // Lattice offsets of the 8 corners relative to corner c0.
+  std::array<std::int64_t, 8> corner_offset;
+  for (int c = 0; c < 8; ++c) {
+    corner_offset[c] = kHexCorner[c][0] + lx * (kHexCorner[c][1] + ly * kHexCorner[c][2]);
+  }
+
+  tbb::parallel_for(std::int64_t{0}, nb[2], [&](std::int64_t k) {
+    std::int64_t cell_id = per_slab[static_cast<std::size_t>(k)] * per_brick;
+    Index* conn = out.connectivity.data() + cell_id * nodes_per_cell;
+    Label* lab = out.labels.data() + cell_id;
+    Index v[8];
+    for (std::int64_t j = 0; j < nb[1]; ++j) {
+      for (std::int64_t i = 0; i < nb[0]; ++i) {
+        const Label label = grid.label(i, j, k);
+        if (label == kBackground) continue;
+        const Index* base = lattice.node_of_lattice.data() + i + lx * (j + ly * k);
+        for (int c = 0; c < 8; ++c) v[c] = base[corner_offset[c]];
+        switch (type) {
+          case ElementType::kHex:
+            for (int c = 0; c < 8; ++c) *conn++ = v[tables.hex[c]];
+            break;
+          case ElementType::kTet5: {
+            const auto& split = ((i + j + k) & 1) ? tables.tet5_odd : tables.tet5_even;
+            for (const auto& t : split)
+              for (int c : t) *conn++ = v[c];
+            break;
+          }
+          case ElementType::kTet6:
+            for (const auto& t : tables.tet6)
+              for (int c : t) *conn++ = v[c];
+            break;
+        }
+        for (int e = 0; e < per_brick; ++e) *lab++ = label;
+      }
+    }
+  });
+  return out;
+}
+
+}  // namespace voxmesh::voxel

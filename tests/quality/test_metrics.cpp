@@ -1,0 +1,85 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "voxmesh/quality/metrics.h"
+#include "voxmesh/quality/report.h"
+
+namespace voxmesh::quality {
+namespace {
+
+std::array<Point, 8> unit_cube() {
+  return {Point{0, 0, 0}, Point{1, 0, 0}, Point{1, 1, 0}, Point{0, 1, 0},
+          Point{0, 0, 1}, Point{1, 0, 1}, Point{1, 1, 1}, Point{0, 1, 1}};
+}
+
+TEST(Metrics, RegularTet) {
+  const Point a{1, 1, 1}, b{1, -1, -1}, c{-1, 1, -1}, d{-1, -1, 1};
+  // (b-a) x (c-a) . (d-a) sign decides the orientation; make it positive.
+  const double v = tet_volume(a, b, c, d);
+  const auto r = tet_dihedral_range(a, b, c, d);
+  EXPECT_NEAR(std::abs(v), 8.0 / 3.0, 1e-12);
+  EXPECT_NEAR(r.min_deg, std::acos(1.0 / 3.0) * 180 / M_PI, 1e-9);
+  EXPECT_NEAR(r.max_deg, r.min_deg, 1e-9);
+  EXPECT_NEAR(tet_volume(a, c, b, d), -v, 1e-12);
+}
+
+TEST(Metrics, UnitCube) {
+  const auto m = hex_metrics(unit_cube());
+  EXPECT_NEAR(m.volume, 1, 1e-12);
+  EXPECT_NEAR(m.scaled_jacobian_corner, 1, 1e-12);
+  EXPECT_NEAR(m.scaled_jacobian_gauss, 1, 1e-12);
+  EXPECT_NEAR(m.min_gauss_jacobian, 1.0 / 8, 1e-12);  // det of d x / d (r,s,t) on [-1,1]^3
+}
+
+TEST(Metrics, DistortedHex) {
+  auto p = unit_cube();
+  p[6] = {0.5, 0.5, 0.5};  // fold the far corner onto the centre
+  const auto m = hex_metrics(p);
+  EXPECT_LT(m.scaled_jacobian_corner, 0.01);
+  // Volume of the trilinear hex equals its 5-tet volume? Not in general; compare with
+  // the exact volume by fine midpoint integration of the Jacobian.
+  double fine = 0;
+  const int n = 40;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      for (int c = 0; c < n; ++c) {
+        const double r = -1 + (2 * a + 1.0) / n, s = -1 + (2 * b + 1.0) / n, t = -1 + (2 * c + 1.0) / n;
+        static constexpr double kSign[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
+                                               {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
+        double J[3][3] = {};
+        for (int i = 0; i < 8; ++i) {
+          const double d[3] = {kSign[i][0] * (1 + kSign[i][1] * s) * (1 + kSign[i][2] * t) / 8,
+                               kSign[i][1] * (1 + kSign[i][0] * r) * (1 + kSign[i][2] * t) / 8,
+                               kSign[i][2] * (1 + kSign[i][0] * r) * (1 + kSign[i][1] * s) / 8};
+          for (int x = 0; x < 3; ++x)
+            for (int y = 0; y < 3; ++y) J[x][y] += d[y] * p[i][x];
+        }
+        const double det = J[0][0] * (J[1][1] * J[2][2] - J[1][2] * J[2][1]) -
+                           J[0][1] * (J[1][0] * J[2][2] - J[1][2] * J[2][0]) +
+                           J[0][2] * (J[1][0] * J[2][1] - J[1][1] * J[2][0]);
+        fine += det * std::pow(2.0 / n, 3);
+      }
+  EXPECT_NEAR(m.volume, fine, 1e-9);
+}
+
+TEST(Report, PerLabelAndInverted) {
+  mesh::Mesh m;
+  m.points = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1};
+  const Index good[4] = {0, 1, 2, 3};
+  const Index bad[4] = {0, 2, 1, 3};
+  m.add_cell(mesh::CellType::kTetrahedron, good, 2);
+  m.add_cell(mesh::CellType::kTetrahedron, bad, 5);
+  const auto r = measure_quality(m);
+  ASSERT_EQ(r.per_label.size(), 2u);
+  EXPECT_EQ(r.per_label[0].label, 2);
+  EXPECT_NEAR(r.per_label[0].volume, 1.0 / 6, 1e-12);
+  EXPECT_EQ(r.per_label[0].inverted, 0);
+  EXPECT_EQ(r.per_label[1].inverted, 1);
+  EXPECT_FALSE(r.all_valid());
+  EXPECT_EQ(find_invalid_cells(m), std::vector<std::int64_t>{1});
+  EXPECT_NEAR(r.per_label[0].min_dihedral_deg, 54.7356, 1e-3);
+}
+
+}  // namespace
+}  // namespace voxmesh::quality
