@@ -1,7 +1,7 @@
 include(GoogleTest)
 
 # Synthetic label images shared by all suites.
-add_library(voxmesh_testutil STATIC util/synthetic.cpp)
+add_library(voxmesh_testutil STATIC util/synthetic.cpp util/process.cpp)
 target_include_directories(voxmesh_testutil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(voxmesh_testutil PUBLIC voxmesh::image)
 target_compile_definitions(voxmesh_testutil PUBLIC
@@ -31,3 +31,7 @@ voxmesh_test(order voxmesh::order)
 voxmesh_test(validate voxmesh::validate voxmesh::pipeline)
 voxmesh_test(io voxmesh::io voxmesh::pipeline voxmesh::validate)
 voxmesh_test(cli voxmesh::io voxmesh::validate)
+voxmesh_test(real voxmesh::io voxmesh::pipeline voxmesh::validate)
+if(TARGET test_cli)
+  add_dependencies(test_cli voxmesh)
+endif()

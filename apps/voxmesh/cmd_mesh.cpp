@@ -128,7 +128,9 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                 options.shift.surface_factor, static_cast<long long>(rep.shift.surface_nodes_shifted),
                 options.shift.interface_factor, static_cast<long long>(rep.shift.interface_nodes_shifted),
                 rep.shift.max_displacement);
-    std::printf(", %lld put back for validity\n", static_cast<long long>(rep.nodes_unshifted_for_validity));
+    std::printf(", %lld put back for validity, %lld to flatten hex faces\n",
+                static_cast<long long>(rep.nodes_unshifted_for_validity),
+                static_cast<long long>(rep.nodes_unshifted_for_split));
   }
   print_quality_table(rep.quality);
   std::printf("all elements valid: %s (positive volume%s)\n", rep.quality.all_valid() ? "yes" : "NO",
@@ -168,7 +170,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
           {"surface_nodes", rep.shift.surface_nodes_shifted},
           {"interface_nodes", rep.shift.interface_nodes_shifted},
           {"max_displacement_voxels", rep.shift.max_displacement},
-          {"nodes_put_back", rep.nodes_unshifted_for_validity}}},
+          {"nodes_put_back", rep.nodes_unshifted_for_validity},
+          {"nodes_put_back_hex_faces", rep.nodes_unshifted_for_split}}},
         {"quality", {{"all_valid", rep.quality.all_valid()}, {"total", quality_json(rep.quality.total)}}},
         {"labels", labels},
         {"seconds", phases},

@@ -103,6 +103,20 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
     auto shifted = boundary::shift_nodes(*grid, *lattice, options.shift);
     if (!shifted) return shifted.status();
     out.report.shift = *shifted;
+    if (options.element == voxel::ElementType::kHex) {
+      // Warped boundary faces that no hex numbering can split inward are flattened by
+      // putting their nodes back (see hex_split_conflict_nodes); a few rounds suffice.
+      for (int round = 0; round < 100; ++round) {
+        const auto conflicts = voxel::hex_split_conflict_nodes(*grid, *lattice);
+        if (conflicts.empty()) break;
+        for (Index n : conflicts) {
+          double* p = lattice->positions.data() + 3 * static_cast<std::int64_t>(n);
+          const double* q = unshifted.data() + 3 * static_cast<std::int64_t>(n);
+          if (p[0] != q[0] || p[1] != q[1] || p[2] != q[2]) ++out.report.nodes_unshifted_for_split;
+          p[0] = q[0], p[1] = q[1], p[2] = q[2];
+        }
+      }
+    }
     timer.lap("shift");
   }
 

@@ -1,6 +1,8 @@
 #include "voxmesh/voxel/brick_mesher.h"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <numeric>
 
 #include <tbb/parallel_for.h>
@@ -28,7 +30,10 @@ int orientation(const Tet& t) {
 struct SplitTables {
   std::array<Tet, 5> tet5_even, tet5_odd;
   std::array<Tet, 6> tet6;
-  std::array<int, 8> hex;
+  // Two equivalent numberings of the hexahedron (a 90-degree turn apart), indexed by
+  // the parity class of the brick corners that the common 5-tet decomposition of a
+  // hex (central tet on local corners 1, 3, 4, 6) joins by its face diagonals.
+  std::array<std::array<int, 8>, 2> hex_by_class;
 };
 
 template <std::size_t N>
@@ -56,9 +61,71 @@ SplitTables make_tables(bool mirrored) {
                         Tet{0, 4, 5, 6}, Tet{0, 4, 7, 6}},
                        mirrored);
   // A mirrored frame turns the hex inside out; swapping bottom and top restores it.
-  s.hex = mirrored ? std::array<int, 8>{4, 5, 6, 7, 0, 1, 2, 3}
-                   : std::array<int, 8>{0, 1, 2, 3, 4, 5, 6, 7};
+  const std::array<int, 8> identity{0, 1, 2, 3, 4, 5, 6, 7};
+  const std::array<int, 8> turned{1, 2, 3, 0, 5, 6, 7, 4};  // 90 degrees about z
+  const std::array<int, 8> swap{4, 5, 6, 7, 0, 1, 2, 3};
+  for (const auto& r : {identity, turned}) {
+    std::array<int, 8> order;
+    for (int k = 0; k < 8; ++k) order[k] = mirrored ? r[swap[k]] : r[k];
+    const int corner = order[1];  // local corner 1 is one of the central tet's corners
+    const int parity = (kHexCorner[corner][0] + kHexCorner[corner][1] + kHexCorner[corner][2]) & 1;
+    s.hex_by_class[parity] = order;
+  }
   return s;
+}
+
+// Boundary faces of a shifted brick are warped quads. Tools that cut hexahedra into
+// the common 5 tets (meshio users, our referee) see each warped face as two triangles
+// along one diagonal; along the outward-bulging diagonal the triangles stand outside
+// the trilinear face, and the hex looks as if it overlapped the outside. Each warped
+// boundary face votes (weighted by warp) for the parity class of its inward diagonal;
+// votes[c] is the weight for class c.
+struct HexVotes {
+  double votes[2] = {0, 0};
+  int face_class[6] = {-1, -1, -1, -1, -1, -1};  // -1: not a warped boundary face
+  int preferred() const { return votes[0] > votes[1] ? 0 : 1; }  // ties keep the default
+};
+
+HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int64_t i, std::int64_t j,
+                   std::int64_t k, const Index v[8]) {
+  static constexpr int kNeighbour[6][3] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0},
+                                           {1, 0, 0},  {0, 1, 0}, {-1, 0, 0}};
+  const auto& faces = mesh::cell_faces(mesh::CellType::kHexahedron);
+  const auto& nb = grid.size();
+  const double tolerance = 1e-12 * grid.e_min() * grid.e_min() * grid.e_min();
+  HexVotes h;
+  for (int f = 0; f < 6; ++f) {
+    const std::int64_t ni = i + kNeighbour[f][0], nj = j + kNeighbour[f][1], nk = k + kNeighbour[f][2];
+    const bool outside = ni < 0 || nj < 0 || nk < 0 || ni >= nb[0] || nj >= nb[1] || nk >= nb[2];
+    if (!outside && grid.label(ni, nj, nk) != kBackground) continue;
+    const int* q = faces.nodes[f];
+    const double* p[4];
+    for (int c = 0; c < 4; ++c) p[c] = lattice.positions.data() + 3 * static_cast<std::int64_t>(v[q[c]]);
+    double a[3], b[3], c[3];
+    for (int d = 0; d < 3; ++d) {
+      a[d] = p[1][d] - p[0][d];
+      b[d] = p[2][d] - p[0][d];
+      c[d] = p[3][d] - p[0][d];
+    }
+    // > 0: corner q3 (and so diagonal q1-q3) stands outward of plane q0 q1 q2.
+    const double warp = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                        a[2] * (b[0] * c[1] - b[1] * c[0]);
+    if (std::abs(warp) <= tolerance) continue;
+    const int inward = warp > 0 ? q[0] : q[1];
+    const int parity = (kHexCorner[inward][0] + kHexCorner[inward][1] + kHexCorner[inward][2]) & 1;
+    h.votes[parity] += std::abs(warp);
+    h.face_class[f] = parity;
+  }
+  return h;
+}
+
+void brick_corner_nodes(const BrickGrid& grid, const LatticeNodes& lattice, std::int64_t i,
+                        std::int64_t j, std::int64_t k, Index v[8]) {
+  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1);
+  for (int c = 0; c < 8; ++c) {
+    v[c] = lattice.node_of_lattice[(i + kHexCorner[c][0]) +
+                                   lx * ((j + kHexCorner[c][1]) + ly * (k + kHexCorner[c][2]))];
+  }
 }
 
 }  // namespace
@@ -140,9 +207,11 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
         const Index* base = lattice.node_of_lattice.data() + i + lx * (j + ly * k);
         for (int c = 0; c < 8; ++c) v[c] = base[corner_offset[c]];
         switch (type) {
-          case ElementType::kHex:
-            for (int c = 0; c < 8; ++c) *conn++ = v[tables.hex[c]];
+          case ElementType::kHex: {
+            const auto& order = tables.hex_by_class[hex_votes(grid, lattice, i, j, k, v).preferred()];
+            for (int c = 0; c < 8; ++c) *conn++ = v[order[c]];
             break;
+          }
           case ElementType::kTet5: {
             const auto& split = ((i + j + k) & 1) ? tables.tet5_odd : tables.tet5_even;
             for (const auto& t : split)
@@ -159,6 +228,36 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
     }
   });
   return out;
+}
+
+}  // namespace voxmesh::voxel
+
+namespace voxmesh::voxel {
+
+std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const LatticeNodes& lattice) {
+  const auto& nb = grid.size();
+  const auto& faces = mesh::cell_faces(mesh::CellType::kHexahedron);
+  std::vector<std::vector<Index>> per_slab(static_cast<std::size_t>(nb[2]));
+  tbb::parallel_for(std::int64_t{0}, nb[2], [&](std::int64_t k) {
+    Index v[8];
+    for (std::int64_t j = 0; j < nb[1]; ++j) {
+      for (std::int64_t i = 0; i < nb[0]; ++i) {
+        if (grid.label(i, j, k) == kBackground) continue;
+        brick_corner_nodes(grid, lattice, i, j, k, v);
+        const HexVotes h = hex_votes(grid, lattice, i, j, k, v);
+        const int chosen = h.preferred();
+        for (int f = 0; f < 6; ++f) {
+          if (h.face_class[f] < 0 || h.face_class[f] == chosen) continue;
+          for (int c = 0; c < 4; ++c) per_slab[static_cast<std::size_t>(k)].push_back(v[faces.nodes[f][c]]);
+        }
+      }
+    }
+  });
+  std::vector<Index> nodes;
+  for (const auto& s : per_slab) nodes.insert(nodes.end(), s.begin(), s.end());
+  std::sort(nodes.begin(), nodes.end());
+  nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+  return nodes;
 }
 
 }  // namespace voxmesh::voxel

@@ -36,6 +36,7 @@ struct VoxelMeshReport {
   std::int64_t bandwidth = 0;
   boundary::NodeShiftReport shift;
   std::int64_t nodes_unshifted_for_validity = 0;  // shifted nodes put back to keep elements valid
+  std::int64_t nodes_unshifted_for_split = 0;     // put back to flatten conflicting hex faces
   quality::QualityReport quality;
   std::vector<std::pair<std::string, double>> phase_seconds;
 };

@@ -13,6 +13,8 @@
 // stay positive in physical space.
 #pragma once
 
+#include <vector>
+
 #include "voxmesh/core/status.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/voxel/brick_grid.h"
@@ -31,6 +33,17 @@ int elements_per_brick(ElementType t);
 // kTooLarge when the connectivity would overflow.
 Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
                                        ElementType type);
+
+// Hexahedra: of the two equivalent numberings of each brick, the one is chosen whose
+// common 5-tet decomposition (central tet on local corners 1, 3, 4, 6: what meshio
+// users and our referee cut hexes into) splits each warped boundary face along its
+// inward diagonal, so that piecewise-linear views of the mesh show no overlap with the
+// outside. Unshifted bricks keep the default numbering.
+//
+// Nodes of warped boundary faces whose brick had to choose against them (faces of one
+// brick voting for both diagonal classes), ascending. The pipeline puts these nodes
+// back to their unshifted positions until none is left.
+std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const LatticeNodes& lattice);
 
 // Number of meshed (non-background) bricks.
 std::int64_t count_meshed_bricks(const BrickGrid& grid);

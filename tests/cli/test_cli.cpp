@@ -1,0 +1,203 @@
+// The voxmesh executable end to end: reports, exit codes, one-line errors, no partial
+// outputs, determinism across thread counts, and the shared referee on its meshes.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "util/process.h"
+#include "util/synthetic.h"
+
+namespace voxmesh {
+namespace {
+
+using testutil::run_process;
+using testutil::TempDir;
+
+testutil::ProcessResult voxmesh(std::vector<std::string> args) {
+  args.insert(args.begin(), VOXMESH_CLI);
+  return run_process(args);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Counts files in dir (temporary files must not be left behind).
+int count_files(const std::string& dir) {
+  int n = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++n;
+  return n;
+}
+
+// A shared 4 mm phantom image for the suite.
+class Cli : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    phantom_ = dir_->file("phantom4.nii.gz");
+    auto r = voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "4"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static TempDir* dir_;
+  static std::string phantom_;
+};
+TempDir* Cli::dir_ = nullptr;
+std::string Cli::phantom_;
+
+TEST_F(Cli, InfoReportsLabels) {
+  TempDir t;
+  auto r = voxmesh({"info", phantom_, "--json", t.file("info.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_file(t.file("info.json")));
+  EXPECT_EQ(j["size"][0], 50);
+  EXPECT_EQ(j["labels"].size(), 5u);  // background + 4 shells
+  EXPECT_EQ(j["convention"], "LPS");
+}
+
+TEST_F(Cli, MeshReportAndVolumes) {
+  TempDir t;
+  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--element", "tet5", "--json", t.file("r.json"),
+                    "--check"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("bandwidth"), std::string::npos);
+  const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
+  EXPECT_EQ(j["element"], "tet5");
+  EXPECT_EQ(j["elements"].get<long long>(), 5 * j["bricks"].get<long long>());
+  EXPECT_TRUE(j["quality"]["all_valid"].get<bool>());
+  EXPECT_TRUE(j["conformity"]["ok"].get<bool>());
+  EXPECT_NEAR(j["labels"][0]["min_dihedral_deg"].get<double>(), 54.7356, 1e-3);
+  // Our own check agrees, including per-label volumes and centroids.
+  auto c = voxmesh({"check", t.file("m.vtu"), "--image", phantom_, "--centroids"});
+  EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
+}
+
+TEST_F(Cli, ShiftReportsNodesAndSphereError) {
+  TempDir t;
+  auto plain = voxmesh({"mesh", phantom_, "-o", t.file("p.vtu")});
+  auto shifted = voxmesh({"mesh", phantom_, "-o", t.file("s.vtu"), "--shift", "0.3", "--json", t.file("s.json")});
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  ASSERT_EQ(shifted.exit_code, 0) << shifted.err;
+  const auto j = nlohmann::json::parse(read_file(t.file("s.json")));
+  EXPECT_GT(j["shift"]["surface_nodes"].get<long long>(), 0);
+  EXPECT_GT(j["shift"]["interface_nodes"].get<long long>(), 0);
+  EXPECT_GE(j["quality"]["total"]["min_scaled_jacobian_corner"].get<double>(), 0.1 - 1e-9);
+  auto e0 = voxmesh({"check", t.file("p.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e0.json")});
+  auto e1 = voxmesh({"check", t.file("s.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e1.json")});
+  ASSERT_EQ(e0.exit_code, 0) << e0.out;
+  ASSERT_EQ(e1.exit_code, 0) << e1.out;
+  const double m0 = nlohmann::json::parse(read_file(t.file("e0.json")))["sphere_error_mm"]["mean"];
+  const double m1 = nlohmann::json::parse(read_file(t.file("e1.json")))["sphere_error_mm"]["mean"];
+  EXPECT_LT(m1, m0);
+}
+
+TEST_F(Cli, SameBytesWhateverTheThreadCount) {
+  TempDir t;
+  for (const char* ext : {".vtu", ".vtk", ".msh", ".inp", ".mesh", ".v"}) {
+    for (const char* element : {"hex", "tet5"}) {
+      const std::string a = t.file(std::string("one") + ext), b = t.file(std::string("two") + ext);
+      auto r1 = voxmesh({"--threads", "1", "mesh", phantom_, "-o", a, "--element", element, "--shift", "0.2"});
+      auto r2 = voxmesh({"--threads", "2", "mesh", phantom_, "-o", b, "--element", element, "--shift", "0.2"});
+      ASSERT_EQ(r1.exit_code, 0) << ext << r1.err;
+      ASSERT_EQ(r2.exit_code, 0) << ext << r2.err;
+      EXPECT_EQ(read_file(a), read_file(b)) << ext << " " << element;
+    }
+  }
+}
+
+TEST_F(Cli, RefereeAcceptsEveryElementTypeAndFormat) {
+  if (!testutil::meshcheck_available()) GTEST_SKIP() << "meshcheck or python3-meshio/nibabel missing";
+  TempDir t;
+  for (const char* element : {"hex", "tet5", "tet6"}) {
+    for (const char* ext : {".vtu", ".msh", ".v"}) {
+      const std::string out = t.file(std::string(element) + ext);
+      auto r = voxmesh({"mesh", phantom_, "-o", out, "--element", element});
+      ASSERT_EQ(r.exit_code, 0) << r.err;
+      auto mc = testutil::run_meshcheck(out, {"--image", phantom_});
+      EXPECT_EQ(mc.exit_code, 0) << element << ext << "\n" << mc.out << mc.err;
+    }
+    const std::string shifted = t.file(std::string(element) + "_shift.vtu");
+    auto r = voxmesh({"mesh", phantom_, "-o", shifted, "--element", element, "--shift", "0.3"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    auto mc = testutil::run_meshcheck(shifted, {"--min-scaled-jacobian", "0.0999"});
+    EXPECT_EQ(mc.exit_code, 0) << element << " shifted\n" << mc.out << mc.err;
+  }
+}
+
+// Bad input: one line on stderr, a non-zero exit code, no output file.
+struct BadCase {
+  std::string name;
+  std::vector<std::string> args;  // "@IMG" = the phantom, "@OUT" = output path
+  int exit_code;
+};
+
+class CliBadInput : public Cli, public testing::WithParamInterface<BadCase> {};
+
+TEST_P(CliBadInput, OneLineErrorNoOutput) {
+  TempDir t;
+  const std::string out = t.file("out.vtu");
+  std::ofstream(t.file("text.nii.gz")) << "this is not an image\n";
+  std::vector<std::string> args;
+  for (auto a : GetParam().args) {
+    if (a == "@IMG") a = phantom_;
+    if (a == "@OUT") a = out;
+    if (a == "@TEXT") a = t.file("text.nii.gz");
+    if (a == "@NODIR") a = t.file("missing/dir/out.vtu");
+    args.push_back(a);
+  }
+  auto r = voxmesh(args);
+  EXPECT_EQ(r.exit_code, GetParam().exit_code) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  EXPECT_EQ(count_files(t.path()), 1);  // only text.nii.gz: no temporary left behind
+  ASSERT_FALSE(r.err.empty());
+  EXPECT_EQ(r.err.find("voxmesh: error:"), 0u) << r.err;
+  // One line (CLI11 usage errors add a "Run with --help" hint line).
+  const auto first_newline = r.err.find('\n');
+  EXPECT_NE(first_newline, std::string::npos);
+  if (GetParam().exit_code != 2) {
+    EXPECT_EQ(first_newline + 1, r.err.size()) << r.err;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Cases, CliBadInput,
+    testing::Values(
+        BadCase{"missing_file", {"mesh", "/nonexistent/x.nii.gz", "-o", "@OUT"}, 3},
+        BadCase{"unknown_image_ext", {"mesh", "/etc/hostname", "-o", "@OUT"}, 3},
+        BadCase{"text_as_nifti", {"mesh", "@TEXT", "-o", "@OUT"}, 3},
+        BadCase{"unknown_mesh_ext", {"mesh", "@IMG", "-o", "@OUT.xyz"}, 2},
+        BadCase{"bad_element", {"mesh", "@IMG", "-o", "@OUT", "--element", "tet4"}, 2},
+        BadCase{"emin_zero", {"mesh", "@IMG", "-o", "@OUT", "--emin", "0"}, 2},
+        BadCase{"shift_too_big", {"mesh", "@IMG", "-o", "@OUT", "--shift", "0.4"}, 2},
+        BadCase{"shift_negative", {"mesh", "@IMG", "-o", "@OUT", "--shift-surface", "-0.1"}, 2},
+        BadCase{"no_labels_left", {"mesh", "@IMG", "-o", "@OUT", "--labels", "77"}, 3},
+        BadCase{"label_out_of_range", {"mesh", "@IMG", "-o", "@OUT", "--labels", "70000"}, 2},
+        BadCase{"bad_merge", {"mesh", "@IMG", "-o", "@OUT", "--merge", "4-3"}, 2},
+        BadCase{"keep_and_drop", {"mesh", "@IMG", "-o", "@OUT", "--labels", "1", "--drop", "1"}, 2},
+        BadCase{"ras_and_lps", {"mesh", "@IMG", "-o", "@OUT", "--ras", "--lps"}, 2},
+        BadCase{"unwritable_output", {"mesh", "@IMG", "-o", "@NODIR"}, 1},
+        BadCase{"no_subcommand", {}, 2},
+        BadCase{"missing_output", {"mesh", "@IMG"}, 2},
+        BadCase{"phantom_bad_radii", {"phantom", "sphere4", "-o", "@OUT", "--radii", "5,3"}, 2},
+        BadCase{"check_missing", {"check", "/nonexistent.vtu"}, 3}),
+    [](const testing::TestParamInfo<BadCase>& i) { return i.param.name; });
+
+TEST_F(Cli, LabelSelection) {
+  TempDir t;
+  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "3,4", "--merge", "4:3", "--json",
+                    t.file("r.json")});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
+  ASSERT_EQ(j["labels"].size(), 1u);
+  EXPECT_EQ(j["labels"][0]["label"], 3);
+  auto d = voxmesh({"mesh", phantom_, "-o", t.file("d.vtu"), "--drop", "1,2", "--json", t.file("d.json")});
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(nlohmann::json::parse(read_file(t.file("d.json")))["labels"].size(), 2u);
+}
+
+}  // namespace
+}  // namespace voxmesh

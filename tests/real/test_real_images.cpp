@@ -1,0 +1,122 @@
+// Real segmentations made by others (shared/data/real): the invariants hold on them too.
+// Skipped cleanly where shared/ is absent.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "util/process.h"
+#include "util/synthetic.h"
+#include "voxmesh/io/image_io.h"
+#include "voxmesh/io/mesh_io.h"
+#include "voxmesh/pipeline/voxel_mesher.h"
+#include "voxmesh/validate/conformity.h"
+#include "voxmesh/validate/image_agreement.h"
+
+namespace voxmesh {
+namespace {
+
+using voxel::ElementType;
+
+const char* kImages[] = {
+    "head/colin27_mcx_labels.nii.gz",          "head/colin27_fieldtrip_3layer.nii.gz",
+    "head/usc19.5_mcx_labels.nii.gz",          "head/ants40-44_brain2mesh_argmax_labels.nii.gz",
+    "knee/pymskt_right_knee_labels.nrrd",      "knee/oai_9001104_bone_cartilage.nii.gz",
+    "other/digimouse_0.8mm_labels.nii.gz",
+};
+
+pipeline::VoxelMeshOptions options(ElementType t, int e_min, double shift = 0) {
+  pipeline::VoxelMeshOptions o;
+  o.element = t;
+  o.bricks.e_min = e_min;
+  o.shift.surface_factor = o.shift.interface_factor = shift;
+  return o;
+}
+
+void expect_faithful(const mesh::Mesh& mesh, const image::LabelImage& image, bool exact) {
+  const auto conformity = validate::check_conformity(mesh);
+  for (const auto& p : conformity.problems()) ADD_FAILURE() << p;
+  if (!exact) return;
+  for (const auto& [label, v] : validate::compare_label_volumes(mesh, image)) {
+    EXPECT_NEAR(v.mesh, v.image, 1e-9 * v.image) << "label " << label;
+  }
+  const auto c = validate::check_centroid_labels(mesh, image);
+  EXPECT_TRUE(c.ok()) << c.wrong_label << " wrong label, " << c.outside_image << " outside";
+}
+
+class RealImage : public testing::TestWithParam<const char*> {};
+
+TEST_P(RealImage, HexAtFullResolution) {
+  const std::string path = testutil::shared_real(GetParam());
+  if (path.empty()) GTEST_SKIP() << "shared data absent";
+  auto image = io::read_label_image(path);
+  ASSERT_TRUE(image) << image.status().message();
+  auto r = pipeline::mesh_label_image(*image, options(ElementType::kHex, 1));
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_TRUE(r->report.quality.all_valid());
+  EXPECT_GT(r->report.quality.total.min_scaled_jacobian_corner, 0.999);
+  expect_faithful(r->mesh, *image, true);
+}
+
+TEST_P(RealImage, ShiftedTetsAtEmin2) {
+  const std::string path = testutil::shared_real(GetParam());
+  if (path.empty()) GTEST_SKIP() << "shared data absent";
+  auto image = io::read_label_image(path);
+  ASSERT_TRUE(image);
+  for (ElementType t : {ElementType::kTet5, ElementType::kTet6}) {
+    auto r = pipeline::mesh_label_image(*image, options(t, 2, 0.3));
+    ASSERT_TRUE(r) << r.status().message();
+    EXPECT_TRUE(r->report.quality.all_valid());
+    expect_faithful(r->mesh, *image, false);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Shared, RealImage, testing::ValuesIn(kImages),
+                         [](const testing::TestParamInfo<const char*>& i) {
+                           std::string n = i.param;
+                           n = n.substr(n.find('/') + 1);
+                           n = n.substr(0, n.find('.'));
+                           for (auto& ch : n)
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           return n;
+                         });
+
+// The oblique, mirrored knee: every element type at full resolution, centroids back in
+// their own voxels, and the shared referee agrees (volumes against the image).
+TEST(RealKnee, EveryElementTypeAndReferee) {
+  const std::string path = testutil::shared_real("knee/pymskt_right_knee_labels.nrrd");
+  if (path.empty()) GTEST_SKIP() << "shared data absent";
+  auto image = io::read_label_image(path);
+  ASSERT_TRUE(image);
+  EXPECT_TRUE(image->geometry().is_mirrored() || !image->geometry().direction().isIdentity());
+  testutil::TempDir dir;
+  for (ElementType t : {ElementType::kHex, ElementType::kTet5, ElementType::kTet6}) {
+    auto r = pipeline::mesh_label_image(*image, options(t, 1));
+    ASSERT_TRUE(r) << r.status().message();
+    EXPECT_TRUE(r->report.quality.all_valid());
+    expect_faithful(r->mesh, *image, true);
+    if (t == ElementType::kHex && testutil::meshcheck_available()) {
+      const std::string out = dir.file("knee_hex.vtu");
+      ASSERT_TRUE(io::write_mesh(r->mesh, out).is_ok());
+      auto mc = testutil::run_meshcheck(out, {"--image", path});
+      EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
+    }
+  }
+}
+
+TEST(RealHead, RefereeOnShiftedTets) {
+  const std::string path = testutil::shared_real("head/colin27_mcx_labels.nii.gz");
+  if (path.empty()) GTEST_SKIP() << "shared data absent";
+  if (!testutil::meshcheck_available()) GTEST_SKIP() << "meshcheck unavailable";
+  auto image = io::read_label_image(path);
+  ASSERT_TRUE(image);
+  testutil::TempDir dir;
+  auto r = pipeline::mesh_label_image(*image, options(ElementType::kTet5, 2, 0.3));
+  ASSERT_TRUE(r);
+  const std::string out = dir.file("colin_tet5.msh");
+  ASSERT_TRUE(io::write_mesh(r->mesh, out).is_ok());
+  auto mc = testutil::run_meshcheck(out);
+  EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
+}
+
+}  // namespace
+}  // namespace voxmesh
