@@ -29,6 +29,7 @@ find_package(CLI11 REQUIRED CONFIG)
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta)
 include(${ITK_USE_FILE})
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
+find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(VISTAIO REQUIRED IMPORTED_TARGET libvistaio)
 

@@ -42,7 +42,8 @@ void BM_MeshPhantom(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(cells), benchmark::Counter::kIsIterationInvariantRate);
 }
 BENCHMARK(BM_MeshPhantom)
-    ->ArgsProduct({{static_cast<int>(voxel::ElementType::kHex), static_cast<int>(voxel::ElementType::kTet5),
+    ->ArgsProduct({{static_cast<int>(voxel::ElementType::kHex),
+                    static_cast<int>(voxel::ElementType::kTet5),
                     static_cast<int>(voxel::ElementType::kTet6)},
                    {0, 30}})
     ->ArgNames({"element", "shift%"})
@@ -57,7 +58,8 @@ void BM_WriteMesh(benchmark::State& state, const char* ext) {
     state.SkipWithError(r.status().message().c_str());
     return;
   }
-  const std::string path = (std::filesystem::temp_directory_path() / "voxmesh_bench").string() + ext;
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "voxmesh_bench").string() + ext;
   for (auto _ : state) {
     auto s = io::write_mesh(r->mesh, path);
     if (!s) {
@@ -67,9 +69,10 @@ void BM_WriteMesh(benchmark::State& state, const char* ext) {
   }
   const double bytes = static_cast<double>(std::filesystem::file_size(path));
   std::filesystem::remove(path);
-  state.counters["elements_per_s"] = benchmark::Counter(static_cast<double>(r->mesh.num_cells()),
-                                                        benchmark::Counter::kIsIterationInvariantRate);
-  state.counters["MB_per_s"] = benchmark::Counter(bytes / 1e6, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["elements_per_s"] = benchmark::Counter(
+      static_cast<double>(r->mesh.num_cells()), benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["MB_per_s"] =
+      benchmark::Counter(bytes / 1e6, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["file_MB"] = bytes / 1e6;
 }
 BENCHMARK_CAPTURE(BM_WriteMesh, vtu, ".vtu")->Unit(benchmark::kMillisecond)->Iterations(2);

@@ -29,9 +29,19 @@ voxmesh_test(boundary voxmesh::pipeline voxmesh::validate)
 voxmesh_test(quality voxmesh::quality)
 voxmesh_test(order voxmesh::order)
 voxmesh_test(validate voxmesh::validate voxmesh::pipeline)
-voxmesh_test(io voxmesh::io voxmesh::pipeline voxmesh::validate)
+voxmesh_test(io voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
 voxmesh_test(cli voxmesh::io voxmesh::validate)
 voxmesh_test(real voxmesh::io voxmesh::pipeline voxmesh::validate)
 if(TARGET test_cli)
   add_dependencies(test_cli voxmesh)
+endif()
+
+# The checked-in .clang-format is the style; the suite fails when a source drifts.
+find_program(CLANG_FORMAT_EXE NAMES clang-format clang-format-14)
+if(CLANG_FORMAT_EXE)
+  file(GLOB_RECURSE VOXMESH_FORMATTED_SOURCES CONFIGURE_DEPENDS
+       ${CMAKE_SOURCE_DIR}/lib/*.h ${CMAKE_SOURCE_DIR}/lib/*.cpp ${CMAKE_SOURCE_DIR}/apps/*.h
+       ${CMAKE_SOURCE_DIR}/apps/*.cpp ${CMAKE_SOURCE_DIR}/tests/*.h ${CMAKE_SOURCE_DIR}/tests/*.cpp
+       ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+  add_test(NAME format_check COMMAND ${CLANG_FORMAT_EXE} --dry-run --Werror ${VOXMESH_FORMATTED_SOURCES})
 endif()

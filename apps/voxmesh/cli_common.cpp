@@ -11,17 +11,22 @@ namespace voxmesh::cli {
 
 int exit_code_for(const Status& status) {
   switch (status.code()) {
-    case ErrorCode::kOk: return kExitOk;
-    case ErrorCode::kInvalidArgument: return kExitUsage;
+    case ErrorCode::kOk:
+      return kExitOk;
+    case ErrorCode::kInvalidArgument:
+      return kExitUsage;
     case ErrorCode::kFileNotFound:
     case ErrorCode::kUnsupportedFormat:
     case ErrorCode::kCorruptFile:
     case ErrorCode::kInvalidGeometry:
     case ErrorCode::kTooLarge:
-    case ErrorCode::kEmptyLabels: return kExitInvalidInput;
-    case ErrorCode::kQualityFailure: return kExitQuality;
+    case ErrorCode::kEmptyLabels:
+      return kExitInvalidInput;
+    case ErrorCode::kQualityFailure:
+      return kExitQuality;
     case ErrorCode::kIoError:
-    case ErrorCode::kInternal: return kExitFailure;
+    case ErrorCode::kInternal:
+      return kExitFailure;
   }
   return kExitFailure;
 }

@@ -1,12 +1,11 @@
 // Shared pieces of the voxmesh subcommands: exit codes, error printing, progress.
 #pragma once
 
+#include <CLI/CLI.hpp>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <nlohmann/json.hpp>
 
 #include "voxmesh/core/progress.h"
 #include "voxmesh/core/status.h"

@@ -30,13 +30,15 @@ int run_check(const CheckArgs& a) {
   const auto conformity = validate::check_conformity(*mesh);
   const auto quality = quality::measure_quality(*mesh);
   bool ok = conformity.ok() && quality.all_valid();
-  std::printf("mesh %s: %lld nodes, %lld cells\n", a.mesh.c_str(), static_cast<long long>(mesh->num_points()),
+  std::printf("mesh %s: %lld nodes, %lld cells\n", a.mesh.c_str(),
+              static_cast<long long>(mesh->num_points()),
               static_cast<long long>(mesh->num_cells()));
   print_quality_table(quality);
   std::printf("valid elements: %s (%lld inverted)\n", quality.all_valid() ? "ok" : "FAILED",
               static_cast<long long>(quality.total.inverted));
-  std::printf("conformity: %s (%lld faces, %lld on the boundary)\n", conformity.ok() ? "ok" : "FAILED",
-              static_cast<long long>(conformity.faces), static_cast<long long>(conformity.boundary_faces));
+  std::printf("conformity: %s (%lld faces, %lld on the boundary)\n",
+              conformity.ok() ? "ok" : "FAILED", static_cast<long long>(conformity.faces),
+              static_cast<long long>(conformity.boundary_faces));
   for (const auto& p : conformity.problems()) std::printf("  %s\n", p.c_str());
   nlohmann::json j = {{"mesh", a.mesh},
                       {"nodes", mesh->num_points()},
@@ -53,24 +55,33 @@ int run_check(const CheckArgs& a) {
       const double rel = v.image > 0 ? (v.mesh - v.image) / v.image : (v.mesh > 0 ? 1.0 : 0.0);
       const bool good = std::abs(rel) <= a.volume_tol;
       ok &= good;
-      std::printf("%6u %16.6f %16.6f %12.3e%s\n", label, v.mesh, v.image, rel, good ? "" : "  FAILED");
-      vols.push_back({{"label", label}, {"mesh_mm3", v.mesh}, {"image_mm3", v.image}, {"relative_error", rel}});
+      std::printf("%6u %16.6f %16.6f %12.3e%s\n", label, v.mesh, v.image, rel,
+                  good ? "" : "  FAILED");
+      vols.push_back({{"label", label},
+                      {"mesh_mm3", v.mesh},
+                      {"image_mm3", v.image},
+                      {"relative_error", rel}});
     }
     j["volumes"] = vols;
     if (a.centroids) {
-      const auto c = validate::check_centroid_labels(*mesh, *image,
-                                                     a.ras ? image::Convention::kRas : image::Convention::kLps);
+      const auto c = validate::check_centroid_labels(
+          *mesh, *image, a.ras ? image::Convention::kRas : image::Convention::kLps);
       ok &= c.ok();
-      std::printf("centroids in a voxel of their own label: %s (%lld outside the image, %lld wrong label)\n",
-                  c.ok() ? "ok" : "FAILED", static_cast<long long>(c.outside_image),
-                  static_cast<long long>(c.wrong_label));
-      j["centroids"] = {{"ok", c.ok()}, {"outside_image", c.outside_image}, {"wrong_label", c.wrong_label}};
+      std::printf(
+          "centroids in a voxel of their own label: %s (%lld outside the image, %lld wrong "
+          "label)\n",
+          c.ok() ? "ok" : "FAILED", static_cast<long long>(c.outside_image),
+          static_cast<long long>(c.wrong_label));
+      j["centroids"] = {
+          {"ok", c.ok()}, {"outside_image", c.outside_image}, {"wrong_label", c.wrong_label}};
     }
   }
   if (!a.sphere_radii.empty()) {
-    const auto e = validate::sphere_interface_error(*mesh, Eigen::Vector3d::Zero(), a.sphere_radii, 1.0);
-    std::printf("sphere interface nodes %lld: distance to true radius mean %.4f mm, rms %.4f, max %.4f\n",
-                static_cast<long long>(e.nodes), e.mean, e.rms, e.max);
+    const auto e =
+        validate::sphere_interface_error(*mesh, Eigen::Vector3d::Zero(), a.sphere_radii, 1.0);
+    std::printf(
+        "sphere interface nodes %lld: distance to true radius mean %.4f mm, rms %.4f, max %.4f\n",
+        static_cast<long long>(e.nodes), e.mean, e.rms, e.max);
     j["sphere_error_mm"] = {{"nodes", e.nodes}, {"mean", e.mean}, {"rms", e.rms}, {"max", e.max}};
   }
   j["ok"] = ok;
@@ -86,15 +97,19 @@ int run_check(const CheckArgs& a) {
 Command add_check_command(CLI::App& root, const GlobalOptions&) {
   auto a = std::make_shared<CheckArgs>();
   CLI::App* app = root.add_subcommand(
-      "check", "Check a mesh: positive volumes/Jacobians, conformity, unused/duplicate nodes, volumes");
+      "check",
+      "Check a mesh: positive volumes/Jacobians, conformity, unused/duplicate nodes, volumes");
   app->add_option("mesh", a->mesh, "Mesh file (.vtu .vtk .v)")->required();
   app->add_option("--image", a->image, "Label image: compare per-label volumes");
-  app->add_flag("--centroids", a->centroids,
-                "With --image: every element centroid must lie in a voxel of its label (e_min 1, unshifted)");
+  app->add_flag(
+      "--centroids", a->centroids,
+      "With --image: every element centroid must lie in a voxel of its label (e_min 1, unshifted)");
   app->add_flag("--ras", a->ras, "The mesh has RAS coordinates (written with --ras)");
-  app->add_option("--volume-tol", a->volume_tol, "Relative per-label volume tolerance")->capture_default_str();
-  app->add_option("--sphere", a->sphere_radii,
-                  "Radii (mm) of a nested-sphere phantom centred at 0: report interface node distances")
+  app->add_option("--volume-tol", a->volume_tol, "Relative per-label volume tolerance")
+      ->capture_default_str();
+  app->add_option(
+         "--sphere", a->sphere_radii,
+         "Radii (mm) of a nested-sphere phantom centred at 0: report interface node distances")
       ->delimiter(',');
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
   return {app, [a] { return run_check(*a); }};

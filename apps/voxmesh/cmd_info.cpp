@@ -22,8 +22,8 @@ int run_info(const InfoArgs& args) {
   std::printf("size       %lld x %lld x %lld voxels\n", static_cast<long long>(g.size()[0]),
               static_cast<long long>(g.size()[1]), static_cast<long long>(g.size()[2]));
   std::printf("spacing    %.6g %.6g %.6g mm\n", g.spacing()[0], g.spacing()[1], g.spacing()[2]);
-  std::printf("origin     %.6g %.6g %.6g mm (LPS, centre of voxel 0)\n", g.origin()[0], g.origin()[1],
-              g.origin()[2]);
+  std::printf("origin     %.6g %.6g %.6g mm (LPS, centre of voxel 0)\n", g.origin()[0],
+              g.origin()[1], g.origin()[2]);
   for (int r = 0; r < 3; ++r) {
     std::printf("%s %9.6f %9.6f %9.6f\n", r == 0 ? "direction " : "          ", g.direction()(r, 0),
                 g.direction()(r, 1), g.direction()(r, 2));
@@ -37,17 +37,16 @@ int run_info(const InfoArgs& args) {
     labels.push_back({{"label", label}, {"voxels", count}, {"volume_mm3", volume}});
   }
   if (!args.json.empty()) {
-    nlohmann::json j = {
-        {"image", args.image},
-        {"size", g.size()},
-        {"spacing_mm", {g.spacing()[0], g.spacing()[1], g.spacing()[2]}},
-        {"origin_mm", {g.origin()[0], g.origin()[1], g.origin()[2]}},
-        {"direction_rows",
-         {{g.direction()(0, 0), g.direction()(0, 1), g.direction()(0, 2)},
-          {g.direction()(1, 0), g.direction()(1, 1), g.direction()(1, 2)},
-          {g.direction()(2, 0), g.direction()(2, 1), g.direction()(2, 2)}}},
-        {"convention", "LPS"},
-        {"labels", labels}};
+    nlohmann::json j = {{"image", args.image},
+                        {"size", g.size()},
+                        {"spacing_mm", {g.spacing()[0], g.spacing()[1], g.spacing()[2]}},
+                        {"origin_mm", {g.origin()[0], g.origin()[1], g.origin()[2]}},
+                        {"direction_rows",
+                         {{g.direction()(0, 0), g.direction()(0, 1), g.direction()(0, 2)},
+                          {g.direction()(1, 0), g.direction()(1, 1), g.direction()(1, 2)},
+                          {g.direction()(2, 0), g.direction()(2, 1), g.direction()(2, 2)}}},
+                        {"convention", "LPS"},
+                        {"labels", labels}};
     if (auto s = write_json(j, args.json); !s) return report_error(s);
   }
   return kExitOk;
@@ -57,8 +56,10 @@ int run_info(const InfoArgs& args) {
 
 Command add_info_command(CLI::App& root, const GlobalOptions&) {
   auto args = std::make_shared<InfoArgs>();
-  CLI::App* app = root.add_subcommand("info", "Print geometry and labels (voxel counts, volumes) of a label image");
-  app->add_option("image", args->image, "Label image (.nii .nii.gz .nrrd .nhdr .mha .mhd .hdr .v)")->required();
+  CLI::App* app = root.add_subcommand(
+      "info", "Print geometry and labels (voxel counts, volumes) of a label image");
+  app->add_option("image", args->image, "Label image (.nii .nii.gz .nrrd .nhdr .mha .mhd .hdr .v)")
+      ->required();
   app->add_option("--json", args->json, "Also write the report as JSON to this file");
   return {app, [args] { return run_info(*args); }};
 }

@@ -36,8 +36,9 @@ struct MeshArgs {
 
 Result<Label> parse_label(int v, const char* what) {
   if (v < 0 || v > kMaxLabel) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         std::string(what) + ": label " + std::to_string(v) + " is outside 0..65535");
+    return Status::error(
+        ErrorCode::kInvalidArgument,
+        std::string(what) + ": label " + std::to_string(v) + " is outside 0..65535");
   }
   return static_cast<Label>(v);
 }
@@ -90,16 +91,18 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   write_options.gmsh_version = a.msh_version == "4.1" ? io::GmshVersion::k41 : io::GmshVersion::k22;
   write_options.vista_hex_label_offset = a.vista_hex_offset;
   const std::string ext = io::file_extension(a.output);
-  if (ext != ".vtu" && ext != ".vtk" && ext != ".msh" && ext != ".inp" && ext != ".mesh" && ext != ".v") {
-    return report_error(Status::error(ErrorCode::kInvalidArgument,
-                                      "unknown mesh format '" + ext +
-                                          "' for -o (use .vtu .vtk .msh .inp .mesh or .v)"));
+  if (ext != ".vtu" && ext != ".vtk" && ext != ".msh" && ext != ".inp" && ext != ".mesh" &&
+      ext != ".v") {
+    return report_error(Status::error(
+        ErrorCode::kInvalidArgument,
+        "unknown mesh format '" + ext + "' for -o (use .vtu .vtk .msh .inp .mesh or .v)"));
   }
 
   auto image = io::read_label_image(a.image);
   if (!image) return report_error(image.status());
   if (auto s = image::apply_label_selection(*selection, *image); !s) return report_error(s);
-  for (int d = 0; d < 3; ++d) write_options.vista_voxel[d] = image->geometry().spacing()[d] * a.e_min;
+  for (int d = 0; d < 3; ++d)
+    write_options.vista_voxel[d] = image->geometry().spacing()[d] * a.e_min;
   timer.lap("read");
 
   auto result = pipeline::mesh_label_image(*image, options, make_progress(global));
@@ -118,23 +121,28 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 
   // Summary.
   std::printf("voxmesh mesh %s -> %s\n", a.image.c_str(), a.output.c_str());
-  std::printf("element %s, e_min %d, %s coordinates (mm)\n", voxel::element_type_name(options.element),
-              a.e_min, image::convention_name(options.convention));
-  std::printf("bricks %lld, nodes %lld, elements %lld, bandwidth %lld\n", static_cast<long long>(rep.bricks),
-              static_cast<long long>(rep.nodes), static_cast<long long>(rep.cells),
-              static_cast<long long>(rep.bandwidth));
+  std::printf("element %s, e_min %d, %s coordinates (mm)\n",
+              voxel::element_type_name(options.element), a.e_min,
+              image::convention_name(options.convention));
+  std::printf("bricks %lld, nodes %lld, elements %lld, bandwidth %lld\n",
+              static_cast<long long>(rep.bricks), static_cast<long long>(rep.nodes),
+              static_cast<long long>(rep.cells), static_cast<long long>(rep.bandwidth));
   if (options.shift.enabled()) {
-    std::printf("node shift: surface S=%.3g (%lld nodes), interfaces S=%.3g (%lld nodes), max move %.3f voxels",
-                options.shift.surface_factor, static_cast<long long>(rep.shift.surface_nodes_shifted),
-                options.shift.interface_factor, static_cast<long long>(rep.shift.interface_nodes_shifted),
-                rep.shift.max_displacement);
+    std::printf(
+        "node shift: surface S=%.3g (%lld nodes), interfaces S=%.3g (%lld nodes), max move %.3f "
+        "voxels",
+        options.shift.surface_factor, static_cast<long long>(rep.shift.surface_nodes_shifted),
+        options.shift.interface_factor, static_cast<long long>(rep.shift.interface_nodes_shifted),
+        rep.shift.max_displacement);
     std::printf(", %lld put back for validity, %lld to flatten hex faces\n",
                 static_cast<long long>(rep.nodes_unshifted_for_validity),
                 static_cast<long long>(rep.nodes_unshifted_for_split));
   }
   print_quality_table(rep.quality);
-  std::printf("all elements valid: %s (positive volume%s)\n", rep.quality.all_valid() ? "yes" : "NO",
-              options.element == voxel::ElementType::kHex ? ", Jacobian > 0 at corners and Gauss points" : "");
+  std::printf(
+      "all elements valid: %s (positive volume%s)\n", rep.quality.all_valid() ? "yes" : "NO",
+      options.element == voxel::ElementType::kHex ? ", Jacobian > 0 at corners and Gauss points"
+                                                  : "");
   if (a.check) {
     std::printf("conformity: %s\n", conformity.ok() ? "ok" : "FAILED");
     for (const auto& p : conformity.problems()) std::printf("  %s\n", p.c_str());
@@ -145,7 +153,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     if (name != "mesh") std::printf(" %s %.3fs", name.c_str(), s);
   }
   const std::int64_t peak = peak_memory_bytes();
-  std::printf("\npeak memory %s (%.1f bytes per element)\n", format_bytes(static_cast<double>(peak)).c_str(),
+  std::printf("\npeak memory %s (%.1f bytes per element)\n",
+              format_bytes(static_cast<double>(peak)).c_str(),
               rep.cells ? static_cast<double>(peak) / rep.cells : 0.0);
 
   if (!a.json.empty()) {
@@ -172,7 +181,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
           {"max_displacement_voxels", rep.shift.max_displacement},
           {"nodes_put_back", rep.nodes_unshifted_for_validity},
           {"nodes_put_back_hex_faces", rep.nodes_unshifted_for_split}}},
-        {"quality", {{"all_valid", rep.quality.all_valid()}, {"total", quality_json(rep.quality.total)}}},
+        {"quality",
+         {{"all_valid", rep.quality.all_valid()}, {"total", quality_json(rep.quality.total)}}},
         {"labels", labels},
         {"seconds", phases},
         {"peak_memory_bytes", peak}};
@@ -188,15 +198,18 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   auto a = std::make_shared<MeshArgs>();
   CLI::App* app = root.add_subcommand("mesh", "Mesh a label image into hexahedra or tetrahedra");
-  app->add_option("image", a->image, "Label image (.nii .nii.gz .nrrd .nhdr .mha .mhd .hdr .v)")->required();
-  app->add_option("-o,--output", a->output, "Output mesh (.vtu .vtk .msh .inp .mesh .v)")->required();
+  app->add_option("image", a->image, "Label image (.nii .nii.gz .nrrd .nhdr .mha .mhd .hdr .v)")
+      ->required();
+  app->add_option("-o,--output", a->output, "Output mesh (.vtu .vtk .msh .inp .mesh .v)")
+      ->required();
   app->add_option("--element", a->element, "hex, tet5 or tet6")
       ->check(CLI::IsMember({"hex", "tet5", "tet6"}))
       ->capture_default_str();
   app->add_option("--emin", a->e_min, "Brick edge in voxels (>= 1)")->capture_default_str();
   app->add_option("--labels", a->keep, "Mesh only these labels (comma separated)")->delimiter(',');
   app->add_option("--drop", a->drop, "Do not mesh these labels (comma separated)")->delimiter(',');
-  app->add_option("--merge", a->merge, "Merge label FROM into TO before meshing (FROM:TO, repeatable)")
+  app->add_option("--merge", a->merge,
+                  "Merge label FROM into TO before meshing (FROM:TO, repeatable)")
       ->delimiter(',');
   app->add_option("--shift", a->shift, "Node shift factor S in [0, 0.3] at surface and interfaces")
       ->capture_default_str();
@@ -205,12 +218,14 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--shift-interfaces", a->shift_interfaces,
                   "Shift factor at nodes between tissues only (default: --shift)");
   auto* ras = app->add_flag("--ras", a->ras, "Write RAS coordinates (x, y negated) instead of LPS");
-  app->add_flag("--lps", "Write LPS coordinates (the default, ITK's physical space)")->excludes(ras);
+  app->add_flag("--lps", "Write LPS coordinates (the default, ITK's physical space)")
+      ->excludes(ras);
   app->add_flag("--ascii", a->ascii, "ASCII instead of binary for .msh and .vtk");
   app->add_option("--msh-version", a->msh_version, "Gmsh format version: 2.2 or 4.1")
       ->check(CLI::IsMember({"2.2", "4.1"}))
       ->capture_default_str();
-  app->add_flag("--vista-hex-offset", a->vista_hex_offset, "Vista: add 100 to hexahedron labels (vgrid convention)");
+  app->add_flag("--vista-hex-offset", a->vista_hex_offset,
+                "Vista: add 100 to hexahedron labels (vgrid convention)");
   app->add_flag("--check", a->check, "Run the conformity check on the mesh (exit 4 if it fails)");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
   return {app, [a, &global] { return run_mesh(*a, global); }};

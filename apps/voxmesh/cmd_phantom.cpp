@@ -32,11 +32,16 @@ int run_phantom(const PhantomArgs& args) {
 Command add_phantom_command(CLI::App& root, const GlobalOptions&) {
   auto args = std::make_shared<PhantomArgs>();
   CLI::App* app = root.add_subcommand(
-      "phantom", "Write an analytic phantom label image (sphere4: brain/CSF/skull/scalp, 78/80/86/92 mm)");
-  app->add_option("kind", args->kind, "Phantom kind")->required()->check(CLI::IsMember({"sphere4"}));
-  app->add_option("-o,--output", args->output, "Output image (.nii.gz .nii .nrrd .mha .v ...)")->required();
+      "phantom",
+      "Write an analytic phantom label image (sphere4: brain/CSF/skull/scalp, 78/80/86/92 mm)");
+  app->add_option("kind", args->kind, "Phantom kind")
+      ->required()
+      ->check(CLI::IsMember({"sphere4"}));
+  app->add_option("-o,--output", args->output, "Output image (.nii.gz .nii .nrrd .mha .v ...)")
+      ->required();
   app->add_option("--voxel", args->options.voxel_mm, "Voxel edge in mm")->capture_default_str();
-  app->add_option("--radii", args->options.radii, "Shell radii in mm, increasing (labels 1..N inside out)")
+  app->add_option("--radii", args->options.radii,
+                  "Shell radii in mm, increasing (labels 1..N inside out)")
       ->delimiter(',')
       ->capture_default_str();
   app->add_option("--extent", args->options.extent_mm, "Cube edge in mm")->capture_default_str();

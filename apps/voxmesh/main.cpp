@@ -1,10 +1,10 @@
 // voxmesh: segmented label images to finite element meshes.
 // One executable, one subcommand per file (cmd_*.cpp); this file only dispatches.
+#include <tbb/global_control.h>
+
 #include <cstdio>
 #include <memory>
 #include <vector>
-
-#include <tbb/global_control.h>
 
 #include "cli_common.h"
 
@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
   std::vector<Command> commands = {add_info_command(app, global), add_mesh_command(app, global),
-                                   add_phantom_command(app, global), add_check_command(app, global)};
+                                   add_phantom_command(app, global),
+                                   add_check_command(app, global)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

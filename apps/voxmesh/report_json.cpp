@@ -34,8 +34,8 @@ nlohmann::json conformity_json(const validate::ConformityReport& r) {
 }
 
 void print_quality_table(const quality::QualityReport& q) {
-  std::printf("%6s %11s %11s %15s %12s %12s %9s %9s %8s %8s\n", "label", "tets", "hexes", "volume mm^3",
-              "min vol", "max vol", "min dih", "max dih", "SJ corn", "SJ gauss");
+  std::printf("%6s %11s %11s %15s %12s %12s %9s %9s %8s %8s\n", "label", "tets", "hexes",
+              "volume mm^3", "min vol", "max vol", "min dih", "max dih", "SJ corn", "SJ gauss");
   auto row = [](const quality::QualityStats& s, const char* name) {
     char label[16];
     if (name) {
@@ -44,9 +44,9 @@ void print_quality_table(const quality::QualityReport& q) {
       std::snprintf(label, sizeof label, "%u", s.label);
     }
     std::printf("%6s %11lld %11lld %15.6g %12.4g %12.4g %9.2f %9.2f %8.3f %8.3f\n", label,
-                static_cast<long long>(s.tets), static_cast<long long>(s.hexes), s.volume, s.min_volume,
-                s.max_volume, s.min_dihedral_deg, s.max_dihedral_deg, s.min_scaled_jacobian_corner,
-                s.min_scaled_jacobian_gauss);
+                static_cast<long long>(s.tets), static_cast<long long>(s.hexes), s.volume,
+                s.min_volume, s.max_volume, s.min_dihedral_deg, s.max_dihedral_deg,
+                s.min_scaled_jacobian_corner, s.min_scaled_jacobian_gauss);
   };
   for (const auto& s : q.per_label) row(s, nullptr);
   row(q.total, "all");

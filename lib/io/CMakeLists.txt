@@ -4,6 +4,6 @@ voxmesh_module(io
   SOURCES ${VOXMESH_IO_SOURCES}
   PUBLIC_DEPS voxmesh::image voxmesh::mesh
   PRIVATE_DEPS ${ITK_LIBRARIES} VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy
-               PkgConfig::VISTAIO)
+               PkgConfig::VISTAIO ZLIB::ZLIB)
 target_include_directories(voxmesh_io PRIVATE ${ITK_INCLUDE_DIRS})
 vtk_module_autoinit(TARGETS voxmesh_io MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy)

@@ -43,10 +43,10 @@ TEST_P(ShiftCorpus, ValidAndConformingAtTheLimit) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Corpus, ShiftCorpus,
-                         testing::Combine(testing::Range(0, static_cast<int>(testutil::corpus().size())),
-                                          testing::Values(ElementType::kHex, ElementType::kTet5,
-                                                          ElementType::kTet6)));
+INSTANTIATE_TEST_SUITE_P(
+    Corpus, ShiftCorpus,
+    testing::Combine(testing::Range(0, static_cast<int>(testutil::corpus().size())),
+                     testing::Values(ElementType::kHex, ElementType::kTet5, ElementType::kTet6)));
 
 TEST(NodeShift, SingleVoxelCornersMoveInwards) {
   auto im = testutil::blank(3, 3, 3);
@@ -120,8 +120,10 @@ TEST(NodeShift, BringsSphereInterfacesCloser) {
   auto plain = pipeline::mesh_label_image(*im, shifted(ElementType::kHex, 0));
   auto smooth = pipeline::mesh_label_image(*im, shifted(ElementType::kHex, 0.3));
   ASSERT_TRUE(plain && smooth);
-  const auto e0 = validate::sphere_interface_error(plain->mesh, Eigen::Vector3d::Zero(), p.radii, p.voxel_mm);
-  const auto e1 = validate::sphere_interface_error(smooth->mesh, Eigen::Vector3d::Zero(), p.radii, p.voxel_mm);
+  const auto e0 =
+      validate::sphere_interface_error(plain->mesh, Eigen::Vector3d::Zero(), p.radii, p.voxel_mm);
+  const auto e1 =
+      validate::sphere_interface_error(smooth->mesh, Eigen::Vector3d::Zero(), p.radii, p.voxel_mm);
   EXPECT_EQ(e0.nodes, e1.nodes);
   EXPECT_LT(e1.mean, e0.mean);
   EXPECT_TRUE(smooth->report.quality.all_valid());

@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-
 #include <nlohmann/json.hpp>
 
 #include "util/process.h"
@@ -61,8 +60,8 @@ TEST_F(Cli, InfoReportsLabels) {
 
 TEST_F(Cli, MeshReportAndVolumes) {
   TempDir t;
-  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--element", "tet5", "--json", t.file("r.json"),
-                    "--check"});
+  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--element", "tet5", "--json",
+                    t.file("r.json"), "--check"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("bandwidth"), std::string::npos);
   const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
@@ -79,15 +78,18 @@ TEST_F(Cli, MeshReportAndVolumes) {
 TEST_F(Cli, ShiftReportsNodesAndSphereError) {
   TempDir t;
   auto plain = voxmesh({"mesh", phantom_, "-o", t.file("p.vtu")});
-  auto shifted = voxmesh({"mesh", phantom_, "-o", t.file("s.vtu"), "--shift", "0.3", "--json", t.file("s.json")});
+  auto shifted = voxmesh(
+      {"mesh", phantom_, "-o", t.file("s.vtu"), "--shift", "0.3", "--json", t.file("s.json")});
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
   ASSERT_EQ(shifted.exit_code, 0) << shifted.err;
   const auto j = nlohmann::json::parse(read_file(t.file("s.json")));
   EXPECT_GT(j["shift"]["surface_nodes"].get<long long>(), 0);
   EXPECT_GT(j["shift"]["interface_nodes"].get<long long>(), 0);
   EXPECT_GE(j["quality"]["total"]["min_scaled_jacobian_corner"].get<double>(), 0.1 - 1e-9);
-  auto e0 = voxmesh({"check", t.file("p.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e0.json")});
-  auto e1 = voxmesh({"check", t.file("s.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e1.json")});
+  auto e0 =
+      voxmesh({"check", t.file("p.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e0.json")});
+  auto e1 =
+      voxmesh({"check", t.file("s.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e1.json")});
   ASSERT_EQ(e0.exit_code, 0) << e0.out;
   ASSERT_EQ(e1.exit_code, 0) << e1.out;
   const double m0 = nlohmann::json::parse(read_file(t.file("e0.json")))["sphere_error_mm"]["mean"];
@@ -100,8 +102,10 @@ TEST_F(Cli, SameBytesWhateverTheThreadCount) {
   for (const char* ext : {".vtu", ".vtk", ".msh", ".inp", ".mesh", ".v"}) {
     for (const char* element : {"hex", "tet5"}) {
       const std::string a = t.file(std::string("one") + ext), b = t.file(std::string("two") + ext);
-      auto r1 = voxmesh({"--threads", "1", "mesh", phantom_, "-o", a, "--element", element, "--shift", "0.2"});
-      auto r2 = voxmesh({"--threads", "2", "mesh", phantom_, "-o", b, "--element", element, "--shift", "0.2"});
+      auto r1 = voxmesh(
+          {"--threads", "1", "mesh", phantom_, "-o", a, "--element", element, "--shift", "0.2"});
+      auto r2 = voxmesh(
+          {"--threads", "2", "mesh", phantom_, "-o", b, "--element", element, "--shift", "0.2"});
       ASSERT_EQ(r1.exit_code, 0) << ext << r1.err;
       ASSERT_EQ(r2.exit_code, 0) << ext << r2.err;
       EXPECT_EQ(read_file(a), read_file(b)) << ext << " " << element;
@@ -110,7 +114,8 @@ TEST_F(Cli, SameBytesWhateverTheThreadCount) {
 }
 
 TEST_F(Cli, RefereeAcceptsEveryElementTypeAndFormat) {
-  if (!testutil::meshcheck_available()) GTEST_SKIP() << "meshcheck or python3-meshio/nibabel missing";
+  if (!testutil::meshcheck_available())
+    GTEST_SKIP() << "meshcheck or python3-meshio/nibabel missing";
   TempDir t;
   for (const char* element : {"hex", "tet5", "tet6"}) {
     for (const char* ext : {".vtu", ".msh", ".v"}) {
@@ -180,21 +185,21 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"keep_and_drop", {"mesh", "@IMG", "-o", "@OUT", "--labels", "1", "--drop", "1"}, 2},
         BadCase{"ras_and_lps", {"mesh", "@IMG", "-o", "@OUT", "--ras", "--lps"}, 2},
         BadCase{"unwritable_output", {"mesh", "@IMG", "-o", "@NODIR"}, 1},
-        BadCase{"no_subcommand", {}, 2},
-        BadCase{"missing_output", {"mesh", "@IMG"}, 2},
+        BadCase{"no_subcommand", {}, 2}, BadCase{"missing_output", {"mesh", "@IMG"}, 2},
         BadCase{"phantom_bad_radii", {"phantom", "sphere4", "-o", "@OUT", "--radii", "5,3"}, 2},
         BadCase{"check_missing", {"check", "/nonexistent.vtu"}, 3}),
     [](const testing::TestParamInfo<BadCase>& i) { return i.param.name; });
 
 TEST_F(Cli, LabelSelection) {
   TempDir t;
-  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "3,4", "--merge", "4:3", "--json",
-                    t.file("r.json")});
+  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "3,4", "--merge", "4:3",
+                    "--json", t.file("r.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
   ASSERT_EQ(j["labels"].size(), 1u);
   EXPECT_EQ(j["labels"][0]["label"], 3);
-  auto d = voxmesh({"mesh", phantom_, "-o", t.file("d.vtu"), "--drop", "1,2", "--json", t.file("d.json")});
+  auto d = voxmesh(
+      {"mesh", phantom_, "-o", t.file("d.vtu"), "--drop", "1,2", "--json", t.file("d.json")});
   ASSERT_EQ(d.exit_code, 0) << d.err;
   EXPECT_EQ(nlohmann::json::parse(read_file(t.file("d.json")))["labels"].size(), 2u);
 }

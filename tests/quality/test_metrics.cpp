@@ -44,7 +44,8 @@ TEST(Metrics, DistortedHex) {
   for (int a = 0; a < n; ++a)
     for (int b = 0; b < n; ++b)
       for (int c = 0; c < n; ++c) {
-        const double r = -1 + (2 * a + 1.0) / n, s = -1 + (2 * b + 1.0) / n, t = -1 + (2 * c + 1.0) / n;
+        const double r = -1 + (2 * a + 1.0) / n, s = -1 + (2 * b + 1.0) / n,
+                     t = -1 + (2 * c + 1.0) / n;
         static constexpr double kSign[8][3] = {{-1, -1, -1}, {1, -1, -1}, {1, 1, -1}, {-1, 1, -1},
                                                {-1, -1, 1},  {1, -1, 1},  {1, 1, 1},  {-1, 1, 1}};
         double J[3][3] = {};
@@ -79,6 +80,27 @@ TEST(Report, PerLabelAndInverted) {
   EXPECT_FALSE(r.all_valid());
   EXPECT_EQ(find_invalid_cells(m), std::vector<std::int64_t>{1});
   EXPECT_NEAR(r.per_label[0].min_dihedral_deg, 54.7356, 1e-3);
+}
+
+}  // namespace
+}  // namespace voxmesh::quality
+
+namespace voxmesh::quality {
+namespace {
+
+// A VTK-valid wedge (vtkCellValidator's winding) and pyramid are positive.
+TEST(Report, WedgeAndPyramidInVtkOrder) {
+  mesh::Mesh m;
+  m.points = {0, 0, 0, 0, 1, 0, 1, 0, 0, 0, 0, 1, 0,   1,   1, 1, 0, 1,  // wedge
+              0, 0, 2, 1, 0, 2, 1, 1, 2, 0, 1, 2, 0.5, 0.5, 3};          // pyramid
+  const Index wedge[6] = {0, 1, 2, 3, 4, 5};
+  const Index pyramid[5] = {6, 7, 8, 9, 10};
+  m.add_cell(mesh::CellType::kWedge, wedge, 1);
+  m.add_cell(mesh::CellType::kPyramid, pyramid, 2);
+  const auto r = measure_quality(m);
+  EXPECT_TRUE(r.all_valid());
+  EXPECT_NEAR(r.per_label[0].volume, 0.5, 1e-12);
+  EXPECT_NEAR(r.per_label[1].volume, 1.0 / 3, 1e-12);
 }
 
 }  // namespace

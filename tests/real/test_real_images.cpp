@@ -18,9 +18,9 @@ namespace {
 using voxel::ElementType;
 
 const char* kImages[] = {
-    "head/colin27_mcx_labels.nii.gz",          "head/colin27_fieldtrip_3layer.nii.gz",
-    "head/usc19.5_mcx_labels.nii.gz",          "head/ants40-44_brain2mesh_argmax_labels.nii.gz",
-    "knee/pymskt_right_knee_labels.nrrd",      "knee/oai_9001104_bone_cartilage.nii.gz",
+    "head/colin27_mcx_labels.nii.gz",      "head/colin27_fieldtrip_3layer.nii.gz",
+    "head/usc19.5_mcx_labels.nii.gz",      "head/ants40-44_brain2mesh_argmax_labels.nii.gz",
+    "knee/pymskt_right_knee_labels.nrrd",  "knee/oai_9001104_bone_cartilage.nii.gz",
     "other/digimouse_0.8mm_labels.nii.gz",
 };
 

@@ -53,8 +53,10 @@ ProcessResult run_process(const std::vector<std::string>& argv, int timeout_seco
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_path.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, err_path.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   std::vector<char*> args;
   for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
   args.push_back(nullptr);
@@ -97,7 +99,8 @@ bool program_available(const std::string& program) {
 }
 
 bool meshcheck_available() {
-  if (!std::filesystem::exists(VOXMESH_MESHCHECK) || !program_available("/usr/bin/python3")) return false;
+  if (!std::filesystem::exists(VOXMESH_MESHCHECK) || !program_available("/usr/bin/python3"))
+    return false;
   static const bool has_modules =
       run_process({"/usr/bin/python3", "-c", "import meshio, nibabel, numpy"}).exit_code == 0;
   return has_modules;

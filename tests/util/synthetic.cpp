@@ -1,9 +1,8 @@
 #include "util/synthetic.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
-
-#include <Eigen/Geometry>
 
 namespace voxmesh::testutil {
 
@@ -43,7 +42,8 @@ std::vector<NamedImage> corpus() {
     for (int k = 0; k < 14; ++k)
       for (int j = 0; j < 14; ++j)
         for (int i = 0; i < 14; ++i) {
-          double r = std::sqrt((i - 6.5) * (i - 6.5) + (j - 6.5) * (j - 6.5) + (k - 6.5) * (k - 6.5));
+          double r =
+              std::sqrt((i - 6.5) * (i - 6.5) + (j - 6.5) * (j - 6.5) + (k - 6.5) * (k - 6.5));
           im.at(i, j, k) = r < 3 ? 1 : r < 4.5 ? 2 : r < 6.2 ? 3 : 0;
         }
     out.push_back({"nested_spheres", im});
@@ -75,8 +75,8 @@ std::vector<NamedImage> corpus() {
     out.push_back({"anisotropic", im});
   }
   for (int mirrored = 0; mirrored < 2; ++mirrored) {
-    auto im = blank(5, 6, 4, Eigen::Vector3d(0.7, 0.9, 1.3), mirrored ? mirrored_frame() : oblique_rotation(),
-                    Eigen::Vector3d(10, -20, 5));
+    auto im = blank(5, 6, 4, Eigen::Vector3d(0.7, 0.9, 1.3),
+                    mirrored ? mirrored_frame() : oblique_rotation(), Eigen::Vector3d(10, -20, 5));
     for (int k = 0; k < 4; ++k)
       for (int j = 0; j < 6; ++j)
         for (int i = 0; i < 5; ++i) im.at(i, j, k) = (i + 2 * j + k) % 4;

@@ -1,10 +1,9 @@
 // Synthetic label images for tests: small, each stressing one property of a mesher.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "voxmesh/image/label_image.h"
 

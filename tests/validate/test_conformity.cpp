@@ -3,10 +3,10 @@
 
 #include <cmath>
 
+#include "voxmesh/image/label_image.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/validate/conformity.h"
 #include "voxmesh/validate/phantom.h"
-#include "voxmesh/image/label_image.h"
 
 namespace voxmesh {
 namespace {
@@ -19,17 +19,22 @@ Mesh grid_points(int nx, int ny, int nz) {
   Mesh m;
   for (int k = 0; k <= nz; ++k)
     for (int j = 0; j <= ny; ++j)
-      for (int i = 0; i <= nx; ++i) m.points.insert(m.points.end(), {double(i), double(j), double(k)});
+      for (int i = 0; i <= nx; ++i)
+        m.points.insert(m.points.end(), {double(i), double(j), double(k)});
   return m;
 }
 
 Index node(int i, int j, int k, int nx, int ny) { return i + (nx + 1) * (j + (ny + 1) * k); }
 
 void add_hex(Mesh& m, int i, int j, int k, int nx, int ny) {
-  Index v[8] = {node(i, j, k, nx, ny),         node(i + 1, j, k, nx, ny),
-                node(i + 1, j + 1, k, nx, ny), node(i, j + 1, k, nx, ny),
-                node(i, j, k + 1, nx, ny),     node(i + 1, j, k + 1, nx, ny),
-                node(i + 1, j + 1, k + 1, nx, ny), node(i, j + 1, k + 1, nx, ny)};
+  Index v[8] = {node(i, j, k, nx, ny),
+                node(i + 1, j, k, nx, ny),
+                node(i + 1, j + 1, k, nx, ny),
+                node(i, j + 1, k, nx, ny),
+                node(i, j, k + 1, nx, ny),
+                node(i + 1, j, k + 1, nx, ny),
+                node(i + 1, j + 1, k + 1, nx, ny),
+                node(i, j + 1, k + 1, nx, ny)};
   m.add_cell(CellType::kHexahedron, v, 1);
 }
 
@@ -61,9 +66,9 @@ TEST(Conformity, GoodHexGrid) {
 TEST(Conformity, MismatchedDiagonalsAreCaught) {
   Mesh m = grid_points(2, 1, 1);
   auto corners = [&](int i) {
-    std::array<Index, 8> c = {node(i, 0, 0, 2, 1),     node(i + 1, 0, 0, 2, 1), node(i + 1, 1, 0, 2, 1),
-                              node(i, 1, 0, 2, 1),     node(i, 0, 1, 2, 1),     node(i + 1, 0, 1, 2, 1),
-                              node(i + 1, 1, 1, 2, 1), node(i, 1, 1, 2, 1)};
+    std::array<Index, 8> c = {
+        node(i, 0, 0, 2, 1), node(i + 1, 0, 0, 2, 1), node(i + 1, 1, 0, 2, 1), node(i, 1, 0, 2, 1),
+        node(i, 0, 1, 2, 1), node(i + 1, 0, 1, 2, 1), node(i + 1, 1, 1, 2, 1), node(i, 1, 1, 2, 1)};
     return c;
   };
   auto a = corners(0), b = corners(1);
@@ -82,8 +87,9 @@ TEST(Conformity, HangingNodeIsCaught) {
   // A 2x2x2 hex next to four 1x1x1 hexes on its x = 2 face: nodes (2,1,*) and (2,*,1)
   // hang on the big face.
   Mesh m = grid_points(3, 2, 2);
-  const Index big[8] = {node(0, 0, 0, 3, 2), node(2, 0, 0, 3, 2), node(2, 2, 0, 3, 2), node(0, 2, 0, 3, 2),
-                        node(0, 0, 2, 3, 2), node(2, 0, 2, 3, 2), node(2, 2, 2, 3, 2), node(0, 2, 2, 3, 2)};
+  const Index big[8] = {node(0, 0, 0, 3, 2), node(2, 0, 0, 3, 2), node(2, 2, 0, 3, 2),
+                        node(0, 2, 0, 3, 2), node(0, 0, 2, 3, 2), node(2, 0, 2, 3, 2),
+                        node(2, 2, 2, 3, 2), node(0, 2, 2, 3, 2)};
   m.add_cell(CellType::kHexahedron, big, 1);
   for (int k = 0; k < 2; ++k)
     for (int j = 0; j < 2; ++j) add_hex(m, 2, j, k, 3, 2);

@@ -82,7 +82,8 @@ TEST_P(BrickMesherInvariants, ConformingPositiveAndFaithful) {
   // Coordinates lie in the image's physical box (voxel-corner extent).
   const auto& g = image.geometry();
   for (std::int64_t p = 0; p < mesh.num_points(); ++p) {
-    const Eigen::Vector3d idx = g.physical_to_index(Eigen::Map<const Eigen::Vector3d>(mesh.point(p)));
+    const Eigen::Vector3d idx =
+        g.physical_to_index(Eigen::Map<const Eigen::Vector3d>(mesh.point(p)));
     for (int d = 0; d < 3; ++d) {
       EXPECT_GE(idx[d], -0.5 - 1e-9);
       EXPECT_LE(idx[d], g.size()[d] - 0.5 + 1e-9);
@@ -99,7 +100,8 @@ TEST_P(BrickMesherInvariants, ConformingPositiveAndFaithful) {
       EXPECT_NEAR(v.mesh, v.image, 1e-9 * std::max(1.0, v.image)) << "label " << label;
     }
     const auto agreement = validate::check_centroid_labels(mesh, image);
-    EXPECT_TRUE(agreement.ok()) << agreement.wrong_label << " wrong, " << agreement.outside_image << " outside";
+    EXPECT_TRUE(agreement.ok()) << agreement.wrong_label << " wrong, " << agreement.outside_image
+                                << " outside";
   } else {
     // Bricks clipped at the border: total volume is the sum of meshed brick volumes,
     // never more than the image's box.
@@ -156,7 +158,8 @@ TEST(BrickMesher, SliceOrderNumbering) {
   for (std::int64_t i = 1; i < r->mesh.num_points(); ++i) {
     const double* a = p.data() + 3 * (i - 1);
     const double* b = p.data() + 3 * i;
-    const bool increasing = a[2] < b[2] || (a[2] == b[2] && (a[1] < b[1] || (a[1] == b[1] && a[0] < b[0])));
+    const bool increasing =
+        a[2] < b[2] || (a[2] == b[2] && (a[1] < b[1] || (a[1] == b[1] && a[0] < b[0])));
     EXPECT_TRUE(increasing) << "node " << i;
   }
 }

@@ -1,11 +1,11 @@
 #include "voxmesh/boundary/node_shift.h"
 
-#include <cmath>
-#include <sstream>
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+
+#include <cmath>
+#include <sstream>
 
 namespace voxmesh::boundary {
 
@@ -49,7 +49,8 @@ Result<NodeShiftReport> shift_nodes(const voxel::BrickGrid& grid, voxel::Lattice
   VOXMESH_RETURN_IF_ERROR(options.validate());
   NodeShiftReport report;
   if (!options.enabled()) return report;
-  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1), lz = grid.lattice_size(2);
+  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1),
+                     lz = grid.lattice_size(2);
   // Every node reads only brick labels and writes only its own position, so planes can
   // run in parallel with a deterministic result.
   Tally total = tbb::parallel_reduce(
@@ -69,7 +70,8 @@ Result<NodeShiftReport> shift_nodes(const voxel::BrickGrid& grid, voxel::Lattice
                 count[b] = 0;
                 for (int o = 0; o < 8; ++o) count[b] += labels[o] == labels[b];
               }
-              const double s = touches_background ? options.surface_factor : options.interface_factor;
+              const double s =
+                  touches_background ? options.surface_factor : options.interface_factor;
               if (s == 0) continue;
               double c[3] = {0, 0, 0};
               int minority = 0;

@@ -1,9 +1,8 @@
 #include "voxmesh/image/geometry.h"
 
+#include <Eigen/LU>
 #include <cmath>
 #include <sstream>
-
-#include <Eigen/LU>
 
 namespace voxmesh::image {
 
@@ -34,7 +33,8 @@ Result<ImageGeometry> ImageGeometry::create(const std::array<std::int64_t, 3>& s
   Eigen::Matrix3d normalized = direction;
   for (int c = 0; c < 3; ++c) {
     double n = direction.col(c).norm();
-    if (n == 0) return Status::error(ErrorCode::kInvalidGeometry, "direction matrix has a zero column");
+    if (n == 0)
+      return Status::error(ErrorCode::kInvalidGeometry, "direction matrix has a zero column");
     normalized.col(c) /= n;
   }
   if (std::abs(normalized.determinant()) < 1e-6) {

@@ -8,7 +8,8 @@ namespace voxmesh::image {
 
 Status LabelSelection::validate() const {
   for (Label k : keep) {
-    if (k == kBackground) return Status::error(ErrorCode::kInvalidArgument, "--labels cannot keep background label 0");
+    if (k == kBackground)
+      return Status::error(ErrorCode::kInvalidArgument, "--labels cannot keep background label 0");
     if (std::find(drop.begin(), drop.end(), k) != drop.end()) {
       return Status::error(ErrorCode::kInvalidArgument,
                            "label " + std::to_string(k) + " is both kept and dropped");
@@ -16,7 +17,8 @@ Status LabelSelection::validate() const {
   }
   for (auto [from, to] : merge) {
     if (from == kBackground) {
-      return Status::error(ErrorCode::kInvalidArgument, "cannot merge background label 0 into a tissue");
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "cannot merge background label 0 into a tissue");
     }
     (void)to;
   }
@@ -51,7 +53,8 @@ Status apply_label_selection(const LabelSelection& selection, LabelImage& image)
     any |= (l != kBackground);
   }
   if (!any) {
-    return Status::error(ErrorCode::kEmptyLabels, "no non-background voxel left after label selection");
+    return Status::error(ErrorCode::kEmptyLabels,
+                         "no non-background voxel left after label selection");
   }
   return Status::ok();
 }

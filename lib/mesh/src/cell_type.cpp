@@ -4,10 +4,14 @@ namespace voxmesh::mesh {
 
 const char* cell_type_name(CellType t) {
   switch (t) {
-    case CellType::kTetrahedron: return "tetra";
-    case CellType::kHexahedron: return "hexahedron";
-    case CellType::kWedge: return "wedge";
-    case CellType::kPyramid: return "pyramid";
+    case CellType::kTetrahedron:
+      return "tetra";
+    case CellType::kHexahedron:
+      return "hexahedron";
+    case CellType::kWedge:
+      return "wedge";
+    case CellType::kPyramid:
+      return "pyramid";
   }
   return "unknown";
 }
@@ -16,15 +20,20 @@ const CellFaces& cell_faces(CellType t) {
   static const CellFaces kTet{4, {{0, 2, 1, -1}, {0, 1, 3, -1}, {1, 2, 3, -1}, {0, 3, 2, -1}}};
   static const CellFaces kHex{
       6, {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}}};
+  // VTK wedge: the normal of (0, 1, 2) by the right-hand rule points away from (3, 4, 5).
   static const CellFaces kWedge{
-      5, {{0, 2, 1, -1}, {3, 4, 5, -1}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}}};
+      5, {{0, 1, 2, -1}, {3, 5, 4, -1}, {0, 3, 4, 1}, {1, 4, 5, 2}, {2, 5, 3, 0}}};
   static const CellFaces kPyramid{
       5, {{0, 3, 2, 1}, {0, 1, 4, -1}, {1, 2, 4, -1}, {2, 3, 4, -1}, {3, 0, 4, -1}}};
   switch (t) {
-    case CellType::kTetrahedron: return kTet;
-    case CellType::kHexahedron: return kHex;
-    case CellType::kWedge: return kWedge;
-    case CellType::kPyramid: return kPyramid;
+    case CellType::kTetrahedron:
+      return kTet;
+    case CellType::kHexahedron:
+      return kHex;
+    case CellType::kWedge:
+      return kWedge;
+    case CellType::kPyramid:
+      return kPyramid;
   }
   return kTet;
 }

@@ -1,9 +1,9 @@
 #include "voxmesh/order/bandwidth.h"
 
-#include <algorithm>
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
+
+#include <algorithm>
 
 namespace voxmesh::order {
 

@@ -38,10 +38,10 @@ std::int64_t estimate(const image::LabelImage& image, const VoxelMeshOptions& op
   const std::int64_t cells = bricks * per_brick;
   const std::int64_t nodes = std::min(lattice, bricks * 8);
   std::int64_t bytes = 0;
-  bytes += e == 1 ? 0 : lattice * 2;                 // brick labels
-  bytes += lattice * 4;                              // lattice -> node id
+  bytes += e == 1 ? 0 : lattice * 2;                        // brick labels
+  bytes += lattice * 4;                                     // lattice -> node id
   bytes += nodes * 24 * (options.shift.enabled() ? 2 : 1);  // positions (+ unshifted copy)
-  bytes += cells * (nodes_per_cell * 4 + 2);         // connectivity + labels
+  bytes += cells * (nodes_per_cell * 4 + 2);                // connectivity + labels
   return bytes;
 }
 
@@ -64,7 +64,8 @@ void to_physical(const image::ImageGeometry& g, Convention convention, std::vect
 
 }  // namespace
 
-std::int64_t estimate_memory_bytes(const image::LabelImage& image, const VoxelMeshOptions& options) {
+std::int64_t estimate_memory_bytes(const image::LabelImage& image,
+                                   const VoxelMeshOptions& options) {
   return estimate(image, options, count_tissue_voxels(image));
 }
 
@@ -135,7 +136,8 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
   out.report.quality = quality::measure_quality(out.mesh);
   // Node shifting with S <= 0.3 keeps every element valid in theory; verify, and put
   // back the nodes of any element that is not (never expected, but never shipped).
-  for (int round = 0; round < 8 && !out.report.quality.all_valid() && options.shift.enabled(); ++round) {
+  for (int round = 0; round < 8 && !out.report.quality.all_valid() && options.shift.enabled();
+       ++round) {
     for (std::int64_t c : quality::find_invalid_cells(out.mesh)) {
       const Index* v = out.mesh.cell_nodes(c);
       for (int i = 0; i < out.mesh.cell_size(c); ++i) {

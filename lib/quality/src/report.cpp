@@ -1,10 +1,10 @@
 #include "voxmesh/quality/report.h"
 
-#include <algorithm>
-#include <limits>
-
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
+
+#include <algorithm>
+#include <limits>
 
 #include "voxmesh/quality/metrics.h"
 
@@ -66,7 +66,7 @@ CellQuality evaluate(const mesh::Mesh& m, std::int64_t c) {
       break;
     }
     case mesh::CellType::kWedge: {
-      static constexpr int kTets[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
+      static constexpr int kTets[3][4] = {{0, 2, 1, 3}, {2, 1, 3, 5}, {1, 3, 5, 4}};
       bool bad = false;
       q.volume = tets_volume(m, v, kTets, 3, &bad);
       q.inverted = bad;
@@ -96,7 +96,9 @@ QualityStats empty_stats(Label label) {
 }
 
 void add(QualityStats& s, mesh::CellType t, const CellQuality& q) {
-  (t == mesh::CellType::kTetrahedron ? s.tets : t == mesh::CellType::kHexahedron ? s.hexes : s.other_cells)++;
+  (t == mesh::CellType::kTetrahedron  ? s.tets
+   : t == mesh::CellType::kHexahedron ? s.hexes
+                                      : s.other_cells)++;
   s.volume += q.volume;
   s.min_volume = std::min(s.min_volume, q.volume);
   s.max_volume = std::max(s.max_volume, q.volume);
@@ -116,7 +118,8 @@ void merge(QualityStats& a, const QualityStats& b) {
   a.max_volume = std::max(a.max_volume, b.max_volume);
   a.min_dihedral_deg = std::min(a.min_dihedral_deg, b.min_dihedral_deg);
   a.max_dihedral_deg = std::max(a.max_dihedral_deg, b.max_dihedral_deg);
-  a.min_scaled_jacobian_corner = std::min(a.min_scaled_jacobian_corner, b.min_scaled_jacobian_corner);
+  a.min_scaled_jacobian_corner =
+      std::min(a.min_scaled_jacobian_corner, b.min_scaled_jacobian_corner);
   a.min_scaled_jacobian_gauss = std::min(a.min_scaled_jacobian_gauss, b.min_scaled_jacobian_gauss);
   a.inverted += b.inverted;
 }
@@ -130,7 +133,9 @@ void finish(QualityStats& s) {
 
 }  // namespace
 
-double cell_volume(const mesh::Mesh& mesh, std::int64_t cell) { return evaluate(mesh, cell).volume; }
+double cell_volume(const mesh::Mesh& mesh, std::int64_t cell) {
+  return evaluate(mesh, cell).volume;
+}
 
 QualityReport measure_quality(const mesh::Mesh& mesh) {
   // Dense slots for the labels present.
@@ -154,7 +159,8 @@ QualityReport measure_quality(const mesh::Mesh& mesh) {
       tbb::blocked_range<std::int64_t>(0, mesh.num_cells(), 1 << 16), init,
       [&](const tbb::blocked_range<std::int64_t>& r, Acc acc) {
         for (std::int64_t c = r.begin(); c != r.end(); ++c) {
-          add(acc[static_cast<std::size_t>(slot[mesh.labels[c]])], mesh.cell_type(c), evaluate(mesh, c));
+          add(acc[static_cast<std::size_t>(slot[mesh.labels[c]])], mesh.cell_type(c),
+              evaluate(mesh, c));
         }
         return acc;
       },

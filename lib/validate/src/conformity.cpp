@@ -1,12 +1,12 @@
 #include "voxmesh/validate/conformity.h"
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
-
-#include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 
 namespace voxmesh::validate {
 
@@ -17,8 +17,8 @@ constexpr Index kPad = std::numeric_limits<Index>::max();
 struct FaceRecord {
   std::array<Index, 4> key;  // sorted node ids, triangles padded with kPad
   std::int64_t cell;
-  std::int8_t local;         // local face number
-  std::int8_t sign;          // orientation class: opposite orientations differ
+  std::int8_t local;  // local face number
+  std::int8_t sign;   // orientation class: opposite orientations differ
 };
 
 bool key_less(const FaceRecord& a, const FaceRecord& b) {
@@ -39,7 +39,8 @@ std::vector<FaceRecord> collect_faces(const mesh::Mesh& mesh) {
   // Face counts per cell prefix-summed so records fill in parallel, deterministically.
   const std::int64_t nc = mesh.num_cells();
   std::vector<std::int64_t> start(static_cast<std::size_t>(nc) + 1, 0);
-  for (std::int64_t c = 0; c < nc; ++c) start[c + 1] = start[c] + mesh::cell_faces(mesh.cell_type(c)).count;
+  for (std::int64_t c = 0; c < nc; ++c)
+    start[c + 1] = start[c] + mesh::cell_faces(mesh.cell_type(c)).count;
   std::vector<FaceRecord> faces(static_cast<std::size_t>(start.back()));
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nc, 1 << 14), [&](const auto& r) {
     for (std::int64_t c = r.begin(); c != r.end(); ++c) {
@@ -88,15 +89,22 @@ bool in_cell(const mesh::Mesh& m, std::int64_t c, const P3& q) {
   static constexpr int kTet[1][4] = {{0, 1, 2, 3}};
   static constexpr int kHex[6][4] = {{0, 1, 2, 6}, {0, 1, 5, 6}, {0, 3, 2, 6},
                                      {0, 3, 7, 6}, {0, 4, 5, 6}, {0, 4, 7, 6}};
-  static constexpr int kWedge[3][4] = {{0, 1, 2, 3}, {1, 2, 3, 4}, {2, 3, 4, 5}};
+  static constexpr int kWedge[3][4] = {{0, 2, 1, 3}, {2, 1, 3, 5}, {1, 3, 5, 4}};
   static constexpr int kPyr[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
   const int(*tets)[4] = kTet;
   int n = 1;
   switch (m.cell_type(c)) {
-    case mesh::CellType::kTetrahedron: break;
-    case mesh::CellType::kHexahedron: tets = kHex, n = 6; break;
-    case mesh::CellType::kWedge: tets = kWedge, n = 3; break;
-    case mesh::CellType::kPyramid: tets = kPyr, n = 2; break;
+    case mesh::CellType::kTetrahedron:
+      break;
+    case mesh::CellType::kHexahedron:
+      tets = kHex, n = 6;
+      break;
+    case mesh::CellType::kWedge:
+      tets = kWedge, n = 3;
+      break;
+    case mesh::CellType::kPyramid:
+      tets = kPyr, n = 2;
+      break;
   }
   const Index* v = m.cell_nodes(c);
   for (int t = 0; t < n; ++t) {
@@ -176,7 +184,8 @@ std::vector<std::string> ConformityReport::problems() const {
   add(degenerate_cells, "cells repeat a node");
   add(overshared_faces, "faces are shared by more than two cells");
   add(misoriented_faces, "shared faces have the same orientation in both cells");
-  add(boundary_faces_inside, "boundary faces lie inside the mesh (hanging node or mismatched split)");
+  add(boundary_faces_inside,
+      "boundary faces lie inside the mesh (hanging node or mismatched split)");
   add(unused_nodes, "nodes are used by no cell");
   add(duplicate_nodes, "nodes duplicate another node's coordinates");
   return p;
@@ -258,22 +267,23 @@ ConformityReport check_conformity(const mesh::Mesh& mesh) {
   // A boundary face with mesh just outside it is not a real boundary.
   const Incidence inc = node_cells(mesh);
   std::vector<char> inside(boundary.size(), 0);
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, boundary.size(), 1024), [&](const auto& range) {
-    for (std::size_t b = range.begin(); b != range.end(); ++b) {
-      const BoundaryFace& f = boundary[b];
-      const P3 q = probe_point(mesh, f);
-      for (int i = 0; i < 4 && !inside[b]; ++i) {
-        if (f.nodes[i] < 0) continue;
-        for (std::int64_t k = inc.start[f.nodes[i]]; k < inc.start[f.nodes[i] + 1]; ++k) {
-          const std::int64_t c = inc.cells[k];
-          if (c != f.cell && in_cell(mesh, c, q)) {
-            inside[b] = 1;
-            break;
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, boundary.size(), 1024), [&](const auto& range) {
+        for (std::size_t b = range.begin(); b != range.end(); ++b) {
+          const BoundaryFace& f = boundary[b];
+          const P3 q = probe_point(mesh, f);
+          for (int i = 0; i < 4 && !inside[b]; ++i) {
+            if (f.nodes[i] < 0) continue;
+            for (std::int64_t k = inc.start[f.nodes[i]]; k < inc.start[f.nodes[i] + 1]; ++k) {
+              const std::int64_t c = inc.cells[k];
+              if (c != f.cell && in_cell(mesh, c, q)) {
+                inside[b] = 1;
+                break;
+              }
+            }
           }
         }
-      }
-    }
-  });
+      });
   for (char i : inside) r.boundary_faces_inside += i;
   return r;
 }

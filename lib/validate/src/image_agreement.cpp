@@ -1,5 +1,8 @@
 #include "voxmesh/validate/image_agreement.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_reduce.h>
+
 #include <cmath>
 
 #include "voxmesh/quality/report.h"
@@ -9,29 +12,38 @@ namespace voxmesh::validate {
 
 CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image,
                                         image::Convention convention) {
-  CentroidAgreement a;
   const auto& g = image.geometry();
-  for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
-    const Index* v = mesh.cell_nodes(c);
-    const int n = mesh.cell_size(c);
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (int i = 0; i < n; ++i) centroid += Eigen::Map<const Eigen::Vector3d>(mesh.point(v[i]));
-    centroid /= n;
-    const Eigen::Vector3d idx = g.physical_to_index(image::to_lps(convention, centroid));
-    ++a.cells;
-    std::int64_t ijk[3];
-    bool inside = true;
-    for (int d = 0; d < 3; ++d) {
-      ijk[d] = static_cast<std::int64_t>(std::floor(idx[d] + 0.5));
-      inside &= ijk[d] >= 0 && ijk[d] < g.size()[d];
+  auto check_range = [&](const tbb::blocked_range<std::int64_t>& r, CentroidAgreement a) {
+    for (std::int64_t c = r.begin(); c != r.end(); ++c) {
+      const Index* v = mesh.cell_nodes(c);
+      const int n = mesh.cell_size(c);
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (int i = 0; i < n; ++i) centroid += Eigen::Map<const Eigen::Vector3d>(mesh.point(v[i]));
+      centroid /= n;
+      const Eigen::Vector3d idx = g.physical_to_index(image::to_lps(convention, centroid));
+      ++a.cells;
+      std::int64_t ijk[3];
+      bool inside = true;
+      for (int d = 0; d < 3; ++d) {
+        ijk[d] = static_cast<std::int64_t>(std::floor(idx[d] + 0.5));
+        inside &= ijk[d] >= 0 && ijk[d] < g.size()[d];
+      }
+      if (!inside) {
+        ++a.outside_image;
+        continue;
+      }
+      a.wrong_label += image.at(ijk[0], ijk[1], ijk[2]) != mesh.labels[c];
     }
-    if (!inside) {
-      ++a.outside_image;
-      continue;
-    }
-    a.wrong_label += image.at(ijk[0], ijk[1], ijk[2]) != mesh.labels[c];
-  }
-  return a;
+    return a;
+  };
+  return tbb::parallel_reduce(tbb::blocked_range<std::int64_t>(0, mesh.num_cells(), 1 << 14),
+                              CentroidAgreement{}, check_range,
+                              [](CentroidAgreement a, const CentroidAgreement& b) {
+                                a.cells += b.cells;
+                                a.outside_image += b.outside_image;
+                                a.wrong_label += b.wrong_label;
+                                return a;
+                              });
 }
 
 std::map<Label, LabelVolume> compare_label_volumes(const mesh::Mesh& mesh,

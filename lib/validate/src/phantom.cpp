@@ -1,18 +1,21 @@
 #include "voxmesh/validate/phantom.h"
 
+#include <tbb/parallel_for.h>
+
 #include <cmath>
 #include <sstream>
-
-#include <tbb/parallel_for.h>
 
 namespace voxmesh::validate {
 
 Status SpherePhantomOptions::validate() const {
-  if (radii.empty()) return Status::error(ErrorCode::kInvalidArgument, "--radii needs at least one radius");
-  if (radii.size() > 1000) return Status::error(ErrorCode::kInvalidArgument, "--radii: at most 1000 shells");
+  if (radii.empty())
+    return Status::error(ErrorCode::kInvalidArgument, "--radii needs at least one radius");
+  if (radii.size() > 1000)
+    return Status::error(ErrorCode::kInvalidArgument, "--radii: at most 1000 shells");
   for (std::size_t k = 0; k < radii.size(); ++k) {
     if (!(radii[k] > 0) || !std::isfinite(radii[k]) || (k > 0 && radii[k] <= radii[k - 1])) {
-      return Status::error(ErrorCode::kInvalidArgument, "--radii must be positive and strictly increasing");
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "--radii must be positive and strictly increasing");
     }
   }
   if (!(voxel_mm > 0) || !std::isfinite(voxel_mm)) {

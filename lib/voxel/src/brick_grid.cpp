@@ -1,8 +1,8 @@
 #include "voxmesh/voxel/brick_grid.h"
 
-#include <algorithm>
-
 #include <tbb/parallel_for.h>
+
+#include <algorithm>
 
 namespace voxmesh::voxel {
 

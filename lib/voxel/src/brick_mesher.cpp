@@ -1,11 +1,11 @@
 #include "voxmesh/voxel/brick_mesher.h"
 
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <numeric>
-
-#include <tbb/parallel_for.h>
 
 namespace voxmesh::voxel {
 
@@ -49,13 +49,13 @@ SplitTables make_tables(bool mirrored) {
   SplitTables s;
   // Even bricks: central tet on the odd-parity corners c1 c3 c4 c6; corner tets cut off
   // c0 c2 c5 c7 (each with its three edge neighbours).
-  s.tet5_even = oriented<5>({Tet{1, 3, 4, 6}, Tet{0, 1, 3, 4}, Tet{2, 1, 3, 6}, Tet{5, 1, 4, 6},
-                             Tet{7, 3, 4, 6}},
-                            mirrored);
+  s.tet5_even = oriented<5>(
+      {Tet{1, 3, 4, 6}, Tet{0, 1, 3, 4}, Tet{2, 1, 3, 6}, Tet{5, 1, 4, 6}, Tet{7, 3, 4, 6}},
+      mirrored);
   // Odd bricks: the mirror split, central tet on c0 c2 c5 c7.
-  s.tet5_odd = oriented<5>({Tet{0, 2, 5, 7}, Tet{1, 0, 2, 5}, Tet{3, 0, 2, 7}, Tet{4, 0, 5, 7},
-                            Tet{6, 2, 5, 7}},
-                           mirrored);
+  s.tet5_odd = oriented<5>(
+      {Tet{0, 2, 5, 7}, Tet{1, 0, 2, 5}, Tet{3, 0, 2, 7}, Tet{4, 0, 5, 7}, Tet{6, 2, 5, 7}},
+      mirrored);
   // Kuhn: paths c0 -> c6 along the axes in each of the 6 orders.
   s.tet6 = oriented<6>({Tet{0, 1, 2, 6}, Tet{0, 1, 5, 6}, Tet{0, 3, 2, 6}, Tet{0, 3, 7, 6},
                         Tet{0, 4, 5, 6}, Tet{0, 4, 7, 6}},
@@ -82,12 +82,12 @@ SplitTables make_tables(bool mirrored) {
 // votes[c] is the weight for class c.
 struct HexVotes {
   double votes[2] = {0, 0};
-  int face_class[6] = {-1, -1, -1, -1, -1, -1};  // -1: not a warped boundary face
+  int face_class[6] = {-1, -1, -1, -1, -1, -1};                  // -1: not a warped boundary face
   int preferred() const { return votes[0] > votes[1] ? 0 : 1; }  // ties keep the default
 };
 
-HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int64_t i, std::int64_t j,
-                   std::int64_t k, const Index v[8]) {
+HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int64_t i,
+                   std::int64_t j, std::int64_t k, const Index v[8]) {
   static constexpr int kNeighbour[6][3] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0},
                                            {1, 0, 0},  {0, 1, 0}, {-1, 0, 0}};
   const auto& faces = mesh::cell_faces(mesh::CellType::kHexahedron);
@@ -95,12 +95,14 @@ HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int6
   const double tolerance = 1e-12 * grid.e_min() * grid.e_min() * grid.e_min();
   HexVotes h;
   for (int f = 0; f < 6; ++f) {
-    const std::int64_t ni = i + kNeighbour[f][0], nj = j + kNeighbour[f][1], nk = k + kNeighbour[f][2];
+    const std::int64_t ni = i + kNeighbour[f][0], nj = j + kNeighbour[f][1],
+                       nk = k + kNeighbour[f][2];
     const bool outside = ni < 0 || nj < 0 || nk < 0 || ni >= nb[0] || nj >= nb[1] || nk >= nb[2];
     if (!outside && grid.label(ni, nj, nk) != kBackground) continue;
     const int* q = faces.nodes[f];
     const double* p[4];
-    for (int c = 0; c < 4; ++c) p[c] = lattice.positions.data() + 3 * static_cast<std::int64_t>(v[q[c]]);
+    for (int c = 0; c < 4; ++c)
+      p[c] = lattice.positions.data() + 3 * static_cast<std::int64_t>(v[q[c]]);
     double a[3], b[3], c[3];
     for (int d = 0; d < 3; ++d) {
       a[d] = p[1][d] - p[0][d];
@@ -132,9 +134,12 @@ void brick_corner_nodes(const BrickGrid& grid, const LatticeNodes& lattice, std:
 
 const char* element_type_name(ElementType t) {
   switch (t) {
-    case ElementType::kHex: return "hex";
-    case ElementType::kTet5: return "tet5";
-    case ElementType::kTet6: return "tet6";
+    case ElementType::kHex:
+      return "hex";
+    case ElementType::kTet5:
+      return "tet5";
+    case ElementType::kTet6:
+      return "tet6";
   }
   return "?";
 }
@@ -149,9 +154,12 @@ Result<ElementType> parse_element_type(const std::string& name) {
 
 int elements_per_brick(ElementType t) {
   switch (t) {
-    case ElementType::kHex: return 1;
-    case ElementType::kTet5: return 5;
-    case ElementType::kTet6: return 6;
+    case ElementType::kHex:
+      return 1;
+    case ElementType::kTet5:
+      return 5;
+    case ElementType::kTet6:
+      return 6;
   }
   return 0;
 }
@@ -178,8 +186,8 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
   std::partial_sum(per_slab.begin(), per_slab.end(), per_slab.begin());
   const std::int64_t bricks = per_slab.back();
   const int per_brick = elements_per_brick(type);
-  const mesh::CellType cell = type == ElementType::kHex ? mesh::CellType::kHexahedron
-                                                         : mesh::CellType::kTetrahedron;
+  const mesh::CellType cell =
+      type == ElementType::kHex ? mesh::CellType::kHexahedron : mesh::CellType::kTetrahedron;
   const int nodes_per_cell = mesh::num_cell_nodes(cell);
   auto cells_ok = checked_index(bricks * per_brick, "number of elements");
   if (!cells_ok) return cells_ok.status();
@@ -208,7 +216,8 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
         for (int c = 0; c < 8; ++c) v[c] = base[corner_offset[c]];
         switch (type) {
           case ElementType::kHex: {
-            const auto& order = tables.hex_by_class[hex_votes(grid, lattice, i, j, k, v).preferred()];
+            const auto& order =
+                tables.hex_by_class[hex_votes(grid, lattice, i, j, k, v).preferred()];
             for (int c = 0; c < 8; ++c) *conn++ = v[order[c]];
             break;
           }
@@ -248,7 +257,8 @@ std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const Lattice
         const int chosen = h.preferred();
         for (int f = 0; f < 6; ++f) {
           if (h.face_class[f] < 0 || h.face_class[f] == chosen) continue;
-          for (int c = 0; c < 4; ++c) per_slab[static_cast<std::size_t>(k)].push_back(v[faces.nodes[f][c]]);
+          for (int c = 0; c < 4; ++c)
+            per_slab[static_cast<std::size_t>(k)].push_back(v[faces.nodes[f][c]]);
         }
       }
     }

@@ -1,8 +1,8 @@
 #include "voxmesh/voxel/lattice.h"
 
-#include <numeric>
-
 #include <tbb/parallel_for.h>
+
+#include <numeric>
 
 namespace voxmesh::voxel {
 
@@ -28,7 +28,8 @@ bool node_used(const BrickGrid& g, std::int64_t li, std::int64_t lj, std::int64_
 }  // namespace
 
 Result<LatticeNodes> number_lattice_nodes(const BrickGrid& grid) {
-  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1), lz = grid.lattice_size(2);
+  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1),
+                     lz = grid.lattice_size(2);
   LatticeNodes out;
   out.node_of_lattice.assign(static_cast<std::size_t>(lx * ly * lz), -1);
   // Pass 1: mark used nodes and count them per z-plane (planes in parallel).

@@ -50,7 +50,7 @@ class [[nodiscard]] Status {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : value_(std::move(value)) {}          // NOLINT: implicit by design
   Result(Status status) : status_(std::move(status)) {}  // NOLINT
   bool is_ok() const { return value_.has_value(); }
   explicit operator bool() const { return is_ok(); }
@@ -71,8 +71,8 @@ class [[nodiscard]] Result {
 }  // namespace voxmesh
 
 // Propagate a failed Status/Result from an expression (function-local use only).
-#define VOXMESH_RETURN_IF_ERROR(expr)             \
-  do {                                            \
-    auto voxmesh_status_ = (expr);                \
+#define VOXMESH_RETURN_IF_ERROR(expr)                     \
+  do {                                                    \
+    auto voxmesh_status_ = (expr);                        \
     if (!voxmesh_status_.is_ok()) return voxmesh_status_; \
   } while (0)

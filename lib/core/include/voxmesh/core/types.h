@@ -22,9 +22,9 @@ constexpr std::int64_t kMaxLabel = std::numeric_limits<Label>::max();
 // Narrow a 64-bit count to an Index, or say which limit was exceeded.
 inline Result<Index> checked_index(std::int64_t n, const std::string& what) {
   if (n < 0 || n > kMaxIndex) {
-    return Status::error(ErrorCode::kTooLarge,
-                         what + " (" + std::to_string(n) + ") exceeds the 32-bit index limit " +
-                             std::to_string(kMaxIndex));
+    return Status::error(ErrorCode::kTooLarge, what + " (" + std::to_string(n) +
+                                                   ") exceeds the 32-bit index limit " +
+                                                   std::to_string(kMaxIndex));
   }
   return static_cast<Index>(n);
 }

@@ -8,11 +8,10 @@
 // Index <-> physical conversion goes only through index_to_physical/physical_to_index.
 #pragma once
 
-#include <array>
-#include <cstdint>
-
 #include <Eigen/Core>
 #include <Eigen/LU>
+#include <array>
+#include <cstdint>
 
 #include "voxmesh/core/status.h"
 
@@ -23,13 +22,12 @@ class ImageGeometry {
   // Refuses non-positive/non-finite spacing, non-positive size and a singular or
   // non-finite direction matrix (kInvalidGeometry).
   static Result<ImageGeometry> create(const std::array<std::int64_t, 3>& size,
-                                      const Eigen::Vector3d& spacing,
-                                      const Eigen::Vector3d& origin,
+                                      const Eigen::Vector3d& spacing, const Eigen::Vector3d& origin,
                                       const Eigen::Matrix3d& direction);
   // Identity direction, zero origin.
-  static Result<ImageGeometry> axis_aligned(const std::array<std::int64_t, 3>& size,
-                                            const Eigen::Vector3d& spacing,
-                                            const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
+  static Result<ImageGeometry> axis_aligned(
+      const std::array<std::int64_t, 3>& size, const Eigen::Vector3d& spacing,
+      const Eigen::Vector3d& origin = Eigen::Vector3d::Zero());
 
   const std::array<std::int64_t, 3>& size() const { return size_; }
   std::int64_t num_voxels() const { return size_[0] * size_[1] * size_[2]; }

@@ -25,7 +25,9 @@ class LabelImage {
   std::int64_t flat_index(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return i + size()[0] * (j + size()[1] * k);
   }
-  Label at(std::int64_t i, std::int64_t j, std::int64_t k) const { return labels_[flat_index(i, j, k)]; }
+  Label at(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return labels_[flat_index(i, j, k)];
+  }
   Label& at(std::int64_t i, std::int64_t j, std::int64_t k) { return labels_[flat_index(i, j, k)]; }
   const std::vector<Label>& labels() const { return labels_; }
   std::vector<Label>& labels() { return labels_; }

@@ -18,7 +18,7 @@ namespace voxmesh::io {
 enum class GmshVersion { k22, k41 };
 
 struct MeshWriteOptions {
-  bool binary = true;                     // .msh and .vtk: binary (default) or ASCII
+  bool binary = true;  // .msh and .vtk: binary (default) or ASCII
   GmshVersion gmsh_version = GmshVersion::k22;
   // Vista only: vgrid's label convention adds 100 to hexahedron labels when true.
   bool vista_hex_label_offset = false;

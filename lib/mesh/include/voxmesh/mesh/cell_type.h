@@ -11,6 +11,9 @@
 //      \ | /
 //        1          positive: (p1-p0) x (p2-p0) . (p3-p0) > 0 for a tet, and
 //                   for a hex the corner frames (e.g. p1-p0, p3-p0, p4-p0) right-handed.
+//   Wedge (13): triangles 0 1 2 and 3 4 5, with (p1-p0) x (p2-p0) pointing AWAY from the
+//   top triangle (VTK's winding; Gmsh, Abaqus and meshio use 0 2 1 3 5 4).
+//   Pyramid (14): base 0 1 2 3 with (p1-p0) x (p2-p0) pointing towards the apex 4.
 #pragma once
 
 #include <cstdint>
@@ -26,10 +29,14 @@ enum class CellType : std::uint8_t {
 
 constexpr int num_cell_nodes(CellType t) {
   switch (t) {
-    case CellType::kTetrahedron: return 4;
-    case CellType::kHexahedron: return 8;
-    case CellType::kWedge: return 6;
-    case CellType::kPyramid: return 5;
+    case CellType::kTetrahedron:
+      return 4;
+    case CellType::kHexahedron:
+      return 8;
+    case CellType::kWedge:
+      return 6;
+    case CellType::kPyramid:
+      return 5;
   }
   return 0;
 }

@@ -30,7 +30,7 @@ struct VoxelMeshOptions {
 };
 
 struct VoxelMeshReport {
-  std::int64_t bricks = 0;          // meshed bricks
+  std::int64_t bricks = 0;  // meshed bricks
   std::int64_t nodes = 0;
   std::int64_t cells = 0;
   std::int64_t bandwidth = 0;

@@ -19,11 +19,11 @@ AngleRange tet_dihedral_range(const Point& p0, const Point& p1, const Point& p2,
 
 // Hexahedron metrics, nodes in VTK order.
 struct HexMetrics {
-  double volume;                 // exact for the trilinear map (2x2x2 Gauss)
-  double min_corner_jacobian;    // min det(e1, e2, e3) over the 8 corners (mm^3)
-  double min_gauss_jacobian;     // min det J at the 2x2x2 Gauss points (reference cube [-1,1]^3)
-  double scaled_jacobian_corner; // Verdict: min over corners of det/(|e1||e2||e3|)
-  double scaled_jacobian_gauss;  // min over Gauss points of det J / (|J1||J2||J3|)
+  double volume;                  // exact for the trilinear map (2x2x2 Gauss)
+  double min_corner_jacobian;     // min det(e1, e2, e3) over the 8 corners (mm^3)
+  double min_gauss_jacobian;      // min det J at the 2x2x2 Gauss points (reference cube [-1,1]^3)
+  double scaled_jacobian_corner;  // Verdict: min over corners of det/(|e1||e2||e3|)
+  double scaled_jacobian_gauss;   // min over Gauss points of det J / (|J1||J2||J3|)
 };
 HexMetrics hex_metrics(const std::array<Point, 8>& p);
 

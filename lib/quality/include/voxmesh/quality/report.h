@@ -10,16 +10,16 @@
 namespace voxmesh::quality {
 
 struct QualityStats {
-  Label label = 0;             // 0 in the overall summary
+  Label label = 0;  // 0 in the overall summary
   std::int64_t tets = 0;
   std::int64_t hexes = 0;
   std::int64_t other_cells = 0;  // wedges, pyramids
-  double volume = 0;           // sum of element volumes (mm^3)
+  double volume = 0;             // sum of element volumes (mm^3)
   double min_volume = 0, max_volume = 0;
   double min_dihedral_deg = 0, max_dihedral_deg = 0;  // tets only (0 when none)
-  double min_scaled_jacobian_corner = 0;  // hexes only (1 when none)
+  double min_scaled_jacobian_corner = 0;              // hexes only (1 when none)
   double min_scaled_jacobian_gauss = 0;
-  std::int64_t inverted = 0;   // volume <= 0, or a hex Jacobian <= 0 at a corner or Gauss point
+  std::int64_t inverted = 0;  // volume <= 0, or a hex Jacobian <= 0 at a corner or Gauss point
 
   std::int64_t cells() const { return tets + hexes + other_cells; }
 };

@@ -18,7 +18,7 @@ struct BoundaryFace {
 };
 
 struct ConformityReport {
-  std::int64_t faces = 0;                  // distinct faces
+  std::int64_t faces = 0;  // distinct faces
   std::int64_t boundary_faces = 0;
   std::int64_t invalid_node_ids = 0;       // connectivity entries outside [0, #points)
   std::int64_t degenerate_cells = 0;       // a node repeated within a cell
@@ -26,7 +26,7 @@ struct ConformityReport {
   std::int64_t misoriented_faces = 0;      // two cells give a shared face the same orientation
   std::int64_t boundary_faces_inside = 0;  // hanging nodes / mismatched face splits
   std::int64_t unused_nodes = 0;
-  std::int64_t duplicate_nodes = 0;        // nodes with identical coordinates
+  std::int64_t duplicate_nodes = 0;  // nodes with identical coordinates
   bool ok() const {
     return invalid_node_ids == 0 && degenerate_cells == 0 && overshared_faces == 0 &&
            misoriented_faces == 0 && boundary_faces_inside == 0 && unused_nodes == 0 &&

@@ -13,8 +13,8 @@ namespace voxmesh::validate {
 
 struct CentroidAgreement {
   std::int64_t cells = 0;
-  std::int64_t outside_image = 0;   // centroid maps outside the voxel grid
-  std::int64_t wrong_label = 0;     // centroid's voxel has another label
+  std::int64_t outside_image = 0;  // centroid maps outside the voxel grid
+  std::int64_t wrong_label = 0;    // centroid's voxel has another label
   bool ok() const { return outside_image == 0 && wrong_label == 0; }
 };
 

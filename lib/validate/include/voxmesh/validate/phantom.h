@@ -12,8 +12,8 @@ struct SpherePhantomOptions {
   // Shell outer radii in mm, strictly increasing; shell k (from 0) gets label k + 1.
   // Default: the 4-shell head, brain / CSF / skull / scalp.
   std::vector<double> radii = {78, 80, 86, 92};
-  double voxel_mm = 1.0;    // isotropic voxel edge
-  double extent_mm = 200;   // cube edge; the sphere centre is the cube centre (0, 0, 0)
+  double voxel_mm = 1.0;   // isotropic voxel edge
+  double extent_mm = 200;  // cube edge; the sphere centre is the cube centre (0, 0, 0)
   Status validate() const;
 };
 

@@ -41,7 +41,9 @@ class BrickGrid {
   std::int64_t brick_index(std::int64_t i, std::int64_t j, std::int64_t k) const {
     return i + size_[0] * (j + size_[1] * k);
   }
-  Label label(std::int64_t i, std::int64_t j, std::int64_t k) const { return labels_[brick_index(i, j, k)]; }
+  Label label(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    return labels_[brick_index(i, j, k)];
+  }
   // Label with indices clamped into the grid: outside the image, the nearest border
   // brick's label is replicated (the image border is a cut, not a tissue surface).
   Label label_clamped(std::int64_t i, std::int64_t j, std::int64_t k) const;

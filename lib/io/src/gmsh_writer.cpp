@@ -1,0 +1,327 @@
+// Gmsh MSH 2.2 and 4.1, ASCII and binary (Gmsh reference manual, "MSH file format").
+//
+// Labels become physical tags AND elementary (entity) tags, with a $PhysicalNames entry
+// "label_<n>" each, so Gmsh, meshio, deal.II and DUNE all see the tissue of every cell.
+// Element tags are the cell index + 1 in every variant, so cell order survives a round
+// trip even where 4.1 groups elements by entity.
+//
+// Node order: Gmsh numbers tets, hexes and pyramids as VTK does (tet (0,0,0) (1,0,0)
+// (0,1,0) (0,0,1); hex bottom quad counter-clockwise seen from the top, then the top quad;
+// pyramid base counter-clockwise seen from the apex, then the apex). Its prism winds the
+// first triangle counter-clockwise seen from the second, VTK's wedge the other way, so
+// wedges are written through fe_node_order. The tests check every cell's sign with
+// `gmsh -check`, which warns on each negative-volume element.
+//
+// Binary files are native-endian, marked by the int 1 after the header line (the format's
+// own endianness check). In binary 4.1 all counts and tags are size_t (data-size 8).
+#include <algorithm>
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "mesh_writers.h"
+
+namespace voxmesh::io {
+namespace {
+
+using mesh::CellType;
+
+int gmsh_type(CellType t) {
+  switch (t) {
+    case CellType::kTetrahedron:
+      return 4;
+    case CellType::kHexahedron:
+      return 5;
+    case CellType::kWedge:
+      return 6;
+    case CellType::kPyramid:
+      return 7;
+  }
+  return 0;
+}
+
+void write_header(OutputFile& out, const char* version, bool binary) {
+  out.text("$MeshFormat\n");
+  out.text(version);
+  out.text(binary ? " 1 8\n" : " 0 8\n");
+  if (binary) {
+    out.pod(std::int32_t{1});
+    out.ch('\n');
+  }
+  out.text("$EndMeshFormat\n");
+}
+
+void write_physical_names(OutputFile& out, const std::vector<Label>& labels) {
+  out.text("$PhysicalNames\n");
+  out.integer(static_cast<std::int64_t>(labels.size()));
+  out.ch('\n');
+  for (Label l : labels) {
+    out.text("3 ");
+    out.integer(l);
+    out.text(" \"label_");
+    out.integer(l);
+    out.text("\"\n");
+  }
+  out.text("$EndPhysicalNames\n");
+}
+
+void write_xyz_ascii(OutputFile& out, const double* p) {
+  out.real(p[0]);
+  out.ch(' ');
+  out.real(p[1]);
+  out.ch(' ');
+  out.real(p[2]);
+  out.ch('\n');
+}
+
+// ---- MSH 2.2 ----------------------------------------------------------------------------
+
+void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool binary,
+                 OutputFile& out) {
+  const std::int64_t num_points = m.num_points();
+  const std::int64_t num_cells = m.num_cells();
+  write_header(out, "2.2", binary);
+  write_physical_names(out, labels);
+
+  out.text("$Nodes\n");
+  out.integer(num_points);
+  out.ch('\n');
+  for (std::int64_t p = 0; p < num_points; ++p) {
+    if (binary) {
+      // One 28-byte record: int id, 3 doubles (unaligned in the file, hence one memcpy).
+      unsigned char record[sizeof(std::int32_t) + 3 * sizeof(double)];
+      const std::int32_t id = static_cast<std::int32_t>(p + 1);
+      std::memcpy(record, &id, sizeof id);
+      std::memcpy(record + sizeof id, m.point(p), 3 * sizeof(double));
+      out.put(record, sizeof record);
+    } else {
+      out.integer(p + 1);
+      out.ch(' ');
+      write_xyz_ascii(out, m.point(p));
+    }
+  }
+  if (binary) out.ch('\n');
+  out.text("$EndNodes\n");
+
+  out.text("$Elements\n");
+  out.integer(num_cells);
+  out.ch('\n');
+  // Binary elements come in blocks of one type: cut the cell sequence into runs.
+  std::int64_t c = 0;
+  while (c < num_cells) {
+    const CellType t = m.cell_type(c);
+    std::int64_t run_end = c + 1;
+    while (run_end < num_cells && m.cell_type(run_end) == t) ++run_end;
+    const int k = mesh::num_cell_nodes(t);
+    const int* order = fe_node_order(t);
+    const std::int32_t type = gmsh_type(t);
+    if (binary) {
+      const std::int32_t block[3] = {type, static_cast<std::int32_t>(run_end - c), 2};
+      out.put(block, sizeof block);
+    }
+    for (; c < run_end; ++c) {
+      const Index* nodes = m.cell_nodes(c);
+      const std::int32_t label = m.labels[c];
+      if (binary) {
+        std::int32_t record[3 + 8];
+        record[0] = static_cast<std::int32_t>(c + 1);
+        record[1] = label;  // physical
+        record[2] = label;  // elementary
+        for (int i = 0; i < k; ++i) record[3 + i] = nodes[order[i]] + 1;
+        out.put(record, sizeof(std::int32_t) * static_cast<std::size_t>(3 + k));
+      } else {
+        out.integer(c + 1);
+        out.ch(' ');
+        out.integer(type);
+        out.text(" 2 ");
+        out.integer(label);
+        out.ch(' ');
+        out.integer(label);
+        for (int i = 0; i < k; ++i) {
+          out.ch(' ');
+          out.integer(nodes[order[i]] + 1);
+        }
+        out.ch('\n');
+      }
+    }
+  }
+  if (binary) out.ch('\n');
+  out.text("$EndElements\n");
+}
+
+// ---- MSH 4.1 ----------------------------------------------------------------------------
+
+struct Box {
+  double lo[3] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max(),
+                  std::numeric_limits<double>::max()};
+  double hi[3] = {std::numeric_limits<double>::lowest(), std::numeric_limits<double>::lowest(),
+                  std::numeric_limits<double>::lowest()};
+};
+
+// Bounding box of the nodes of each label's cells: the entity boxes of $Entities.
+std::vector<Box> label_boxes(const mesh::Mesh& m, const std::vector<Label>& labels) {
+  std::vector<int> slot(kMaxLabel + 1, -1);
+  for (std::size_t i = 0; i < labels.size(); ++i) slot[labels[i]] = static_cast<int>(i);
+  std::vector<Box> boxes(labels.size());
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    Box& b = boxes[static_cast<std::size_t>(slot[m.labels[c]])];
+    const Index* nodes = m.cell_nodes(c);
+    for (int i = 0; i < m.cell_size(c); ++i) {
+      const double* p = m.point(nodes[i]);
+      for (int d = 0; d < 3; ++d) {
+        b.lo[d] = std::min(b.lo[d], p[d]);
+        b.hi[d] = std::max(b.hi[d], p[d]);
+      }
+    }
+  }
+  return boxes;
+}
+
+// Header fields of MSH 4.1 sections: in ASCII decimal numbers separated by spaces, one
+// record per line; in binary, the same fields as int / size_t / double with no separators.
+class Fields {
+ public:
+  Fields(OutputFile& out, bool binary) : out_(out), binary_(binary) {}
+  Fields& size(std::int64_t v) {  // a size_t field
+    if (binary_) {
+      out_.pod(static_cast<std::uint64_t>(v));
+    } else {
+      space();
+      out_.integer(v);
+    }
+    return *this;
+  }
+  Fields& integer(std::int64_t v) {  // an int field
+    if (binary_) {
+      out_.pod(static_cast<std::int32_t>(v));
+    } else {
+      space();
+      out_.integer(v);
+    }
+    return *this;
+  }
+  Fields& real(double v) {
+    if (binary_) {
+      out_.pod(v);
+    } else {
+      space();
+      out_.real(v);
+    }
+    return *this;
+  }
+  void end_line() {
+    if (!binary_) out_.ch('\n');
+    first_ = true;
+  }
+  // Binary data is followed by a newline before the $End line, as Gmsh itself writes it.
+  void end_section(const char* end_tag) {
+    if (binary_) out_.ch('\n');
+    out_.text(end_tag);
+  }
+
+ private:
+  void space() {
+    if (!first_) out_.ch(' ');
+    first_ = false;
+  }
+  OutputFile& out_;
+  bool binary_;
+  bool first_ = true;
+};
+
+// Entities: one volume per label, entity tag = physical tag = label, no boundary.
+// Nodes: one block, classified on the first volume. Gmsh accepts nodes of a volume that
+// are used by elements of other volumes (node tags are global), and this avoids
+// choosing an owner per interface node.
+void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool binary,
+                 OutputFile& out) {
+  const std::int64_t num_points = m.num_points();
+  const std::int64_t num_cells = m.num_cells();
+  Fields f(out, binary);
+
+  write_header(out, "4.1", binary);
+  write_physical_names(out, labels);
+
+  const std::vector<Box> boxes = label_boxes(m, labels);
+  out.text("$Entities\n");
+  f.size(0).size(0).size(0).size(static_cast<std::int64_t>(labels.size())).end_line();
+  for (std::size_t i = 0; i < labels.size(); ++i) {
+    const Box& b = boxes[i];
+    f.integer(labels[i]);
+    f.real(b.lo[0]).real(b.lo[1]).real(b.lo[2]).real(b.hi[0]).real(b.hi[1]).real(b.hi[2]);
+    f.size(1).integer(labels[i]).size(0).end_line();
+  }
+  f.end_section("$EndEntities\n");
+
+  out.text("$Nodes\n");
+  f.size(1).size(num_points).size(1).size(num_points).end_line();
+  f.integer(3).integer(labels.front()).integer(0).size(num_points).end_line();
+  if (binary) {
+    for (std::int64_t p = 0; p < num_points; ++p) out.pod(static_cast<std::uint64_t>(p + 1));
+    out.raw(m.points.data(), m.points.size() * sizeof(double));
+  } else {
+    for (std::int64_t p = 0; p < num_points; ++p) {
+      out.integer(p + 1);
+      out.ch('\n');
+    }
+    for (std::int64_t p = 0; p < num_points; ++p) write_xyz_ascii(out, m.point(p));
+  }
+  f.end_section("$EndNodes\n");
+
+  const CellGroups grouped = group_cells(m, GroupBy::kLabelThenType);
+  out.text("$Elements\n");
+  f.size(static_cast<std::int64_t>(grouped.groups.size())).size(num_cells).size(1).size(num_cells);
+  f.end_line();
+  for (const CellGroup& g : grouped.groups) {
+    f.integer(3).integer(g.label).integer(gmsh_type(g.type)).size(g.end - g.begin).end_line();
+    const int k = mesh::num_cell_nodes(g.type);
+    const int* order = fe_node_order(g.type);
+    for (std::int64_t i = g.begin; i < g.end; ++i) {
+      const Index c = grouped.order[static_cast<std::size_t>(i)];
+      const Index* nodes = m.cell_nodes(c);
+      if (binary) {
+        std::uint64_t record[1 + 8];
+        record[0] = static_cast<std::uint64_t>(c) + 1;
+        for (int j = 0; j < k; ++j) {
+          record[1 + j] = static_cast<std::uint64_t>(nodes[order[j]]) + 1;
+        }
+        out.put(record, sizeof(std::uint64_t) * static_cast<std::size_t>(1 + k));
+      } else {
+        out.integer(std::int64_t{c} + 1);
+        for (int j = 0; j < k; ++j) {
+          out.ch(' ');
+          out.integer(std::int64_t{nodes[order[j]]} + 1);
+        }
+        out.ch('\n');
+      }
+    }
+  }
+  f.end_section("$EndElements\n");
+}
+
+}  // namespace
+
+Status write_gmsh_mesh(const mesh::Mesh& m, const std::string& path,
+                       const MeshWriteOptions& options) {
+  const std::vector<Label> labels = distinct_labels(m);
+  // Gmsh physical and entity tags are strictly positive; label 0 is background and has no
+  // tag to go to.
+  if (labels.front() == kBackground) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "Gmsh needs positive physical tags; the mesh has cells with label 0 "
+                         "(background): relabel or drop them before writing " +
+                             path);
+  }
+  return write_atomically(path, [&](OutputFile& out) {
+    if (options.gmsh_version == GmshVersion::k22) {
+      write_msh22(m, labels, options.binary, out);
+    } else {
+      write_msh41(m, labels, options.binary, out);
+    }
+    return Status::ok();
+  });
+}
+
+}  // namespace voxmesh::io

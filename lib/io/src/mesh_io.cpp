@@ -1,0 +1,267 @@
+// write_mesh / read_mesh: extension dispatch, input validation shared by every writer,
+// and the helpers of mesh_writers.h.
+#include "voxmesh/io/mesh_io.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <cerrno>
+#include <cstring>
+#include <exception>
+#include <new>
+#include <string>
+
+#include "mesh_writers.h"
+#include "vista_mesh.h"
+
+namespace voxmesh::io {
+namespace {
+
+constexpr const char* kWritableList = ".vtu .vtk .msh .inp .mesh .v";
+constexpr const char* kReadableList = ".vtu .vtk .v";
+
+// Everything a writer would otherwise index out of bounds on, checked once here so the
+// writers' hot loops can trust the mesh.
+Status validate_for_writing(const mesh::Mesh& m) {
+  const std::int64_t n = m.num_cells();
+  if (n == 0) return Status::error(ErrorCode::kInvalidArgument, "mesh has no cells to write");
+  if (m.points.size() % 3 != 0) {
+    return Status::error(ErrorCode::kInvalidArgument, "mesh points size is not a multiple of 3");
+  }
+  if (m.num_points() > kMaxIndex || n > kMaxIndex) {
+    return Status::error(ErrorCode::kTooLarge, "mesh has " + std::to_string(m.num_points()) +
+                                                   " points and " + std::to_string(n) +
+                                                   " cells; file formats take at most " +
+                                                   std::to_string(kMaxIndex) + " of each");
+  }
+  if (m.uniform_type) {
+    if (!m.cell_types.empty() || !m.offsets.empty()) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "uniform mesh must not carry cell_types or offsets");
+    }
+    if (static_cast<std::int64_t>(m.connectivity.size()) !=
+        n * mesh::num_cell_nodes(*m.uniform_type)) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "connectivity size does not match #cells x nodes per cell");
+    }
+  } else {
+    if (static_cast<std::int64_t>(m.cell_types.size()) != n ||
+        static_cast<std::int64_t>(m.offsets.size()) != n + 1 || m.offsets[0] != 0 ||
+        m.offsets[n] != static_cast<std::int64_t>(m.connectivity.size())) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "mixed mesh needs #cells types and #cells+1 offsets ending at the "
+                           "connectivity size");
+    }
+    for (std::int64_t c = 0; c < n; ++c) {
+      const int k = mesh::num_cell_nodes(m.cell_types[c]);
+      if (k == 0 || m.offsets[c + 1] - m.offsets[c] != k) {
+        return Status::error(ErrorCode::kInvalidArgument, "cell " + std::to_string(c) +
+                                                              " has an unknown type or a size " +
+                                                              "that does not match its type");
+      }
+    }
+  }
+  const Index num_points = static_cast<Index>(m.num_points());
+  // One branch-free pass: any id outside [0, num_points) sets the flag.
+  bool bad = false;
+  for (Index id : m.connectivity)
+    bad |= (static_cast<std::uint32_t>(id) >= static_cast<std::uint32_t>(num_points));
+  if (bad) {
+    return Status::error(
+        ErrorCode::kInvalidArgument,
+        "connectivity refers to a node id outside [0, " + std::to_string(num_points) + ")");
+  }
+  return Status::ok();
+}
+
+Status dispatch_write(const mesh::Mesh& m, const std::string& path, const std::string& ext,
+                      const MeshWriteOptions& options) {
+  if (ext == ".vtu") return write_vtk_mesh(m, path, /*xml=*/true, /*binary=*/true);
+  if (ext == ".vtk") return write_vtk_mesh(m, path, /*xml=*/false, options.binary);
+  if (ext == ".msh") return write_gmsh_mesh(m, path, options);
+  if (ext == ".inp") return write_abaqus_mesh(m, path);
+  if (ext == ".mesh") return write_medit_mesh(m, path);
+  return write_vista_mesh(m, path, options);  // ".v", checked by the caller
+}
+
+bool is_writable_extension(const std::string& ext) {
+  static const std::array<const char*, 6> kExts = {".vtu", ".vtk", ".msh", ".inp", ".mesh", ".v"};
+  return std::any_of(kExts.begin(), kExts.end(), [&](const char* e) { return ext == e; });
+}
+
+}  // namespace
+
+std::string file_extension(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  const std::string name = slash == std::string::npos ? path : path.substr(slash + 1);
+  // A leading dot names a hidden file, not an extension (".vtu" alone has none).
+  std::size_t dot = name.find_last_of('.');
+  if (dot == std::string::npos || dot == 0) return "";
+  std::string ext = name.substr(dot);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".gz" && dot > 0) {
+    const std::size_t inner = name.find_last_of('.', dot - 1);
+    if (inner != std::string::npos && inner != 0) {
+      std::string both = name.substr(inner);
+      for (char& c : both) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+      return both;
+    }
+  }
+  return ext;
+}
+
+Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
+                  const MeshWriteOptions& options) {
+  const std::string ext = file_extension(path);
+  if (!is_writable_extension(ext)) {
+    return Status::error(ErrorCode::kUnsupportedFormat, "cannot write meshes with extension '" +
+                                                            ext + "' (" + path +
+                                                            "); supported: " + kWritableList);
+  }
+  VOXMESH_RETURN_IF_ERROR(validate_for_writing(mesh));
+  // Writers use std containers and VTK; nothing may escape the module as an exception.
+  try {
+    return dispatch_write(mesh, path, ext, options);
+  } catch (const std::bad_alloc&) {
+    return Status::error(ErrorCode::kTooLarge, "out of memory while writing " + path);
+  } catch (const std::exception& e) {
+    return Status::error(ErrorCode::kIoError, "writing " + path + " failed: " + e.what());
+  }
+}
+
+Result<mesh::Mesh> read_mesh(const std::string& path) {
+  const std::string ext = file_extension(path);
+  if (ext != ".vtu" && ext != ".vtk" && ext != ".v") {
+    return Status::error(ErrorCode::kUnsupportedFormat, "cannot read meshes with extension '" +
+                                                            ext + "' (" + path +
+                                                            "); readable: " + kReadableList);
+  }
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) {
+    return Status::error(ErrorCode::kFileNotFound, "cannot open mesh " + path);
+  }
+  try {
+    if (ext == ".v") return read_vista_mesh(path);
+    return read_vtk_mesh(path, /*xml=*/ext == ".vtu");
+  } catch (const std::bad_alloc&) {
+    return Status::error(ErrorCode::kTooLarge, "out of memory while reading " + path);
+  } catch (const std::exception& e) {
+    return Status::error(ErrorCode::kCorruptFile, "reading " + path + " failed: " + e.what());
+  }
+}
+
+// ---- OutputFile -------------------------------------------------------------------------
+
+OutputFile::~OutputFile() {
+  if (file_ != nullptr) std::fclose(file_);
+}
+
+Status OutputFile::open(const std::string& path, const std::string& display_path) {
+  display_path_ = display_path;
+  file_ = std::fopen(path.c_str(), "wb");
+  if (file_ == nullptr) {
+    return Status::error(ErrorCode::kIoError,
+                         "cannot write " + display_path + ": " + std::strerror(errno));
+  }
+  // We buffer ourselves; stdio's buffer would only add a copy.
+  std::setvbuf(file_, nullptr, _IONBF, 0);
+  return Status::ok();
+}
+
+void OutputFile::write_through(const void* data, std::size_t bytes) {
+  if (failed_ || bytes == 0) return;
+  if (std::fwrite(data, 1, bytes, file_) != bytes) {
+    failed_ = true;
+    first_errno_ = errno;
+  }
+}
+
+void OutputFile::flush() {
+  write_through(buffer_.data(), used_);
+  used_ = 0;
+}
+
+void OutputFile::raw(const void* data, std::size_t bytes) {
+  flush();
+  write_through(data, bytes);
+}
+
+Status OutputFile::close() {
+  if (file_ == nullptr) return Status::error(ErrorCode::kIoError, "no file open");
+  flush();
+  const bool close_failed = std::fclose(file_) != 0;
+  if (close_failed && !failed_) {
+    failed_ = true;
+    first_errno_ = errno;
+  }
+  file_ = nullptr;
+  if (failed_) {
+    return Status::error(ErrorCode::kIoError,
+                         "writing " + display_path_ + " failed: " + std::strerror(first_errno_));
+  }
+  return Status::ok();
+}
+
+// ---- grouping -------------------------------------------------------------------------------
+
+namespace {
+
+constexpr int kNumTypes = 4;
+constexpr std::array<mesh::CellType, kNumTypes> kTypes = {
+    mesh::CellType::kTetrahedron, mesh::CellType::kHexahedron, mesh::CellType::kWedge,
+    mesh::CellType::kPyramid};
+
+int type_slot(mesh::CellType t) {
+  switch (t) {
+    case mesh::CellType::kTetrahedron:
+      return 0;
+    case mesh::CellType::kHexahedron:
+      return 1;
+    case mesh::CellType::kWedge:
+      return 2;
+    case mesh::CellType::kPyramid:
+      return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+CellGroups group_cells(const mesh::Mesh& m, GroupBy by) {
+  // Counting sort on a dense key: 65536 labels x 4 types = 256 K buckets, two passes over
+  // the cells, no comparison sort of 16 M cells.
+  const std::int64_t n = m.num_cells();
+  const std::size_t num_keys = by == GroupBy::kType ? kNumTypes : (kMaxLabel + 1) * kNumTypes;
+  auto key = [&](std::int64_t c) -> std::size_t {
+    const int slot = type_slot(m.cell_type(c));
+    if (by == GroupBy::kType) return static_cast<std::size_t>(slot);
+    return static_cast<std::size_t>(m.labels[c]) * kNumTypes + slot;
+  };
+  std::vector<std::int64_t> start(num_keys + 1, 0);
+  for (std::int64_t c = 0; c < n; ++c) ++start[key(c) + 1];
+  CellGroups out;
+  for (std::size_t k = 0; k < num_keys; ++k) {
+    if (start[k + 1] > 0) {
+      const Label label = by == GroupBy::kType ? Label{0} : static_cast<Label>(k / kNumTypes);
+      out.groups.push_back({label, kTypes[k % kNumTypes], start[k], start[k] + start[k + 1]});
+    }
+    start[k + 1] += start[k];
+  }
+  out.order.resize(static_cast<std::size_t>(n));
+  for (std::int64_t c = 0; c < n; ++c) out.order[start[key(c)]++] = static_cast<Index>(c);
+  return out;
+}
+
+std::vector<Label> distinct_labels(const mesh::Mesh& m) {
+  std::vector<bool> seen(kMaxLabel + 1, false);
+  for (Label l : m.labels) seen[l] = true;
+  std::vector<Label> out;
+  for (std::int64_t l = 0; l <= kMaxLabel; ++l) {
+    if (seen[l]) out.push_back(static_cast<Label>(l));
+  }
+  return out;
+}
+
+}  // namespace voxmesh::io

@@ -1,0 +1,146 @@
+// Private to io: the per-format mesh writers behind write_mesh, and the small pieces they
+// share (a buffered output file, atomic write, cells grouped by label and type).
+// write_mesh has validated the mesh before any of these run: at least one cell, storage
+// consistent, node ids in range, counts within the 32-bit id limit.
+#pragma once
+
+#include <charconv>
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/io/atomic_file.h"
+#include "voxmesh/io/mesh_io.h"
+#include "voxmesh/mesh/mesh.h"
+
+namespace voxmesh::io {
+
+// Writers, one per format family. `path` is the final path; each writes atomically.
+Status write_vtk_mesh(const mesh::Mesh& mesh, const std::string& path, bool xml, bool binary);
+Status write_gmsh_mesh(const mesh::Mesh& mesh, const std::string& path,
+                       const MeshWriteOptions& options);
+Status write_abaqus_mesh(const mesh::Mesh& mesh, const std::string& path);
+Status write_medit_mesh(const mesh::Mesh& mesh, const std::string& path);
+
+// Readers (VTK only: the other formats are write-only).
+Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml);
+
+// A FILE written through one large buffer. Text is formatted with std::to_chars, which is
+// locale-independent, exact (shortest round-trip for doubles) and far faster than
+// iostreams: the 16 M-cell meshes we write have ~100 M numbers.
+class OutputFile {
+ public:
+  OutputFile() = default;
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  // `path` is opened; `display_path` is what error messages name (the final file, not
+  // the temporary one).
+  Status open(const std::string& path, const std::string& display_path);
+  // Flushes and closes; reports the first write error (disk full, ...) if there was one.
+  Status close();
+
+  // Small byte runs (text, one binary record) go through the buffer.
+  void put(const void* data, std::size_t bytes) {
+    if (bytes > kBufferSize / 2) {
+      raw(data, bytes);
+      return;
+    }
+    reserve(bytes);
+    std::memcpy(buffer_.data() + used_, data, bytes);
+    used_ += bytes;
+  }
+  void text(std::string_view s) { put(s.data(), s.size()); }
+  void ch(char c) {
+    reserve(1);
+    buffer_[used_++] = c;
+  }
+  void integer(std::int64_t v) {
+    reserve(kMaxNumberChars);
+    char* begin = buffer_.data() + used_;
+    used_ += static_cast<std::size_t>(std::to_chars(begin, begin + kMaxNumberChars, v).ptr - begin);
+  }
+  // Shortest representation that reads back to the same double.
+  void real(double v) {
+    reserve(kMaxNumberChars);
+    char* begin = buffer_.data() + used_;
+    used_ += static_cast<std::size_t>(std::to_chars(begin, begin + kMaxNumberChars, v).ptr - begin);
+  }
+  // Native-endian binary values (Gmsh binary files are native-endian by definition).
+  template <class T>
+  void pod(const T& v) {
+    put(&v, sizeof(T));
+  }
+  // Large binary blocks bypass the buffer.
+  void raw(const void* data, std::size_t bytes);
+
+ private:
+  static constexpr std::size_t kBufferSize = std::size_t{4} << 20;
+  static constexpr std::size_t kMaxNumberChars = 32;  // "-1.2345678901234567e-308" is 24
+
+  void reserve(std::size_t n) {
+    if (kBufferSize - used_ < n) flush();
+  }
+  void flush();
+  void write_through(const void* data, std::size_t bytes);
+
+  std::FILE* file_ = nullptr;
+  std::string display_path_;
+  std::vector<char> buffer_ = std::vector<char>(kBufferSize);
+  std::size_t used_ = 0;
+  int first_errno_ = 0;
+  bool failed_ = false;
+};
+
+// Writes through `body(OutputFile&) -> Status` into a temporary file beside `path` and
+// renames it only when the body and the final flush both succeeded.
+template <class Body>
+Status write_atomically(const std::string& path, Body&& body) {
+  AtomicFile atomic(path);  // destroyed last: removes the temporary unless committed
+  OutputFile out;
+  VOXMESH_RETURN_IF_ERROR(out.open(atomic.temp_path(), path));
+  Status body_status = body(out);
+  Status close_status = out.close();
+  if (!body_status.is_ok()) return body_status;
+  if (!close_status.is_ok()) return close_status;
+  return atomic.commit();
+}
+
+// Cells sorted into groups of one (label, type) or one type, each group in increasing
+// cell order, groups in increasing (label, type) or type order. Formats that declare
+// elements per block (Gmsh 4.1 entities, Abaqus ELSETs, MEDIT sections) write one
+// block per group; sorting keeps the output deterministic.
+struct CellGroup {
+  Label label;  // meaningful only when grouped by label
+  mesh::CellType type;
+  std::int64_t begin;  // range [begin, end) in CellGroups::order
+  std::int64_t end;
+};
+struct CellGroups {
+  std::vector<CellGroup> groups;
+  std::vector<Index> order;  // #cells: cell ids, group after group
+};
+enum class GroupBy { kLabelThenType, kType };
+CellGroups group_cells(const mesh::Mesh& mesh, GroupBy by);
+
+// Node order of a cell in Gmsh, Abaqus and MEDIT files, as positions into the VTK cell.
+// The same as VTK's except for the wedge: VTK winds its first triangle so that the normal
+// of (0,1,2) points away from (3,4,5) (vtkWedge; vtkCellValidator rejects the other
+// winding as "faces oriented incorrectly"), while the Gmsh prism, Abaqus C3D6 and MEDIT
+// prisms point it towards (3,4,5). Swapping nodes 1,2 and 4,5 converts either way (meshio
+// does the same).
+inline const int* fe_node_order(mesh::CellType t) {
+  static constexpr int kIdentity[8] = {0, 1, 2, 3, 4, 5, 6, 7};
+  static constexpr int kWedge[6] = {0, 2, 1, 3, 5, 4};
+  return t == mesh::CellType::kWedge ? kWedge : kIdentity;
+}
+
+// Distinct labels present, ascending.
+std::vector<Label> distinct_labels(const mesh::Mesh& mesh);
+
+}  // namespace voxmesh::io

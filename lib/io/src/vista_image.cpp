@@ -1,0 +1,708 @@
+#include "vista_image.h"
+
+#include <sys/stat.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <climits>
+#include <cmath>
+#include <csetjmp>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <type_traits>
+#include <vector>
+
+#include "voxmesh/io/atomic_file.h"
+
+namespace voxmesh::io {
+namespace vista {
+
+namespace {
+
+// --- libvistaio handlers --------------------------------------------------------------
+// Everything here is reached only with g_mutex held (by a Session).
+std::mutex g_mutex;
+std::jmp_buf* g_jump = nullptr;
+// Plain storage: the handlers run inside libvistaio and must not allocate or throw.
+char g_messages[2048];
+std::size_t g_messages_length = 0;
+
+void append_message(const char* msg) {
+  if (msg == nullptr) return;
+  // libvistaio formats "[program: ]Warning: text.\n"; keep "text".
+  const char* text = msg;
+  for (const char* tag : {"Warning: ", "Fatal: ", "Message: "}) {
+    if (const char* p = std::strstr(msg, tag)) {
+      text = p + std::strlen(tag);
+      break;
+    }
+  }
+  std::size_t n = std::strlen(text);
+  while (n > 0 && (text[n - 1] == '\n' || text[n - 1] == '.')) --n;
+  if (n == 0) return;
+  const std::size_t room = sizeof(g_messages) - 1 - g_messages_length;
+  if (g_messages_length > 0 && room > 2) {
+    std::memcpy(g_messages + g_messages_length, "; ", 2);
+    g_messages_length += 2;
+  }
+  const std::size_t copy = std::min(n, sizeof(g_messages) - 1 - g_messages_length);
+  std::memcpy(g_messages + g_messages_length, text, copy);
+  g_messages_length += copy;
+  g_messages[g_messages_length] = '\0';
+}
+
+extern "C" {
+static void on_vista_warning(VistaIOStringConst msg) { append_message(msg); }
+// libvistaio calls exit() when a fatal handler returns; jumping back to Session::call is
+// the only way to keep the process alive.
+static void on_vista_fatal(VistaIOStringConst msg) {
+  append_message(msg);
+  if (g_jump != nullptr) std::longjmp(*g_jump, 1);
+}
+}
+
+// --- validating read filter ----------------------------------------------------------
+
+// What read_file knows while libvistaio reads; reached from the filter through g_read.
+struct ReadContext {
+  std::string path;
+  FILE* file = nullptr;   // libvistaio's stream
+  FILE* check = nullptr;  // our own stream over the same file, for validation
+  std::int64_t file_size = 0;
+  std::int64_t offset = 0;  // libvistaio's current offset into the binary part, mirrored
+  Status error;
+  VistaIOAttrList result = nullptr;
+};
+ReadContext* g_read = nullptr;
+
+bool parse_int64(const char* s, std::int64_t* out) {
+  if (s == nullptr || *s == '\0') return false;
+  errno = 0;
+  char* end = nullptr;
+  long long v = std::strtoll(s, &end, 10);
+  if (errno != 0 || end == s || *end != '\0') return false;
+  *out = v;
+  return true;
+}
+
+// Packed size in bits of a Vista numeric repn named `name`, 0 when unknown.
+int repn_bits(const char* name, VistaIORepnKind* kind) {
+  struct Entry {
+    const char* name;
+    VistaIORepnKind kind;
+    int bits;
+  };
+  static const Entry kTable[] = {{"bit", VistaIOBitRepn, 1},       {"ubyte", VistaIOUByteRepn, 8},
+                                 {"sbyte", VistaIOSByteRepn, 8},   {"short", VistaIOShortRepn, 16},
+                                 {"long", VistaIOLongRepn, 32},    {"float", VistaIOFloatRepn, 32},
+                                 {"double", VistaIODoubleRepn, 64}};
+  if (name == nullptr) return 0;
+  for (const Entry& e : kTable) {
+    if (std::strcmp(name, e.name) == 0) {
+      if (kind != nullptr) *kind = e.kind;
+      return e.bits;
+    }
+  }
+  return 0;
+}
+
+std::uint32_t read_be32(const unsigned char* p) {
+  return (std::uint32_t{p[0]} << 24) | (std::uint32_t{p[1]} << 16) | (std::uint32_t{p[2]} << 8) |
+         std::uint32_t{p[3]};
+}
+
+Status corrupt(const ReadContext& c, const std::string& what) {
+  return Status::error(ErrorCode::kCorruptFile, c.path + ": " + what);
+}
+
+// An integer attribute of an object; `fallback` when absent and optional.
+Status int_attr(const ReadContext& c, VistaIOBundle b, const char* name, bool required,
+                std::int64_t fallback, std::int64_t* out) {
+  const char* s = get_string_attr(b->list, name);
+  if (s == nullptr) {
+    if (required)
+      return corrupt(c, std::string(b->type_name) + " lacks its \"" + name + "\" attribute");
+    *out = fallback;
+    return Status::ok();
+  }
+  if (!parse_int64(s, out)) {
+    return corrupt(
+        c, std::string(b->type_name) + " attribute " + name + " is \"" + s + "\", not an integer");
+  }
+  return Status::ok();
+}
+
+Status check_image_object(const ReadContext& c, VistaIOBundle b, std::int64_t length) {
+  std::int64_t nbands = 0, nrows = 0, ncolumns = 0;
+  VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "nbands", false, 1, &nbands));
+  VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "nrows", true, 0, &nrows));
+  VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "ncolumns", true, 0, &ncolumns));
+  const char* repn = get_string_attr(b->list, "repn");
+  const int bits = repn_bits(repn, nullptr);
+  if (bits == 0) {
+    return Status::error(ErrorCode::kUnsupportedFormat, c.path + ": image pixel repn \"" +
+                                                            (repn ? repn : "(missing)") +
+                                                            "\" is not a numeric type");
+  }
+  if (nbands <= 0 || nrows <= 0 || ncolumns <= 0 || nbands > INT_MAX || nrows > INT_MAX ||
+      ncolumns > INT_MAX) {
+    return corrupt(c, "image size " + std::to_string(ncolumns) + " x " + std::to_string(nrows) +
+                          " x " + std::to_string(nbands) + " is invalid");
+  }
+  const std::array<std::int64_t, 3> size{ncolumns, nrows, nbands};
+  // libvistaio holds the packed block and the decoded image, we the labels.
+  VOXMESH_RETURN_IF_ERROR(detail::check_image_size(size, 2 * ((bits + 7) / 8), c.path));
+  const std::int64_t npixels = ncolumns * nrows * nbands;  // no overflow: checked above
+  const std::int64_t expected = bits == 1 ? (npixels + 7) / 8 : npixels * (bits / 8);
+  // libvistaio 1.2 counts pixels and bytes in int.
+  if (expected > INT_MAX) {
+    return Status::error(ErrorCode::kTooLarge,
+                         c.path +
+                             ": Vista images are limited to 2 GiB of pixel data, this one "
+                             "declares " +
+                             std::to_string(expected) + " bytes");
+  }
+  if (expected != length) {
+    return corrupt(c, "image of " + std::to_string(ncolumns) + " x " + std::to_string(nrows) +
+                          " x " + std::to_string(nbands) + " " + repn + " needs " +
+                          std::to_string(expected) + " bytes of data but declares " +
+                          std::to_string(length));
+  }
+  return Status::ok();
+}
+
+// Walks the node records of a graph's data block (index, nadj, adjacencies, optional
+// weights, nfields values), so that libvistaio's decoder, which indexes its node table
+// with the stored index unchecked, only ever sees consistent data.
+Status check_graph_object(const ReadContext& c, VistaIOBundle b, std::int64_t start,
+                          std::int64_t length) {
+  std::int64_t size = 0, nfields = 0, use_weights = 0;
+  if (get_string_attr(b->list, "size") != nullptr) {
+    VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "size", true, 0, &size));
+  } else {
+    VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "nnodes", true, 0, &size));  // older files
+  }
+  VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "nfields", true, 0, &nfields));
+  VOXMESH_RETURN_IF_ERROR(int_attr(c, b, "useWeights", false, 0, &use_weights));
+  const char* repn = get_string_attr(b->list, "repn");
+  const int bits = repn_bits(repn, nullptr);
+  if (bits < 8) {
+    return Status::error(
+        ErrorCode::kUnsupportedFormat,
+        c.path + ": graph node repn \"" + (repn ? repn : "(missing)") + "\" is not supported");
+  }
+  if (size <= 0 || size > INT_MAX || nfields <= 0 || nfields > 1024) {
+    return corrupt(c, "graph with size " + std::to_string(size) + " and nfields " +
+                          std::to_string(nfields) + " is invalid");
+  }
+  const std::int64_t value_bytes = nfields * (bits / 8);
+  const std::int64_t weight_bytes = use_weights ? 4 : 0;
+  const std::int64_t adjacency_bytes = 4 + weight_bytes;
+  // Each node needs at least index + nadj + weight + values: refuse an absurd size
+  // before walking (and before libvistaio allocates its node table).
+  const std::int64_t min_record = 8 + weight_bytes + value_bytes;
+  if (size > length / min_record) {
+    return corrupt(c, "graph declares " + std::to_string(size) + " nodes but its data block of " +
+                          std::to_string(length) + " bytes holds at most " +
+                          std::to_string(length / min_record));
+  }
+  if (fseeko(c.check, static_cast<off_t>(start), SEEK_SET) != 0) {
+    return corrupt(c, "cannot seek to the graph data");
+  }
+  std::vector<unsigned char> scratch(
+      static_cast<std::size_t>(std::max<std::int64_t>(value_bytes, 4096)));
+  std::int64_t consumed = 0;
+  std::int64_t expect = 1;
+  auto skip = [&](std::int64_t bytes) {
+    while (bytes > 0) {
+      const std::size_t n = static_cast<std::size_t>(std::min<std::int64_t>(bytes, scratch.size()));
+      if (std::fread(scratch.data(), 1, n, c.check) != n) return false;
+      bytes -= static_cast<std::int64_t>(n);
+    }
+    return true;
+  };
+  while (consumed < length) {
+    unsigned char head[8];
+    if (length - consumed < 8 || std::fread(head, 1, 8, c.check) != 8) {
+      return corrupt(c, "graph data ends inside the record of node " + std::to_string(expect));
+    }
+    const std::int64_t index = static_cast<std::int32_t>(read_be32(head));
+    const std::int64_t nadj = static_cast<std::int32_t>(read_be32(head + 4));
+    if (index != expect || index > size) {
+      return corrupt(c, "graph node " + std::to_string(expect) + " is stored with index " +
+                            std::to_string(index) + " (indices must run 1.." +
+                            std::to_string(size) + " in order)");
+    }
+    consumed += 8;
+    const std::int64_t rest = length - consumed;
+    if (nadj < 0 || nadj > rest / adjacency_bytes ||
+        nadj * adjacency_bytes + weight_bytes + value_bytes > rest) {
+      return corrupt(c, "graph node " + std::to_string(index) + " has an invalid record (" +
+                            std::to_string(nadj) + " links)");
+    }
+    const std::int64_t record = nadj * adjacency_bytes + weight_bytes + value_bytes;
+    if (!skip(record))
+      return corrupt(c, "graph data is truncated at node " + std::to_string(index));
+    consumed += record;
+    ++expect;
+  }
+  if (expect - 1 != size) {
+    return corrupt(c, "graph declares " + std::to_string(size) + " nodes but holds " +
+                          std::to_string(expect - 1));
+  }
+  return Status::ok();
+}
+
+Status check_object(ReadContext& c, VistaIOBundle b, VistaIORepnKind repn) {
+  const char* data_text = get_string_attr(b->list, "data");
+  const char* length_text = get_string_attr(b->list, "length");
+  if (data_text == nullptr && length_text == nullptr) {
+    // An object without binary data: only an empty one is acceptable to us.
+    if (repn == VistaIOImageRepn) return corrupt(c, "image has no data block");
+    return Status::ok();
+  }
+  std::int64_t data = 0, length = 0;
+  if (!parse_int64(data_text, &data) || !parse_int64(length_text, &length) || data < 0 ||
+      length < 0) {
+    return corrupt(c, std::string(b->type_name) + " has an invalid data/length attribute pair");
+  }
+  if (data < c.offset) {
+    return corrupt(c, std::string(b->type_name) + " data block at offset " + std::to_string(data) +
+                          " overlaps the previous block");
+  }
+  const off_t position = ftello(c.file);  // = start of binary part + c.offset
+  if (position < 0) return corrupt(c, "cannot tell the read position");
+  const std::int64_t start = static_cast<std::int64_t>(position) + (data - c.offset);
+  if (start + length > c.file_size) {
+    return corrupt(c, "truncated: the " + std::string(b->type_name) + " data block needs bytes " +
+                          std::to_string(start) + ".." + std::to_string(start + length) +
+                          " but the file has only " + std::to_string(c.file_size));
+  }
+  if (repn == VistaIOImageRepn) VOXMESH_RETURN_IF_ERROR(check_image_object(c, b, length));
+  if (repn == VistaIOGraphRepn) VOXMESH_RETURN_IF_ERROR(check_graph_object(c, b, start, length));
+  c.offset = data + length;
+  return Status::ok();
+}
+
+extern "C" {
+// Called by VistaIOReadFile for every object before its data is read (see
+// VistaIOReadFile(3)); returning FALSE makes libvistaio skip the object's data and keep it
+// as an undecoded bundle, which read_file then reports through c.error.
+static VistaIOBoolean validate_object(VistaIOBundle bundle, VistaIORepnKind repn) {
+  ReadContext* c = g_read;
+  if (c == nullptr || !c->error.is_ok()) return FALSE;
+  try {
+    c->error = check_object(*c, bundle, repn);
+  } catch (const std::bad_alloc&) {
+    c->error = Status::error(ErrorCode::kTooLarge, c->path + ": out of memory while checking");
+  } catch (const std::exception& e) {
+    c->error = Status::error(ErrorCode::kInternal, c->path + ": " + e.what());
+  }
+  return c->error.is_ok() ? TRUE : FALSE;
+}
+}
+
+}  // namespace
+
+// --- Session ------------------------------------------------------------------------
+
+Session::Session() : lock_(g_mutex) {
+  g_messages_length = 0;
+  g_messages[0] = '\0';
+  VERBOSE = 1;  // libvistaio drops warnings (our failure reasons) below level 1
+  VistaIOSetErrorHandler(&on_vista_fatal);
+  VistaIOSetWarningHandler(&on_vista_warning);
+}
+
+Session::~Session() {
+  VistaIOSetErrorHandler(nullptr);
+  VistaIOSetWarningHandler(nullptr);
+  g_jump = nullptr;
+}
+
+bool Session::call(void (*body)(void*), void* context) {
+  std::jmp_buf jump;
+  std::jmp_buf* const previous = g_jump;
+  g_jump = &jump;
+  if (setjmp(jump) != 0) {
+    g_jump = previous;
+    return false;
+  }
+  body(context);
+  g_jump = previous;
+  return true;
+}
+
+std::string Session::take_messages() {
+  std::string out(g_messages, g_messages_length);
+  g_messages_length = 0;
+  g_messages[0] = '\0';
+  return out;
+}
+
+Result<AttrListPtr> Session::read_file(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    return Status::error(ErrorCode::kFileNotFound,
+                         "cannot open " + path + ": " + std::strerror(errno));
+  }
+  ReadContext c;
+  c.path = path;
+  c.file_size = static_cast<std::int64_t>(st.st_size);
+  c.file = std::fopen(path.c_str(), "rb");
+  c.check = std::fopen(path.c_str(), "rb");
+  if (c.file == nullptr || c.check == nullptr) {
+    const std::string reason = std::strerror(errno);
+    if (c.file) std::fclose(c.file);
+    if (c.check) std::fclose(c.check);
+    return Status::error(ErrorCode::kFileNotFound, "cannot open " + path + ": " + reason);
+  }
+  {
+    // Cheap and precise: libvistaio's own message for a non-Vista file is generic.
+    char magic[7] = {};
+    if (std::fread(magic, 1, 6, c.check) != 6 || std::strncmp(magic, "V-data", 6) != 0) {
+      std::fclose(c.file);
+      std::fclose(c.check);
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + " is not a Vista file (it does not start with \"V-data\")");
+    }
+  }
+  take_messages();
+  g_read = &c;
+  const bool finished = call(
+      [](void* p) {
+        auto* ctx = static_cast<ReadContext*>(p);
+        ctx->result = VistaIOReadFile(ctx->file, &validate_object);
+      },
+      &c);
+  g_read = nullptr;
+  std::fclose(c.file);
+  std::fclose(c.check);
+  AttrListPtr list(finished ? c.result : nullptr);
+  std::string messages = take_messages();
+  if (!c.error.is_ok()) return c.error;
+  if (!finished) {
+    return Status::error(ErrorCode::kCorruptFile, "libvistaio failed on " + path + ": " + messages);
+  }
+  if (!list) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         "cannot read " + path + ": " +
+                             (messages.empty() ? std::string("invalid Vista file") : messages));
+  }
+  return list;
+}
+
+Status Session::write_file(VistaIOAttrList list, const std::string& path) {
+  AtomicFile file(path);
+  FILE* f = std::fopen(file.temp_path().c_str(), "wb");
+  if (f == nullptr) {
+    return Status::error(ErrorCode::kIoError,
+                         "cannot create " + file.temp_path() + ": " + std::strerror(errno));
+  }
+  // A large stdio buffer: libvistaio writes the header with many small calls.
+  std::setvbuf(f, nullptr, _IOFBF, 1 << 20);
+  struct Ctx {
+    FILE* f;
+    VistaIOAttrList list;
+    VistaIOBoolean ok;
+  } ctx{f, list, FALSE};
+  take_messages();
+  const bool finished = call(
+      [](void* p) {
+        auto* x = static_cast<Ctx*>(p);
+        x->ok = VistaIOWriteFile(x->f, x->list);
+      },
+      &ctx);
+  const bool flushed = std::fflush(f) == 0;
+  const int flush_errno = errno;
+  const bool closed = std::fclose(f) == 0;
+  const std::string messages = take_messages();
+  if (!finished || !ctx.ok) {
+    return Status::error(
+        ErrorCode::kIoError,
+        "cannot write " + path + ": " + (messages.empty() ? "libvistaio failed" : messages));
+  }
+  if (!flushed || !closed) {
+    return Status::error(ErrorCode::kIoError, "cannot write " + path + ": " +
+                                                  std::strerror(flushed ? errno : flush_errno));
+  }
+  return file.commit();
+}
+
+const char* get_string_attr(VistaIOAttrList list, const char* name) {
+  // Walks the list by hand: VistaIOGetAttr may convert or report through the (fatal)
+  // error handler, and this is also used from inside the read filter.
+  if (list == nullptr) return nullptr;
+  VistaIOAttrListPosn posn;
+  for (VistaIOFirstAttr(list, &posn); VistaIOAttrExists(&posn); VistaIONextAttr(&posn)) {
+    if (std::strcmp(VistaIOGetAttrName(&posn), name) == 0) {
+      if (VistaIOGetAttrRepn(&posn) != VistaIOStringRepn) return nullptr;
+      return static_cast<const char*>(posn.ptr->value);
+    }
+  }
+  return nullptr;
+}
+
+std::string format_exact(double value) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.6f", value);
+  if (std::strtod(buf, nullptr) == value) return buf;
+  for (int precision = 1; precision <= 17; ++precision) {
+    std::snprintf(buf, sizeof(buf), "%.*g", precision, value);
+    if (std::strtod(buf, nullptr) == value) break;
+  }
+  return buf;
+}
+
+std::string format_exact3(const double (&values)[3]) {
+  return format_exact(values[0]) + " " + format_exact(values[1]) + " " + format_exact(values[2]);
+}
+
+}  // namespace vista
+
+// --- images ---------------------------------------------------------------------------
+
+namespace {
+
+// Parses exactly `n` whitespace-separated doubles.
+bool parse_doubles(const char* text, int n, double* out) {
+  if (text == nullptr) return false;
+  const char* p = text;
+  for (int i = 0; i < n; ++i) {
+    char* end = nullptr;
+    out[i] = std::strtod(p, &end);
+    if (end == p) return false;
+    p = end;
+  }
+  while (*p == ' ' || *p == '\t' || *p == '\n') ++p;
+  return *p == '\0';
+}
+
+template <class T>
+Status pixels_to_labels(const void* data, std::int64_t n, const std::string& path,
+                        std::vector<Label>* labels) {
+  const T* src = static_cast<const T*>(data);
+  labels->resize(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) {
+    const T v = src[i];
+    bool in_range;
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(v) || v != std::floor(v)) {
+        std::ostringstream os;
+        os.precision(17);
+        os << path << ": voxel values are not integers (found " << v << " at voxel " << i
+           << "): not a label image";
+        return Status::error(ErrorCode::kCorruptFile, os.str());
+      }
+      in_range = v >= 0 && v <= static_cast<T>(kMaxLabel);
+    } else if constexpr (std::is_signed_v<T>) {
+      // Compared in 64 bits: kMaxLabel does not fit a signed 8/16-bit T.
+      in_range = v >= 0 && static_cast<std::int64_t>(v) <= kMaxLabel;
+    } else {
+      in_range = static_cast<std::uint64_t>(v) <= static_cast<std::uint64_t>(kMaxLabel);
+    }
+    if (!in_range) {
+      std::ostringstream os;
+      os.precision(17);
+      os << path << ": voxel value " << +v << " at voxel " << i
+         << " is outside the label range 0..65535";
+      return Status::error(ErrorCode::kCorruptFile, os.str());
+    }
+    (*labels)[static_cast<std::size_t>(i)] = static_cast<Label>(v);
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<image::LabelImage> read_vista_image(const std::string& path) {
+  vista::Session session;
+  auto list = session.read_file(path);
+  if (!list) return list.status();
+
+  VistaIOImage found = nullptr;
+  int images = 0;
+  bool graphs = false;
+  VistaIOAttrListPosn posn;
+  for (VistaIOFirstAttr(list->get(), &posn); VistaIOAttrExists(&posn); VistaIONextAttr(&posn)) {
+    if (VistaIOGetAttrRepn(&posn) == VistaIOImageRepn) {
+      if (images++ == 0) found = static_cast<VistaIOImage>(posn.ptr->value);
+    } else if (VistaIOGetAttrRepn(&posn) == VistaIOGraphRepn) {
+      graphs = true;
+    }
+  }
+  if (images == 0) {
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         path + " holds no Vista image" +
+                             (graphs ? std::string(" (it holds graphs: a Vista mesh?)") : ""));
+  }
+  if (images > 1) {
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         path + " holds " + std::to_string(images) +
+                             " images; a label image file must hold exactly one (3-D) image");
+  }
+
+  const std::array<std::int64_t, 3> size{VistaIOImageNColumns(found), VistaIOImageNRows(found),
+                                         VistaIOImageNBands(found)};
+  VistaIOAttrList attrs = VistaIOImageAttrList(found);
+  Eigen::Vector3d spacing = Eigen::Vector3d::Ones();
+  if (const char* voxel = vista::get_string_attr(attrs, "voxel")) {
+    double v[3];
+    if (!parse_doubles(voxel, 3, v)) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": voxel attribute \"" + voxel + "\" is not three numbers");
+    }
+    spacing = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  if (const char* text = vista::get_string_attr(attrs, "voxmesh_origin")) {
+    double v[3];
+    if (!parse_doubles(text, 3, v)) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": voxmesh_origin attribute is not three numbers");
+    }
+    origin = Eigen::Vector3d(v[0], v[1], v[2]);
+  }
+  Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();
+  if (const char* text = vista::get_string_attr(attrs, "voxmesh_direction")) {
+    double v[9];
+    if (!parse_doubles(text, 9, v)) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": voxmesh_direction attribute is not nine numbers");
+    }
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) direction(r, c) = v[3 * r + c];
+  }
+  auto geometry = image::ImageGeometry::create(size, spacing, origin, direction);
+  if (!geometry) {
+    return Status::error(ErrorCode::kInvalidGeometry, path + ": " + geometry.status().message());
+  }
+
+  // MIA marks unsigned data stored in Vista's signed repns with "repn-unsigned: 1".
+  bool is_unsigned = false;
+  if (const char* u = vista::get_string_attr(attrs, "repn-unsigned")) {
+    is_unsigned = std::strcmp(u, "1") == 0 || std::strcmp(u, "true") == 0;
+  }
+  const std::int64_t n = geometry->num_voxels();
+  const void* data = VistaIOImageData(found);
+  std::vector<Label> labels;
+  Status converted;
+  switch (VistaIOPixelRepn(found)) {
+    case VistaIOBitRepn:
+      converted = pixels_to_labels<VistaIOBit>(data, n, path, &labels);
+      break;
+    case VistaIOUByteRepn:
+      converted = pixels_to_labels<std::uint8_t>(data, n, path, &labels);
+      break;
+    case VistaIOSByteRepn:
+      converted = is_unsigned ? pixels_to_labels<std::uint8_t>(data, n, path, &labels)
+                              : pixels_to_labels<std::int8_t>(data, n, path, &labels);
+      break;
+    case VistaIOShortRepn:
+      converted = is_unsigned ? pixels_to_labels<std::uint16_t>(data, n, path, &labels)
+                              : pixels_to_labels<std::int16_t>(data, n, path, &labels);
+      break;
+    case VistaIOLongRepn:
+      converted = is_unsigned ? pixels_to_labels<std::uint32_t>(data, n, path, &labels)
+                              : pixels_to_labels<std::int32_t>(data, n, path, &labels);
+      break;
+    case VistaIOFloatRepn:
+      converted = pixels_to_labels<float>(data, n, path, &labels);
+      break;
+    case VistaIODoubleRepn:
+      converted = pixels_to_labels<double>(data, n, path, &labels);
+      break;
+    default:
+      converted = Status::error(ErrorCode::kUnsupportedFormat,
+                                path + ": Vista pixel repn " +
+                                    std::to_string(static_cast<int>(VistaIOPixelRepn(found))) +
+                                    " is not supported");
+  }
+  VOXMESH_RETURN_IF_ERROR(converted);
+  return image::LabelImage(std::move(geometry).value(), std::move(labels));
+}
+
+Status write_vista_image(const image::LabelImage& image, const std::string& path) {
+  const auto& g = image.geometry();
+  for (std::int64_t s : g.size()) {
+    if (s > INT_MAX) {
+      return Status::error(ErrorCode::kTooLarge, "cannot write " + path +
+                                                     ": Vista image dimensions are limited to " +
+                                                     std::to_string(INT_MAX));
+    }
+  }
+  const Label max_label = *std::max_element(image.labels().begin(), image.labels().end());
+  const VistaIORepnKind repn = max_label <= 255     ? VistaIOUByteRepn
+                               : max_label <= 32767 ? VistaIOShortRepn
+                                                    : VistaIOLongRepn;
+  const std::int64_t bytes = image.num_voxels() * (repn == VistaIOUByteRepn   ? 1
+                                                   : repn == VistaIOShortRepn ? 2
+                                                                              : 4);
+  if (bytes > INT_MAX) {
+    return Status::error(ErrorCode::kTooLarge,
+                         "cannot write " + path + ": Vista images are limited to 2 GiB of data");
+  }
+  const double spacing[3] = {g.spacing()[0], g.spacing()[1], g.spacing()[2]};
+  const double origin[3] = {g.origin()[0], g.origin()[1], g.origin()[2]};
+  const std::string voxel = vista::format_exact3(spacing);
+  const std::string origin_text = vista::format_exact3(origin);
+  std::string direction_text;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      direction_text += (r + c ? " " : "") + vista::format_exact(g.direction()(r, c));
+
+  struct Ctx {
+    const Label* labels;
+    int nx, ny, nz;
+    VistaIORepnKind repn;
+    const char* voxel;
+    const char* origin;
+    const char* direction;
+    VistaIOAttrList list;
+  } ctx{image.labels().data(),
+        static_cast<int>(g.size()[0]),
+        static_cast<int>(g.size()[1]),
+        static_cast<int>(g.size()[2]),
+        repn,
+        voxel.c_str(),
+        origin_text.c_str(),
+        direction_text.c_str(),
+        nullptr};
+
+  vista::Session session;
+  // Plain C-style body: see Session::call.
+  const bool built = session.call(
+      [](void* p) {
+        auto* x = static_cast<Ctx*>(p);
+        VistaIOImage im = VistaIOCreateImage(x->nz, x->ny, x->nx, x->repn);
+        if (im == nullptr) return;
+        const std::size_t n = static_cast<std::size_t>(x->nx) * x->ny * x->nz;
+        void* data = VistaIOImageData(im);
+        for (std::size_t i = 0; i < n; ++i) {
+          if (x->repn == VistaIOUByteRepn) {
+            static_cast<VistaIOUByte*>(data)[i] = static_cast<VistaIOUByte>(x->labels[i]);
+          } else if (x->repn == VistaIOShortRepn) {
+            static_cast<VistaIOShort*>(data)[i] = static_cast<VistaIOShort>(x->labels[i]);
+          } else {
+            static_cast<VistaIOLong*>(data)[i] = static_cast<VistaIOLong>(x->labels[i]);
+          }
+        }
+        VistaIOAttrList attrs = VistaIOImageAttrList(im);
+        VistaIOSetAttr(attrs, "voxel", nullptr, VistaIOStringRepn, x->voxel);
+        VistaIOSetAttr(attrs, "voxmesh_origin", nullptr, VistaIOStringRepn, x->origin);
+        VistaIOSetAttr(attrs, "voxmesh_direction", nullptr, VistaIOStringRepn, x->direction);
+        x->list = VistaIOCreateAttrList();
+        VistaIOAppendAttr(x->list, "image", nullptr, VistaIOImageRepn, im);
+      },
+      &ctx);
+  vista::AttrListPtr list(ctx.list);
+  if (!built || !list) {
+    return Status::error(ErrorCode::kTooLarge, "cannot build the Vista image for " + path + ": " +
+                                                   session.take_messages());
+  }
+  return session.write_file(list.get(), path);
+}
+
+}  // namespace voxmesh::io

@@ -1,0 +1,37 @@
+// Vista (.v) FE meshes in the SimBio vgrid / FieldTrip layout (shared/docs/vista-format.md),
+// implemented in vista_mesh.cpp; write_mesh/read_mesh dispatch here. Written by streaming
+// the bytes libvistaio's VistaIOWriteFile would produce (much faster than building its
+// graphs), read back through libvistaio.
+//
+// Layout written (and required when reading):
+//   graph 1, vertices:   repn float, nfields 5 = (type 1.0, x, y, z, 0), one node per
+//                        mesh point in order, no links; convention: natural,
+//                        component_interp: vertex, voxel: "sx sy sz" (options.vista_voxel)
+//   graph 2, primitives: repn long, nfields 9 = (vcnt, id[8]) with 1-based vertex ids and
+//                        unused ids 0, no links; matprops: 1 x #cells ubyte image of
+//                        element labels; component_interp: primitive,
+//                        primitive_interp: volume, implicit_links: true
+// Node order within a cell is VTK's (as in mesh/cell_type.h), unpermuted.
+#pragma once
+
+#include <string>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/io/mesh_io.h"
+#include "voxmesh/mesh/mesh.h"
+
+namespace voxmesh::io {
+
+// Tetrahedra and hexahedra only (kUnsupportedFormat otherwise). Labels are stored as
+// ubyte: a label (after adding 100 to hexahedra when options.vista_hex_label_offset is
+// set) above 255 is kTooLarge. Coordinates are stored as float32. Atomic.
+Status write_vista_mesh(const mesh::Mesh& mesh, const std::string& path,
+                        const MeshWriteOptions& options);
+
+// Reads the layout above through libvistaio. Labels are returned as stored (no +100
+// convention is undone: the file does not say whether it was applied). One cell type ->
+// uniform mesh, else mixed. kCorruptFile for anything inconsistent (truncation, ids out of
+// range, a matprops length that does not match, ...).
+Result<mesh::Mesh> read_vista_mesh(const std::string& path);
+
+}  // namespace voxmesh::io

@@ -1,0 +1,359 @@
+// VTK unstructured grids out (.vtu XML appended raw, .vtk legacy) and back in.
+//
+// Speed: the grid is built around the Mesh's own arrays (SetArray with save = 1, so VTK
+// never frees them) and one vtkCellArray::SetData call; inserting 16 M cells one by one
+// costs more than writing the file. Only the offsets (#cells + 1) and the cell types are
+// new memory. VTK only reads these arrays while writing, so the const_casts are safe.
+#include <vtkCellArray.h>
+#include <vtkCellData.h>
+#include <vtkCommand.h>
+#include <vtkDataArray.h>
+#include <vtkDoubleArray.h>
+#include <vtkErrorCode.h>
+#include <vtkExecutive.h>
+#include <vtkNew.h>
+#include <vtkPoints.h>
+#include <vtkSmartPointer.h>
+#include <vtkTypeInt32Array.h>
+#include <vtkTypeInt64Array.h>
+#include <vtkUnsignedCharArray.h>
+#include <vtkUnsignedShortArray.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkUnstructuredGridReader.h>
+#include <vtkUnstructuredGridWriter.h>
+#include <vtkXMLUnstructuredGridReader.h>
+#include <vtkXMLUnstructuredGridWriter.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <string>
+
+#include "mesh_writers.h"
+
+namespace voxmesh::io {
+namespace {
+
+// Collects VTK's error and warning messages instead of letting vtkOutputWindow print
+// them, so a failure comes back as one Status a user can act on.
+class MessageCapture : public vtkCommand {
+ public:
+  static MessageCapture* New() { return new MessageCapture; }
+  void Execute(vtkObject* /*caller*/, unsigned long event, void* call_data) override {
+    if (event == vtkCommand::ErrorEvent && error_.empty() && call_data != nullptr) {
+      error_ = static_cast<const char*>(call_data);
+      // VTK messages read "ERROR: In <source>, line <n>\n<Class> (0x...): <text>\n": keep
+      // only <text>, the part a user can act on.
+      while (!error_.empty() && (error_.back() == '\n' || error_.back() == ' ')) error_.pop_back();
+      const std::size_t nl = error_.find_last_of('\n');
+      if (nl != std::string::npos) error_ = error_.substr(nl + 1);
+      const std::size_t object = error_.find("): ");
+      if (object != std::string::npos && error_.find(" (0x") < object) {
+        error_ = error_.substr(object + 3);
+      }
+    }
+  }
+  const std::string& error() const { return error_; }
+
+ private:
+  std::string error_;
+};
+
+void watch(vtkObject* object, MessageCapture* capture) {
+  object->AddObserver(vtkCommand::ErrorEvent, capture);
+  object->AddObserver(vtkCommand::WarningEvent, capture);
+}
+
+vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m) {
+  const vtkIdType num_cells = m.num_cells();
+  auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
+
+  vtkNew<vtkDoubleArray> coords;
+  coords->SetNumberOfComponents(3);
+  coords->SetArray(const_cast<double*>(m.points.data()), static_cast<vtkIdType>(m.points.size()),
+                   /*save=*/1);
+  vtkNew<vtkPoints> points;
+  points->SetData(coords);
+  grid->SetPoints(points);
+
+  // vtkCellArray wants offsets and connectivity of one type. 32-bit offsets hold every
+  // mesh whose connectivity has at most INT32_MAX entries (537 M tets); beyond that both
+  // arrays are copied to 64 bits.
+  vtkNew<vtkCellArray> cells;
+  const std::int64_t conn_size = static_cast<std::int64_t>(m.connectivity.size());
+  if (conn_size <= std::numeric_limits<std::int32_t>::max()) {
+    vtkNew<vtkTypeInt32Array> conn;
+    conn->SetArray(const_cast<std::int32_t*>(m.connectivity.data()), conn_size, /*save=*/1);
+    vtkNew<vtkTypeInt32Array> offsets;
+    offsets->SetNumberOfValues(num_cells + 1);
+    std::int32_t* off = offsets->GetPointer(0);
+    if (m.uniform_type) {
+      const std::int32_t k = mesh::num_cell_nodes(*m.uniform_type);
+      for (vtkIdType c = 0; c <= num_cells; ++c) off[c] = static_cast<std::int32_t>(c) * k;
+    } else {
+      for (vtkIdType c = 0; c <= num_cells; ++c) off[c] = static_cast<std::int32_t>(m.offsets[c]);
+    }
+    cells->SetData(offsets, conn);
+  } else {
+    vtkNew<vtkTypeInt64Array> conn;
+    conn->SetNumberOfValues(conn_size);
+    vtkTypeInt64* dst = conn->GetPointer(0);
+    for (std::int64_t i = 0; i < conn_size; ++i) dst[i] = m.connectivity[i];
+    vtkNew<vtkTypeInt64Array> offsets;
+    offsets->SetNumberOfValues(num_cells + 1);
+    vtkTypeInt64* off = offsets->GetPointer(0);
+    for (vtkIdType c = 0; c <= num_cells; ++c) off[c] = m.cell_begin(c);
+    cells->SetData(offsets, conn);
+  }
+
+  // CellType values are VTK's ids, so a mixed mesh's type array is used as is.
+  vtkNew<vtkUnsignedCharArray> types;
+  if (m.uniform_type) {
+    types->SetNumberOfValues(num_cells);
+    std::memset(types->GetPointer(0), static_cast<int>(*m.uniform_type),
+                static_cast<std::size_t>(num_cells));
+  } else {
+    static_assert(sizeof(mesh::CellType) == sizeof(unsigned char), "CellType must be a byte");
+    types->SetArray(
+        reinterpret_cast<unsigned char*>(const_cast<mesh::CellType*>(m.cell_types.data())),
+        num_cells, /*save=*/1);
+  }
+  grid->SetCells(types, cells);
+
+  vtkNew<vtkUnsignedShortArray> labels;
+  labels->SetName("label");
+  labels->SetArray(const_cast<Label*>(m.labels.data()), num_cells, /*save=*/1);
+  // Active scalars, so ParaView colours by label when the file is opened.
+  grid->GetCellData()->SetScalars(labels);
+  return grid;
+}
+
+Status vtk_failure(ErrorCode code, const std::string& what, const std::string& path,
+                   const MessageCapture& capture, unsigned long vtk_error_code) {
+  std::string message = what + " " + path;
+  if (!capture.error().empty()) {
+    message += ": " + capture.error();
+  } else if (vtk_error_code == vtkErrorCode::OutOfDiskSpaceError) {
+    message += ": out of disk space (or over the file size limit)";
+  } else if (vtk_error_code != vtkErrorCode::NoError) {
+    // (vtkErrorCode's names live in VTK::CommonMisc, which io does not link.)
+    message += ": VTK error code " + std::to_string(vtk_error_code);
+  } else {
+    message += ": VTK reported a failure";
+  }
+  return Status::error(code, message);
+}
+
+// Runs a writer and says whether VTK really wrote the file. Write()'s return value is not
+// enough: when the XML writer's stream fails (disk full), it returns 1 and only its
+// executive logs the failure, so the error code and the executive are checked too.
+template <class Writer>
+Status run_writer(Writer* writer, const std::string& path) {
+  vtkNew<MessageCapture> capture;
+  vtkNew<MessageCapture> executive_capture;  // its messages name pointers: detect only
+  watch(writer, capture);
+  watch(writer->GetExecutive(), executive_capture);
+  const int ok = writer->Write();
+  const unsigned long code = writer->GetErrorCode();
+  if (ok != 1 || code != vtkErrorCode::NoError || !capture->error().empty() ||
+      !executive_capture->error().empty()) {
+    return vtk_failure(ErrorCode::kIoError, "cannot write", path, *capture, code);
+  }
+  return Status::ok();
+}
+
+bool supported_type(int vtk_type) {
+  return vtk_type == static_cast<int>(mesh::CellType::kTetrahedron) ||
+         vtk_type == static_cast<int>(mesh::CellType::kHexahedron) ||
+         vtk_type == static_cast<int>(mesh::CellType::kWedge) ||
+         vtk_type == static_cast<int>(mesh::CellType::kPyramid);
+}
+
+// Copies offsets/connectivity of either storage width into the Mesh.
+template <class ArrayT>
+Status copy_cells(ArrayT* offsets, ArrayT* conn, std::int64_t num_points, mesh::Mesh& m) {
+  const vtkIdType num_cells = offsets->GetNumberOfValues() - 1;
+  const auto* off = offsets->GetPointer(0);
+  const auto* ids = conn->GetPointer(0);
+  const vtkIdType conn_size = conn->GetNumberOfValues();
+  for (vtkIdType c = 0; c < num_cells; ++c) {
+    const int k = mesh::num_cell_nodes(m.cell_types[c]);
+    if (off[c + 1] - off[c] != k) {
+      return Status::error(ErrorCode::kCorruptFile, "cell " + std::to_string(c) + " has " +
+                                                        std::to_string(off[c + 1] - off[c]) +
+                                                        " nodes, its type needs " +
+                                                        std::to_string(k));
+    }
+  }
+  if (num_cells > 0 && (off[0] != 0 || off[num_cells] != conn_size)) {
+    return Status::error(ErrorCode::kCorruptFile, "cell offsets do not span the connectivity");
+  }
+  m.connectivity.resize(static_cast<std::size_t>(conn_size));
+  for (vtkIdType i = 0; i < conn_size; ++i) {
+    if (ids[i] < 0 || ids[i] >= num_points) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           "node id " + std::to_string(ids[i]) + " out of range");
+    }
+    m.connectivity[i] = static_cast<Index>(ids[i]);
+  }
+  m.offsets.assign(off, off + num_cells + 1);
+  return Status::ok();
+}
+
+Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& path) {
+  mesh::Mesh m;
+  const vtkIdType num_points = grid->GetNumberOfPoints();
+  const vtkIdType num_cells = grid->GetNumberOfCells();
+  if (num_points > kMaxIndex || num_cells > kMaxIndex) {
+    return Status::error(ErrorCode::kTooLarge,
+                         path + " has more points or cells than the 32-bit index limit");
+  }
+  m.points.resize(static_cast<std::size_t>(num_points) * 3);
+  if (num_points > 0) {
+    vtkDataArray* coords = grid->GetPoints()->GetData();
+    if (auto* d = vtkDoubleArray::SafeDownCast(coords)) {
+      std::memcpy(m.points.data(), d->GetPointer(0), m.points.size() * sizeof(double));
+    } else {  // float points (other writers): convert
+      for (vtkIdType p = 0; p < num_points; ++p) coords->GetTuple(p, m.points.data() + 3 * p);
+    }
+  }
+
+  m.cell_types.resize(static_cast<std::size_t>(num_cells));
+  for (vtkIdType c = 0; c < num_cells; ++c) {
+    const int t = grid->GetCellType(c);
+    if (!supported_type(t)) {
+      return Status::error(ErrorCode::kUnsupportedFormat,
+                           path + ": cell " + std::to_string(c) + " has VTK type " +
+                               std::to_string(t) +
+                               "; only tetra (10), hexahedron (12), wedge (13), pyramid (14)");
+    }
+    m.cell_types[c] = static_cast<mesh::CellType>(t);
+  }
+  vtkCellArray* cells = grid->GetCells();
+  if (num_cells > 0) {
+    Status s = cells->IsStorage64Bit() ? copy_cells(cells->GetOffsetsArray64(),
+                                                    cells->GetConnectivityArray64(), num_points, m)
+                                       : copy_cells(cells->GetOffsetsArray32(),
+                                                    cells->GetConnectivityArray32(), num_points, m);
+    if (!s.is_ok()) return Status::error(s.code(), path + ": " + s.message());
+  } else {
+    m.offsets.assign(1, 0);
+  }
+
+  // Labels: ours, else the names meshio gives Gmsh physical tags and MEDIT references.
+  vtkCellData* cd = grid->GetCellData();
+  vtkDataArray* labels = nullptr;
+  for (const char* name : {"label", "gmsh:physical", "medit:ref"}) {
+    if ((labels = cd->GetArray(name)) != nullptr) break;
+  }
+  if (labels == nullptr || labels->GetNumberOfComponents() != 1 ||
+      labels->GetNumberOfTuples() != num_cells) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         path +
+                             " has no one-component cell array 'label' (or 'gmsh:physical', "
+                             "'medit:ref') with one value per cell");
+  }
+  m.labels.resize(static_cast<std::size_t>(num_cells));
+  if (auto* u16 = vtkUnsignedShortArray::SafeDownCast(labels)) {
+    std::memcpy(m.labels.data(), u16->GetPointer(0), m.labels.size() * sizeof(Label));
+  } else {
+    for (vtkIdType c = 0; c < num_cells; ++c) {
+      const double v = labels->GetTuple1(c);
+      if (!(v >= 0 && v <= kMaxLabel) || v != std::floor(v)) {
+        return Status::error(ErrorCode::kCorruptFile,
+                             path + ": label of cell " + std::to_string(c) + " (" +
+                                 std::to_string(v) + ") is not an integer in [0, 65535]");
+      }
+      m.labels[c] = static_cast<Label>(v);
+    }
+  }
+
+  // One type only: the compact uniform storage.
+  bool uniform = num_cells > 0;
+  for (vtkIdType c = 1; c < num_cells && uniform; ++c) uniform = m.cell_types[c] == m.cell_types[0];
+  if (uniform) {
+    m.uniform_type = m.cell_types[0];
+    m.cell_types.clear();
+    m.offsets.clear();
+  }
+  return m;
+}
+
+}  // namespace
+
+Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bool binary) {
+  vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m);
+  AtomicFile atomic(path);
+  if (xml) {
+    vtkNew<vtkXMLUnstructuredGridWriter> writer;
+    writer->SetInputData(grid);
+    writer->SetFileName(atomic.temp_path().c_str());
+    writer->SetDataModeToAppended();
+    writer->EncodeAppendedDataOff();    // raw bytes: no base64 pass
+    writer->SetCompressorTypeToNone();  // zlib costs ~15x the write time (references.md)
+    writer->SetHeaderTypeToUInt64();    // block sizes over 4 GiB for big meshes
+    VOXMESH_RETURN_IF_ERROR(run_writer(writer.GetPointer(), path));
+  } else {
+    vtkNew<vtkUnstructuredGridWriter> writer;
+    writer->SetInputData(grid);
+    writer->SetFileName(atomic.temp_path().c_str());
+    writer->SetHeader("voxmesh");  // fixed title: same bytes for the same mesh
+    // Legacy 4.2, not VTK 9's default 5.1: .vtk is the format for other programs, and
+    // many read only 4.2 (ParaView < 5.8, VisIt, meshio's 5.1 reader lacks uint16 arrays).
+    writer->SetFileVersion(vtkDataWriter::VTK_LEGACY_READER_VERSION_4_2);
+    if (binary) {
+      writer->SetFileTypeToBinary();
+    } else {
+      writer->SetFileTypeToASCII();
+    }
+    VOXMESH_RETURN_IF_ERROR(run_writer(writer.GetPointer(), path));
+  }
+  return atomic.commit();
+}
+
+Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml) {
+  vtkNew<MessageCapture> capture;
+  vtkNew<MessageCapture> executive_capture;  // failure detection only, as for writers
+  vtkUnstructuredGrid* grid = nullptr;
+  vtkNew<vtkXMLUnstructuredGridReader> xml_reader;
+  vtkNew<vtkUnstructuredGridReader> legacy_reader;
+  if (xml) {
+    watch(xml_reader, capture);
+    if (!xml_reader->CanReadFile(path.c_str())) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + " is not a VTK XML unstructured grid (.vtu) file");
+    }
+    xml_reader->SetFileName(path.c_str());
+    watch(xml_reader->GetExecutive(), executive_capture);
+    // The XML parser is created during Update(): hand the reader our observer for it.
+    xml_reader->SetParserErrorObserver(capture);
+    xml_reader->Update();
+    if (xml_reader->GetErrorCode() != 0 || !capture->error().empty() ||
+        !executive_capture->error().empty()) {
+      return vtk_failure(ErrorCode::kCorruptFile, "cannot read", path, *capture,
+                         xml_reader->GetErrorCode());
+    }
+    grid = xml_reader->GetOutput();
+  } else {
+    watch(legacy_reader, capture);
+    legacy_reader->SetFileName(path.c_str());
+    if (!legacy_reader->IsFileUnstructuredGrid()) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + " is not a VTK legacy unstructured grid file");
+    }
+    legacy_reader->ReadAllScalarsOn();
+    legacy_reader->ReadAllFieldsOn();
+    watch(legacy_reader->GetExecutive(), executive_capture);
+    legacy_reader->Update();
+    if (legacy_reader->GetErrorCode() != 0 || !capture->error().empty() ||
+        !executive_capture->error().empty()) {
+      return vtk_failure(ErrorCode::kCorruptFile, "cannot read", path, *capture,
+                         legacy_reader->GetErrorCode());
+    }
+    grid = legacy_reader->GetOutput();
+  }
+  if (grid == nullptr) return Status::error(ErrorCode::kCorruptFile, "cannot read " + path);
+  return grid_to_mesh(grid, path);
+}
+
+}  // namespace voxmesh::io
