@@ -39,6 +39,7 @@
 #include <itkNrrdImageIO.h>
 #include <zlib.h>
 
+#include "label_conversion.h"
 #include "vista_image.h"
 #include "voxmesh/io/atomic_file.h"
 
@@ -139,52 +140,6 @@ bool checked_product(const std::array<std::int64_t, 3>& size, std::int64_t* out)
   }
   *out = n;
   return true;
-}
-
-template <class T>
-std::string value_text(T v) {
-  if constexpr (std::is_floating_point_v<T>) {
-    std::ostringstream os;
-    os.precision(17);
-    os << v;
-    return os.str();
-  } else {
-    return std::to_string(v);
-  }
-}
-
-// Converts `n` values of type T at `data` into labels, refusing values a label image
-// cannot hold. Float types pass only when every value is an integer.
-template <class T>
-Status convert_to_labels(const void* data, std::int64_t n, const std::string& path,
-                         std::vector<Label>* labels) {
-  const T* src = static_cast<const T*>(data);
-  labels->resize(static_cast<std::size_t>(n));
-  Label* dst = labels->data();
-  for (std::int64_t i = 0; i < n; ++i) {
-    const T v = src[i];
-    bool in_range;
-    if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(v) || v != std::floor(v)) {
-        return Status::error(ErrorCode::kCorruptFile,
-                             path + ": voxel values are not integers (found " + value_text(v) +
-                                 " at voxel " + std::to_string(i) + "): not a label image");
-      }
-      in_range = v >= 0 && v <= static_cast<T>(kMaxLabel);
-    } else if constexpr (std::is_signed_v<T>) {
-      // Compared in 64 bits: kMaxLabel does not fit a signed 8/16-bit T.
-      in_range = v >= 0 && static_cast<std::int64_t>(v) <= kMaxLabel;
-    } else {
-      in_range = static_cast<std::uint64_t>(v) <= static_cast<std::uint64_t>(kMaxLabel);
-    }
-    if (!in_range) {
-      return Status::error(ErrorCode::kCorruptFile, path + ": voxel value " + value_text(v) +
-                                                        " at voxel " + std::to_string(i) +
-                                                        " is outside the label range 0..65535");
-    }
-    dst[i] = static_cast<Label>(v);
-  }
-  return Status::ok();
 }
 
 Status convert_component(itk::IOComponentEnum type, const void* data, std::int64_t n,

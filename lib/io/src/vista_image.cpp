@@ -14,6 +14,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "label_conversion.h"
 #include "voxmesh/io/atomic_file.h"
 
 namespace voxmesh::io {
@@ -480,41 +481,6 @@ bool parse_doubles(const char* text, int n, double* out) {
   return *p == '\0';
 }
 
-template <class T>
-Status pixels_to_labels(const void* data, std::int64_t n, const std::string& path,
-                        std::vector<Label>* labels) {
-  const T* src = static_cast<const T*>(data);
-  labels->resize(static_cast<std::size_t>(n));
-  for (std::int64_t i = 0; i < n; ++i) {
-    const T v = src[i];
-    bool in_range;
-    if constexpr (std::is_floating_point_v<T>) {
-      if (!std::isfinite(v) || v != std::floor(v)) {
-        std::ostringstream os;
-        os.precision(17);
-        os << path << ": voxel values are not integers (found " << v << " at voxel " << i
-           << "): not a label image";
-        return Status::error(ErrorCode::kCorruptFile, os.str());
-      }
-      in_range = v >= 0 && v <= static_cast<T>(kMaxLabel);
-    } else if constexpr (std::is_signed_v<T>) {
-      // Compared in 64 bits: kMaxLabel does not fit a signed 8/16-bit T.
-      in_range = v >= 0 && static_cast<std::int64_t>(v) <= kMaxLabel;
-    } else {
-      in_range = static_cast<std::uint64_t>(v) <= static_cast<std::uint64_t>(kMaxLabel);
-    }
-    if (!in_range) {
-      std::ostringstream os;
-      os.precision(17);
-      os << path << ": voxel value " << +v << " at voxel " << i
-         << " is outside the label range 0..65535";
-      return Status::error(ErrorCode::kCorruptFile, os.str());
-    }
-    (*labels)[static_cast<std::size_t>(i)] = static_cast<Label>(v);
-  }
-  return Status::ok();
-}
-
 }  // namespace
 
 Result<image::LabelImage> read_vista_image(const std::string& path) {
@@ -591,28 +557,28 @@ Result<image::LabelImage> read_vista_image(const std::string& path) {
   Status converted;
   switch (VistaIOPixelRepn(found)) {
     case VistaIOBitRepn:
-      converted = pixels_to_labels<VistaIOBit>(data, n, path, &labels);
+      converted = convert_to_labels<VistaIOBit>(data, n, path, &labels);
       break;
     case VistaIOUByteRepn:
-      converted = pixels_to_labels<std::uint8_t>(data, n, path, &labels);
+      converted = convert_to_labels<std::uint8_t>(data, n, path, &labels);
       break;
     case VistaIOSByteRepn:
-      converted = is_unsigned ? pixels_to_labels<std::uint8_t>(data, n, path, &labels)
-                              : pixels_to_labels<std::int8_t>(data, n, path, &labels);
+      converted = is_unsigned ? convert_to_labels<std::uint8_t>(data, n, path, &labels)
+                              : convert_to_labels<std::int8_t>(data, n, path, &labels);
       break;
     case VistaIOShortRepn:
-      converted = is_unsigned ? pixels_to_labels<std::uint16_t>(data, n, path, &labels)
-                              : pixels_to_labels<std::int16_t>(data, n, path, &labels);
+      converted = is_unsigned ? convert_to_labels<std::uint16_t>(data, n, path, &labels)
+                              : convert_to_labels<std::int16_t>(data, n, path, &labels);
       break;
     case VistaIOLongRepn:
-      converted = is_unsigned ? pixels_to_labels<std::uint32_t>(data, n, path, &labels)
-                              : pixels_to_labels<std::int32_t>(data, n, path, &labels);
+      converted = is_unsigned ? convert_to_labels<std::uint32_t>(data, n, path, &labels)
+                              : convert_to_labels<std::int32_t>(data, n, path, &labels);
       break;
     case VistaIOFloatRepn:
-      converted = pixels_to_labels<float>(data, n, path, &labels);
+      converted = convert_to_labels<float>(data, n, path, &labels);
       break;
     case VistaIODoubleRepn:
-      converted = pixels_to_labels<double>(data, n, path, &labels);
+      converted = convert_to_labels<double>(data, n, path, &labels);
       break;
     default:
       converted = Status::error(ErrorCode::kUnsupportedFormat,
