@@ -22,11 +22,12 @@ int run_info(const InfoArgs& args) {
   std::printf("size       %lld x %lld x %lld voxels\n", static_cast<long long>(g.size()[0]),
               static_cast<long long>(g.size()[1]), static_cast<long long>(g.size()[2]));
   std::printf("spacing    %.6g %.6g %.6g mm\n", g.spacing()[0], g.spacing()[1], g.spacing()[2]);
-  std::printf("origin     %.6g %.6g %.6g mm (LPS, centre of voxel 0)\n", g.origin()[0],
-              g.origin()[1], g.origin()[2]);
+  std::printf("origin     %.6g %.6g %.6g mm (LPS, centre of voxel 0)\n", g.origin()[0] + 0.0,
+              g.origin()[1] + 0.0, g.origin()[2] + 0.0);
   for (int r = 0; r < 3; ++r) {
-    std::printf("%s %9.6f %9.6f %9.6f\n", r == 0 ? "direction " : "          ", g.direction()(r, 0),
-                g.direction()(r, 1), g.direction()(r, 2));
+    // + 0.0 turns -0 into 0 for printing.
+    std::printf("%s %9.6f %9.6f %9.6f\n", r == 0 ? "direction " : "          ",
+                g.direction()(r, 0) + 0.0, g.direction()(r, 1) + 0.0, g.direction()(r, 2) + 0.0);
   }
   std::printf("labels     %zu (background included)\n", counts.size());
   std::printf("%8s %14s %16s\n", "label", "voxels", "volume mm^3");

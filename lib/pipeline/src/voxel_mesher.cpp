@@ -122,7 +122,8 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
   }
 
   report_progress(progress, "elements", 0.5);
-  auto cells = voxel::emit_brick_elements(*grid, *lattice, options.element);
+  auto cells =
+      voxel::emit_brick_elements(*grid, *lattice, options.element, options.shift.enabled());
   if (!cells) return cells.status();
   out.mesh = std::move(*cells);
   out.report.bricks = voxel::count_meshed_bricks(*grid);

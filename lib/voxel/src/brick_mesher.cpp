@@ -80,10 +80,16 @@ SplitTables make_tables(bool mirrored) {
 // the trilinear face, and the hex looks as if it overlapped the outside. Each warped
 // boundary face votes (weighted by warp) for the parity class of its inward diagonal;
 // votes[c] is the weight for class c.
+// The class of the identity numbering (central tet on brick corners 1, 3, 4, 6).
+constexpr int kDefaultHexClass = 1;
+
 struct HexVotes {
   double votes[2] = {0, 0};
-  int face_class[6] = {-1, -1, -1, -1, -1, -1};                  // -1: not a warped boundary face
-  int preferred() const { return votes[0] > votes[1] ? 0 : 1; }  // ties keep the default
+  int face_class[6] = {-1, -1, -1, -1, -1, -1};  // -1: not a warped boundary face
+  int preferred() const {                        // ties keep the default
+    return votes[1 - kDefaultHexClass] > votes[kDefaultHexClass] ? 1 - kDefaultHexClass
+                                                                 : kDefaultHexClass;
+  }
 };
 
 HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int64_t i,
@@ -171,7 +177,7 @@ std::int64_t count_meshed_bricks(const BrickGrid& grid) {
 }
 
 Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
-                                       ElementType type) {
+                                       ElementType type, bool nodes_moved) {
   const auto& nb = grid.size();
   const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1);
   // Meshed bricks per slab, prefix-summed, so slabs fill their own ranges in parallel
@@ -217,7 +223,8 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
         switch (type) {
           case ElementType::kHex: {
             const auto& order =
-                tables.hex_by_class[hex_votes(grid, lattice, i, j, k, v).preferred()];
+                tables.hex_by_class[nodes_moved ? hex_votes(grid, lattice, i, j, k, v).preferred()
+                                                : kDefaultHexClass];
             for (int c = 0; c < 8; ++c) *conn++ = v[order[c]];
             break;
           }

@@ -2,27 +2,32 @@
 
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <numeric>
 
 namespace voxmesh::voxel {
 
 namespace {
 
-// True when any of the 8 bricks around the lattice node is a meshed (tissue) brick.
-// Unlike labels_around_node, bricks outside the grid count as absent here.
-bool node_used(const BrickGrid& g, std::int64_t li, std::int64_t lj, std::int64_t lk) {
+// Marks, for lattice row (lj, lk), the nodes that a meshed brick uses: a node is used
+// when any of the up to 8 bricks around it is tissue. `rows` (size nx) is scratch: the OR
+// of the up to 4 brick rows around the lattice row, so each brick label is read once.
+void mark_row(const BrickGrid& g, std::int64_t lj, std::int64_t lk, std::vector<char>& rows,
+              Index* out) {
   const auto& n = g.size();
+  std::fill(rows.begin(), rows.end(), 0);
   for (std::int64_t k = lk - 1; k <= lk; ++k) {
     if (k < 0 || k >= n[2]) continue;
     for (std::int64_t j = lj - 1; j <= lj; ++j) {
       if (j < 0 || j >= n[1]) continue;
-      for (std::int64_t i = li - 1; i <= li; ++i) {
-        if (i < 0 || i >= n[0]) continue;
-        if (g.label(i, j, k) != kBackground) return true;
-      }
+      const Label* bricks = g.labels().data() + g.brick_index(0, j, k);
+      for (std::int64_t i = 0; i < n[0]; ++i) rows[i] |= bricks[i] != kBackground;
     }
   }
-  return false;
+  // Node li touches bricks li - 1 and li of the row.
+  out[0] = rows[0] ? 0 : -1;
+  for (std::int64_t li = 1; li < n[0]; ++li) out[li] = (rows[li - 1] | rows[li]) ? 0 : -1;
+  out[n[0]] = rows[n[0] - 1] ? 0 : -1;
 }
 
 }  // namespace
@@ -36,13 +41,13 @@ Result<LatticeNodes> number_lattice_nodes(const BrickGrid& grid) {
   std::vector<std::int64_t> per_plane(static_cast<std::size_t>(lz) + 1, 0);
   tbb::parallel_for(std::int64_t{0}, lz, [&](std::int64_t lk) {
     std::int64_t count = 0;
-    Index* row = out.node_of_lattice.data() + lk * lx * ly;
-    for (std::int64_t lj = 0; lj < ly; ++lj)
-      for (std::int64_t li = 0; li < lx; ++li)
-        if (node_used(grid, li, lj, lk)) {
-          row[li + lx * lj] = 0;
-          ++count;
-        }
+    Index* plane = out.node_of_lattice.data() + lk * lx * ly;
+    std::vector<char> rows(static_cast<std::size_t>(grid.size()[0]));
+    for (std::int64_t lj = 0; lj < ly; ++lj) {
+      Index* row = plane + lx * lj;
+      mark_row(grid, lj, lk, rows, row);
+      for (std::int64_t li = 0; li < lx; ++li) count += row[li] == 0;
+    }
     per_plane[static_cast<std::size_t>(lk) + 1] = count;
   });
   std::partial_sum(per_plane.begin(), per_plane.end(), per_plane.begin());

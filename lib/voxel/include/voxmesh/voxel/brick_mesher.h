@@ -31,8 +31,11 @@ int elements_per_brick(ElementType t);
 
 // Cells and labels of the mesh (mesh.points is left empty: nodes are `lattice`).
 // kTooLarge when the connectivity would overflow.
+// `nodes_moved`: the lattice positions were shifted, so hexahedra choose their numbering
+// from the warp of their boundary faces (see below); otherwise every face is planar and
+// the default numbering is kept without looking.
 Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
-                                       ElementType type);
+                                       ElementType type, bool nodes_moved);
 
 // Hexahedra: of the two equivalent numberings of each brick, the one is chosen whose
 // common 5-tet decomposition (central tet on local corners 1, 3, 4, 6: what meshio
