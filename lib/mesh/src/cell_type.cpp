@@ -38,4 +38,23 @@ const CellFaces& cell_faces(CellType t) {
   return kTet;
 }
 
+const CellTets& cell_tets(CellType t) {
+  static const CellTets kTet{1, {{0, 1, 2, 3}}};
+  static const CellTets kHex{
+      6, {{0, 1, 2, 6}, {0, 5, 1, 6}, {0, 2, 3, 6}, {0, 3, 7, 6}, {0, 4, 5, 6}, {0, 7, 4, 6}}};
+  static const CellTets kWedge{3, {{0, 2, 1, 3}, {2, 1, 3, 5}, {1, 3, 5, 4}}};
+  static const CellTets kPyramid{2, {{0, 1, 2, 4}, {0, 2, 3, 4}}};
+  switch (t) {
+    case CellType::kTetrahedron:
+      return kTet;
+    case CellType::kHexahedron:
+      return kHex;
+    case CellType::kWedge:
+      return kWedge;
+    case CellType::kPyramid:
+      return kPyramid;
+  }
+  return kTet;
+}
+
 }  // namespace voxmesh::mesh

@@ -20,18 +20,22 @@ Point point_of(const mesh::Mesh& m, Index id) {
 }
 
 struct CellQuality {
-  double volume;
+  double volume = 0;
   double min_dihedral = kInf, max_dihedral = -kInf;
   double sj_corner = kInf, sj_gauss = kInf;
-  bool inverted;
+  bool inverted = false;
 };
 
-double tets_volume(const mesh::Mesh& m, const Index* v, const int (*tets)[4], int n, bool* bad) {
+// Volume as the sum of the cell's covering tets; `bad` when one of them is not positive.
+double tets_volume(const mesh::Mesh& m, std::int64_t c, bool* bad) {
+  const mesh::CellTets& tets = mesh::cell_tets(m.cell_type(c));
+  const Index* v = m.cell_nodes(c);
   double vol = 0;
-  for (int t = 0; t < n; ++t) {
-    double tv = tet_volume(point_of(m, v[tets[t][0]]), point_of(m, v[tets[t][1]]),
-                           point_of(m, v[tets[t][2]]), point_of(m, v[tets[t][3]]));
-    if (tv <= 0) *bad = true;
+  for (int t = 0; t < tets.count; ++t) {
+    const int* k = tets.nodes[t];
+    const double tv = tet_volume(point_of(m, v[k[0]]), point_of(m, v[k[1]]), point_of(m, v[k[2]]),
+                                 point_of(m, v[k[3]]));
+    *bad |= tv <= 0;
     vol += tv;
   }
   return vol;
@@ -39,11 +43,7 @@ double tets_volume(const mesh::Mesh& m, const Index* v, const int (*tets)[4], in
 
 CellQuality evaluate(const mesh::Mesh& m, std::int64_t c) {
   const Index* v = m.cell_nodes(c);
-  CellQuality q{};
-  q.min_dihedral = kInf;
-  q.max_dihedral = -kInf;
-  q.sj_corner = kInf;
-  q.sj_gauss = kInf;
+  CellQuality q{};  // the member initialisers mark "no angle / no Jacobian measured"
   switch (m.cell_type(c)) {
     case mesh::CellType::kTetrahedron: {
       const Point a = point_of(m, v[0]), b = point_of(m, v[1]), cc = point_of(m, v[2]),
@@ -65,17 +65,10 @@ CellQuality evaluate(const mesh::Mesh& m, std::int64_t c) {
       q.inverted = h.volume <= 0 || h.min_corner_jacobian <= 0 || h.min_gauss_jacobian <= 0;
       break;
     }
-    case mesh::CellType::kWedge: {
-      static constexpr int kTets[3][4] = {{0, 2, 1, 3}, {2, 1, 3, 5}, {1, 3, 5, 4}};
-      bool bad = false;
-      q.volume = tets_volume(m, v, kTets, 3, &bad);
-      q.inverted = bad;
-      break;
-    }
+    case mesh::CellType::kWedge:
     case mesh::CellType::kPyramid: {
-      static constexpr int kTets[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
       bool bad = false;
-      q.volume = tets_volume(m, v, kTets, 2, &bad);
+      q.volume = tets_volume(m, c, &bad);
       q.inverted = bad;
       break;
     }
@@ -132,10 +125,6 @@ void finish(QualityStats& s) {
 }
 
 }  // namespace
-
-double cell_volume(const mesh::Mesh& mesh, std::int64_t cell) {
-  return evaluate(mesh, cell).volume;
-}
 
 QualityReport measure_quality(const mesh::Mesh& mesh) {
   // Dense slots for the labels present.

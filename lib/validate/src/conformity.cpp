@@ -86,31 +86,11 @@ bool in_tet(const P3& q, const P3& a, const P3& b, const P3& c, const P3& d) {
 }
 
 bool in_cell(const mesh::Mesh& m, std::int64_t c, const P3& q) {
-  static constexpr int kTet[1][4] = {{0, 1, 2, 3}};
-  static constexpr int kHex[6][4] = {{0, 1, 2, 6}, {0, 1, 5, 6}, {0, 3, 2, 6},
-                                     {0, 3, 7, 6}, {0, 4, 5, 6}, {0, 4, 7, 6}};
-  static constexpr int kWedge[3][4] = {{0, 2, 1, 3}, {2, 1, 3, 5}, {1, 3, 5, 4}};
-  static constexpr int kPyr[2][4] = {{0, 1, 2, 4}, {0, 2, 3, 4}};
-  const int(*tets)[4] = kTet;
-  int n = 1;
-  switch (m.cell_type(c)) {
-    case mesh::CellType::kTetrahedron:
-      break;
-    case mesh::CellType::kHexahedron:
-      tets = kHex, n = 6;
-      break;
-    case mesh::CellType::kWedge:
-      tets = kWedge, n = 3;
-      break;
-    case mesh::CellType::kPyramid:
-      tets = kPyr, n = 2;
-      break;
-  }
+  const mesh::CellTets& tets = mesh::cell_tets(m.cell_type(c));
   const Index* v = m.cell_nodes(c);
-  for (int t = 0; t < n; ++t) {
-    if (in_tet(q, pt(m, v[tets[t][0]]), pt(m, v[tets[t][1]]), pt(m, v[tets[t][2]]),
-               pt(m, v[tets[t][3]])))
-      return true;
+  for (int t = 0; t < tets.count; ++t) {
+    const int* k = tets.nodes[t];
+    if (in_tet(q, pt(m, v[k[0]]), pt(m, v[k[1]]), pt(m, v[k[2]]), pt(m, v[k[3]]))) return true;
   }
   return false;
 }

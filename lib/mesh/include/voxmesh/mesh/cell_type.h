@@ -50,4 +50,13 @@ struct CellFaces {
 };
 const CellFaces& cell_faces(CellType t);
 
+// Positively oriented tetrahedra that together cover the cell, for volumes and point
+// location: the tet itself; for the hexahedron the 6 Kuhn tets around diagonal 0-6;
+// 3 for a wedge; 2 for a pyramid (base split along 0-2).
+struct CellTets {
+  int count;
+  int nodes[6][4];
+};
+const CellTets& cell_tets(CellType t);
+
 }  // namespace voxmesh::mesh

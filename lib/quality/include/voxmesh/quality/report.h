@@ -36,8 +36,4 @@ QualityReport measure_quality(const mesh::Mesh& mesh);
 // corner or Gauss point, ascending.
 std::vector<std::int64_t> find_invalid_cells(const mesh::Mesh& mesh);
 
-// Volume of one cell (tets exact, hexes exact for the trilinear map, wedges and
-// pyramids by a tet decomposition).
-double cell_volume(const mesh::Mesh& mesh, std::int64_t cell);
-
 }  // namespace voxmesh::quality
