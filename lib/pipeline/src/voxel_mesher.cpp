@@ -62,12 +62,16 @@ void to_physical(const image::ImageGeometry& g, Convention convention, std::vect
   });
 }
 
-}  // namespace
-
-std::int64_t estimate_memory_bytes(const image::LabelImage& image,
-                                   const VoxelMeshOptions& options) {
-  return estimate(image, options, count_tissue_voxels(image));
+// Puts node n back to its unshifted position; true when it had moved.
+bool put_back(std::vector<double>& positions, const std::vector<double>& unshifted, Index n) {
+  double* p = positions.data() + 3 * static_cast<std::int64_t>(n);
+  const double* q = unshifted.data() + 3 * static_cast<std::int64_t>(n);
+  const bool moved = p[0] != q[0] || p[1] != q[1] || p[2] != q[2];
+  p[0] = q[0], p[1] = q[1], p[2] = q[2];
+  return moved;
 }
+
+}  // namespace
 
 Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
                                          const VoxelMeshOptions& options,
@@ -111,10 +115,7 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
         const auto conflicts = voxel::hex_split_conflict_nodes(*grid, *lattice);
         if (conflicts.empty()) break;
         for (Index n : conflicts) {
-          double* p = lattice->positions.data() + 3 * static_cast<std::int64_t>(n);
-          const double* q = unshifted.data() + 3 * static_cast<std::int64_t>(n);
-          if (p[0] != q[0] || p[1] != q[1] || p[2] != q[2]) ++out.report.nodes_unshifted_for_split;
-          p[0] = q[0], p[1] = q[1], p[2] = q[2];
+          out.report.nodes_unshifted_for_split += put_back(lattice->positions, unshifted, n);
         }
       }
     }
@@ -126,31 +127,29 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
       voxel::emit_brick_elements(*grid, *lattice, options.element, options.shift.enabled());
   if (!cells) return cells.status();
   out.mesh = std::move(*cells);
-  out.report.bricks = voxel::count_meshed_bricks(*grid);
+  out.report.bricks = out.mesh.num_cells() / voxel::elements_per_brick(options.element);
   out.mesh.points = std::move(lattice->positions);
   lattice->node_of_lattice = {};  // free the lattice before the quality pass
   to_physical(image.geometry(), options.convention, out.mesh.points);
-  if (options.shift.enabled()) to_physical(image.geometry(), options.convention, unshifted);
   timer.lap("elements");
 
   report_progress(progress, "quality", 0.8);
   out.report.quality = quality::measure_quality(out.mesh);
   // Node shifting with S <= 0.3 keeps every element valid in theory; verify, and put
   // back the nodes of any element that is not (never expected, but never shipped).
-  for (int round = 0; round < 8 && !out.report.quality.all_valid() && options.shift.enabled();
-       ++round) {
-    for (std::int64_t c : quality::find_invalid_cells(out.mesh)) {
-      const Index* v = out.mesh.cell_nodes(c);
-      for (int i = 0; i < out.mesh.cell_size(c); ++i) {
-        double* p = out.mesh.points.data() + 3 * static_cast<std::int64_t>(v[i]);
-        const double* q = unshifted.data() + 3 * static_cast<std::int64_t>(v[i]);
-        if (p[0] != q[0] || p[1] != q[1] || p[2] != q[2]) {
-          p[0] = q[0], p[1] = q[1], p[2] = q[2];
-          ++out.report.nodes_unshifted_for_validity;
+  if (!out.report.quality.all_valid() && options.shift.enabled()) {
+    // Unshifted positions are needed in physical space only here, which is never reached
+    // in practice, so they are converted only now.
+    to_physical(image.geometry(), options.convention, unshifted);
+    for (int round = 0; round < 8 && !out.report.quality.all_valid(); ++round) {
+      for (std::int64_t c : quality::find_invalid_cells(out.mesh)) {
+        const Index* v = out.mesh.cell_nodes(c);
+        for (int i = 0; i < out.mesh.cell_size(c); ++i) {
+          out.report.nodes_unshifted_for_validity += put_back(out.mesh.points, unshifted, v[i]);
         }
       }
+      out.report.quality = quality::measure_quality(out.mesh);
     }
-    out.report.quality = quality::measure_quality(out.mesh);
   }
   if (!out.report.quality.all_valid()) {
     return Status::error(ErrorCode::kQualityFailure,

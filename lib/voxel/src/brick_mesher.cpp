@@ -74,15 +74,15 @@ SplitTables make_tables(bool mirrored) {
   return s;
 }
 
+// The class of the identity numbering (central tet on brick corners 1, 3, 4, 6).
+constexpr int kDefaultHexClass = 1;
+
 // Boundary faces of a shifted brick are warped quads. Tools that cut hexahedra into
 // the common 5 tets (meshio users, our referee) see each warped face as two triangles
 // along one diagonal; along the outward-bulging diagonal the triangles stand outside
 // the trilinear face, and the hex looks as if it overlapped the outside. Each warped
 // boundary face votes (weighted by warp) for the parity class of its inward diagonal;
 // votes[c] is the weight for class c.
-// The class of the identity numbering (central tet on brick corners 1, 3, 4, 6).
-constexpr int kDefaultHexClass = 1;
-
 struct HexVotes {
   double votes[2] = {0, 0};
   int face_class[6] = {-1, -1, -1, -1, -1, -1};  // -1: not a warped boundary face
@@ -130,9 +130,9 @@ HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int6
 void brick_corner_nodes(const BrickGrid& grid, const LatticeNodes& lattice, std::int64_t i,
                         std::int64_t j, std::int64_t k, Index v[8]) {
   const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1);
+  const Index* base = lattice.node_of_lattice.data() + i + lx * (j + ly * k);
   for (int c = 0; c < 8; ++c) {
-    v[c] = lattice.node_of_lattice[(i + kHexCorner[c][0]) +
-                                   lx * ((j + kHexCorner[c][1]) + ly * (k + kHexCorner[c][2]))];
+    v[c] = base[kHexCorner[c][0] + lx * (kHexCorner[c][1] + ly * kHexCorner[c][2])];
   }
 }
 
@@ -170,16 +170,9 @@ int elements_per_brick(ElementType t) {
   return 0;
 }
 
-std::int64_t count_meshed_bricks(const BrickGrid& grid) {
-  std::int64_t n = 0;
-  for (Label l : grid.labels()) n += (l != kBackground);
-  return n;
-}
-
 Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
                                        ElementType type, bool nodes_moved) {
   const auto& nb = grid.size();
-  const std::int64_t lx = grid.lattice_size(0), ly = grid.lattice_size(1);
   // Meshed bricks per slab, prefix-summed, so slabs fill their own ranges in parallel
   // and the output is the same whatever the number of threads.
   std::vector<std::int64_t> per_slab(static_cast<std::size_t>(nb[2]) + 1, 0);
@@ -203,11 +196,6 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
   out.connectivity.resize(static_cast<std::size_t>(bricks * per_brick * nodes_per_cell));
   out.labels.resize(static_cast<std::size_t>(bricks * per_brick));
   const SplitTables tables = make_tables(grid.geometry().is_mirrored());
-  // Lattice offsets of the 8 corners relative to corner c0.
-  std::array<std::int64_t, 8> corner_offset;
-  for (int c = 0; c < 8; ++c) {
-    corner_offset[c] = kHexCorner[c][0] + lx * (kHexCorner[c][1] + ly * kHexCorner[c][2]);
-  }
 
   tbb::parallel_for(std::int64_t{0}, nb[2], [&](std::int64_t k) {
     std::int64_t cell_id = per_slab[static_cast<std::size_t>(k)] * per_brick;
@@ -218,8 +206,7 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
       for (std::int64_t i = 0; i < nb[0]; ++i) {
         const Label label = grid.label(i, j, k);
         if (label == kBackground) continue;
-        const Index* base = lattice.node_of_lattice.data() + i + lx * (j + ly * k);
-        for (int c = 0; c < 8; ++c) v[c] = base[corner_offset[c]];
+        brick_corner_nodes(grid, lattice, i, j, k, v);
         switch (type) {
           case ElementType::kHex: {
             const auto& order =
@@ -245,10 +232,6 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
   });
   return out;
 }
-
-}  // namespace voxmesh::voxel
-
-namespace voxmesh::voxel {
 
 std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const LatticeNodes& lattice) {
   const auto& nb = grid.size();

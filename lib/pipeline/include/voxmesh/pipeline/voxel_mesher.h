@@ -53,7 +53,4 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
                                          const VoxelMeshOptions& options,
                                          const ProgressCallback& progress = {});
 
-// Bytes the mesher will need for `image` with `options` (estimate, upper bound).
-std::int64_t estimate_memory_bytes(const image::LabelImage& image, const VoxelMeshOptions& options);
-
 }  // namespace voxmesh::pipeline

@@ -48,7 +48,4 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
 // back to their unshifted positions until none is left.
 std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const LatticeNodes& lattice);
 
-// Number of meshed (non-background) bricks.
-std::int64_t count_meshed_bricks(const BrickGrid& grid);
-
 }  // namespace voxmesh::voxel
