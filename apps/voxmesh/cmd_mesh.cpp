@@ -90,12 +90,9 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   write_options.binary = !a.ascii;
   write_options.gmsh_version = a.msh_version == "4.1" ? io::GmshVersion::k41 : io::GmshVersion::k22;
   write_options.vista_hex_label_offset = a.vista_hex_offset;
-  const std::string ext = io::file_extension(a.output);
-  if (ext != ".vtu" && ext != ".vtk" && ext != ".msh" && ext != ".inp" && ext != ".mesh" &&
-      ext != ".v") {
-    return report_error(Status::error(
-        ErrorCode::kInvalidArgument,
-        "unknown mesh format '" + ext + "' for -o (use .vtu .vtk .msh .inp .mesh or .v)"));
+  // A bad output name is a usage error here (exit 2), caught before the image is read.
+  if (auto s = io::check_mesh_output_path(a.output); !s) {
+    return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
   }
 
   auto image = io::read_label_image(a.image);

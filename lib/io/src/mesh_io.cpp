@@ -112,14 +112,20 @@ std::string file_extension(const std::string& path) {
   return ext;
 }
 
-Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
-                  const MeshWriteOptions& options) {
+Status check_mesh_output_path(const std::string& path) {
   const std::string ext = file_extension(path);
   if (!is_writable_extension(ext)) {
     return Status::error(ErrorCode::kUnsupportedFormat, "cannot write meshes with extension '" +
                                                             ext + "' (" + path +
                                                             "); supported: " + kWritableList);
   }
+  return Status::ok();
+}
+
+Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
+                  const MeshWriteOptions& options) {
+  VOXMESH_RETURN_IF_ERROR(check_mesh_output_path(path));
+  const std::string ext = file_extension(path);
   VOXMESH_RETURN_IF_ERROR(validate_for_writing(mesh));
   // Writers use std containers and VTK; nothing may escape the module as an exception.
   try {

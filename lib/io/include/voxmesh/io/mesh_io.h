@@ -31,6 +31,10 @@ struct MeshWriteOptions {
 Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
                   const MeshWriteOptions& options = {});
 
+// kUnsupportedFormat when `path` has no extension write_mesh can write; lets a caller
+// refuse a bad output name before any long work.
+Status check_mesh_output_path(const std::string& path);
+
 // Reads .vtu, .vtk (VTK) and .v (libvistaio) back, with labels; used by `voxmesh check`.
 Result<mesh::Mesh> read_mesh(const std::string& path);
 
