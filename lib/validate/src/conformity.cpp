@@ -171,15 +171,40 @@ std::vector<std::string> ConformityReport::problems() const {
   return p;
 }
 
-std::vector<BoundaryFace> boundary_faces(const mesh::Mesh& mesh) {
+namespace {
+
+// Every distinct face once: the faces owned by one cell (outward) and the counts of
+// shared faces that break conformity.
+struct FaceScan {
+  std::vector<BoundaryFace> boundary;  // in face-key order
+  std::int64_t faces = 0;
+  std::int64_t misoriented = 0;
+  std::int64_t overshared = 0;
+};
+
+FaceScan scan_faces(const mesh::Mesh& mesh) {
   const auto faces = collect_faces(mesh);
-  std::vector<BoundaryFace> out;
+  FaceScan scan;
   for (std::size_t s = 0; s < faces.size();) {
     std::size_t e = s + 1;
     while (e < faces.size() && faces[e].key == faces[s].key) ++e;
-    if (e - s == 1) out.push_back(make_boundary_face(mesh, faces[s]));
+    ++scan.faces;
+    if (e - s == 1) {
+      scan.boundary.push_back(make_boundary_face(mesh, faces[s]));
+    } else if (e - s == 2) {
+      scan.misoriented += faces[s].sign == faces[s + 1].sign;
+    } else {
+      ++scan.overshared;
+    }
     s = e;
   }
+  return scan;
+}
+
+}  // namespace
+
+std::vector<BoundaryFace> boundary_faces(const mesh::Mesh& mesh) {
+  std::vector<BoundaryFace> out = scan_faces(mesh).boundary;
   std::sort(out.begin(), out.end(), [](const BoundaryFace& a, const BoundaryFace& b) {
     return a.cell < b.cell || (a.cell == b.cell && a.nodes < b.nodes);
   });
@@ -227,21 +252,11 @@ ConformityReport check_conformity(const mesh::Mesh& mesh) {
     r.duplicate_nodes += pa[0] == pb[0] && pa[1] == pb[1] && pa[2] == pb[2];
   }
 
-  const auto faces = collect_faces(mesh);
-  std::vector<BoundaryFace> boundary;
-  for (std::size_t s = 0; s < faces.size();) {
-    std::size_t e = s + 1;
-    while (e < faces.size() && faces[e].key == faces[s].key) ++e;
-    ++r.faces;
-    if (e - s == 1) {
-      boundary.push_back(make_boundary_face(mesh, faces[s]));
-    } else if (e - s == 2) {
-      r.misoriented_faces += faces[s].sign == faces[s + 1].sign;
-    } else {
-      ++r.overshared_faces;
-    }
-    s = e;
-  }
+  FaceScan scan = scan_faces(mesh);
+  r.faces = scan.faces;
+  r.misoriented_faces = scan.misoriented;
+  r.overshared_faces = scan.overshared;
+  const std::vector<BoundaryFace>& boundary = scan.boundary;
   r.boundary_faces = static_cast<std::int64_t>(boundary.size());
 
   // A boundary face with mesh just outside it is not a real boundary.
