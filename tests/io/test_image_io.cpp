@@ -14,6 +14,7 @@
 #include <tuple>
 #include <vector>
 
+#include "util/process.h"
 #include "util/synthetic.h"
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/io/image_io.h"
@@ -26,28 +27,15 @@ namespace fs = std::filesystem;
 // A fresh directory per test, removed afterwards.
 class ImageIoTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    std::string name = std::string(info->test_suite_name()) + "_" + info->name();
-    for (char& c : name) {
-      if (c == '/') c = '_';
-    }
-    dir_ =
-        fs::temp_directory_path() / ("voxmesh_image_io_" + std::to_string(::getpid()) + "_" + name);
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string path(const std::string& name) const { return (dir_ / name).string(); }
+  std::string path(const std::string& name) const { return dir_.file(name); }
 
   // Files present in the directory (to see that no temporary survives a write).
   std::set<std::string> listing() const {
-    std::set<std::string> out;
-    for (const auto& e : fs::directory_iterator(dir_)) out.insert(e.path().filename().string());
-    return out;
+    const auto names = dir_.listing();
+    return {names.begin(), names.end()};
   }
 
-  fs::path dir_;
+  testutil::TempDir dir_;  // fresh per test, removed afterwards
 };
 
 void write_bytes(const std::string& path, const std::string& bytes) {

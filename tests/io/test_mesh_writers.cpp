@@ -37,6 +37,7 @@
 #include <vtk-9.1/vtkUnstructuredGrid.h>
 #include <vtk-9.1/vtkXMLUnstructuredGridReader.h>
 
+#include "util/process.h"
 #include "voxmesh/io/mesh_io.h"
 #include "voxmesh/mesh/mesh.h"
 
@@ -49,33 +50,7 @@ using mesh::Mesh;
 
 // ---- helpers: temp dirs, processes --------------------------------------------------------
 
-class TempDir {
- public:
-  TempDir() {
-    static int counter = 0;
-    path_ = fs::temp_directory_path() /
-            ("voxmesh_writers_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() {
-    if (std::getenv("VOXMESH_KEEP_TEST_FILES") != nullptr) return;  // for debugging
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  const fs::path& path() const { return path_; }
-  // Names of everything in the directory (to catch leftover temporaries).
-  std::vector<std::string> listing() const {
-    std::vector<std::string> names;
-    for (const auto& e : fs::directory_iterator(path_)) names.push_back(e.path().filename());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
- private:
-  fs::path path_;
-};
+using testutil::TempDir;
 
 struct ProcessResult {
   int exit_code = -1;
@@ -92,15 +67,6 @@ ProcessResult run(const std::string& command) {
   const int status = ::pclose(pipe);
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
-}
-
-bool have_program(const std::string& name) {
-  static std::map<std::string, bool> known;
-  auto it = known.find(name);
-  if (it == known.end()) {
-    it = known.emplace(name, run("command -v " + name + " >/dev/null").exit_code == 0).first;
-  }
-  return it->second;
 }
 
 bool have_meshio() {
@@ -630,7 +596,7 @@ TEST_P(WriteEveryFormat, IndependentReadersSeeTheMesh) {
   const bool gmsh_reads_all =
       is_gmsh || (f.ext == ".mesh" && c.mesh.count_cells(CellType::kWedge) == 0 &&
                   c.mesh.count_cells(CellType::kPyramid) == 0);
-  if (have_program("gmsh") && gmsh_reads_all) {
+  if (testutil::program_available("gmsh") && gmsh_reads_all) {
     expect_gmsh_check_clean(path);
     // gmsh keeps MEDIT references as elementary tags (no physical groups).
     auto parsed = gmsh_reexport(dir, path, /*label_from_elementary=*/f.ext == ".mesh");
@@ -721,7 +687,7 @@ std::string cells_by_coordinates(const Mesh& m) {
 // byte-identical), and 2.2 and 4.1 to the same cells with the same local node order (it
 // renumbers nodes and elements, differently for the two versions).
 TEST(GmshWriter, AsciiBinaryAndVersionsAgreeInGmsh) {
-  if (!have_program("gmsh")) GTEST_SKIP() << "gmsh not installed";
+  if (!testutil::program_available("gmsh")) GTEST_SKIP() << "gmsh not installed";
   TempDir dir;
   const Mesh m = mixed_mesh(true, true);
   std::map<std::string, std::string> exports;
@@ -1020,7 +986,7 @@ CcxResult run_ccx(const TempDir& dir, const std::string& job, const Mesh& m) {
   model << "*NODE PRINT, NSET=TOP\nU\n*NODE FILE\nU\n*END STEP\n";
   std::ofstream(inp, std::ios::app) << model.str();
 
-  ProcessResult r = run("cd '" + dir.path().string() + "' && OMP_NUM_THREADS=1 ccx -i " + job);
+  ProcessResult r = run("cd '" + dir.path() + "' && OMP_NUM_THREADS=1 ccx -i " + job);
   if (r.exit_code != 0 || r.output.find("*ERROR") != std::string::npos) {
     ADD_FAILURE() << "ccx failed on " << inp << ":\n" << r.output;
     return result;
@@ -1046,7 +1012,7 @@ CcxResult run_ccx(const TempDir& dir, const std::string& job, const Mesh& m) {
 class CalculiX : public ::testing::Test {
  protected:
   void SetUp() override {
-    if (!have_program("ccx")) GTEST_SKIP() << "CalculiX (ccx) not installed";
+    if (!testutil::program_available("ccx")) GTEST_SKIP() << "CalculiX (ccx) not installed";
   }
 };
 
@@ -1119,7 +1085,7 @@ TEST(MeshWriterPerformance, DISABLED_LargeTetMesh) {
   // VOXMESH_PERF_DIR=/dev/shm measures the writers without the disk.
   const char* perf_dir = std::getenv("VOXMESH_PERF_DIR");
   TempDir temp;
-  const fs::path dir = perf_dir != nullptr ? fs::path(perf_dir) : temp.path();
+  const fs::path dir = perf_dir != nullptr ? fs::path(perf_dir) : fs::path(temp.path());
   // VOXMESH_PERF_FORMATS=vtu,msh22_binary limits the run (names as in all_formats()).
   const char* only = std::getenv("VOXMESH_PERF_FORMATS");
   for (const Format& f : all_formats()) {

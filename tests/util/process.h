@@ -20,13 +20,16 @@ ProcessResult run_process(const std::vector<std::string>& argv, int timeout_seco
 // True when `program` exists in PATH (or as a path).
 bool program_available(const std::string& program);
 
-// A fresh empty directory under the system temp dir, removed by the destructor.
+// A fresh empty directory under the system temp dir, removed by the destructor (kept
+// when VOXMESH_KEEP_TEST_FILES is set, for debugging).
 class TempDir {
  public:
   TempDir();
   ~TempDir();
   const std::string& path() const { return path_; }
   std::string file(const std::string& name) const { return path_ + "/" + name; }
+  // Names of everything in the directory, sorted (to catch leftover temporaries).
+  std::vector<std::string> listing() const;
 
  private:
   std::string path_;
