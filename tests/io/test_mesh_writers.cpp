@@ -852,10 +852,10 @@ TEST(ReadMesh, TruncatedFilesAreCorrupt) {
 
 TEST(ReadMesh, UnsupportedCellTypeAndMissingLabels) {
   TempDir dir;
-  // A legacy file with one triangle (VTK type 5) and one with a tet but no labels.
+  // A legacy file with one line segment (VTK type 3) and one with a tet but no labels.
   std::ofstream(dir.file("tri.vtk"))
       << "# vtk DataFile Version 3.0\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 3 double\n"
-         "0 0 0 1 0 0 0 1 0\nCELLS 1 4\n3 0 1 2\nCELL_TYPES 1\n5\nCELL_DATA 1\n"
+         "0 0 0 1 0 0 0 1 0\nCELLS 1 3\n2 0 1\nCELL_TYPES 1\n3\nCELL_DATA 1\n"
          "SCALARS label unsigned_short 1\nLOOKUP_TABLE default\n1\n";
   std::ofstream(dir.file("nolabel.vtk"))
       << "# vtk DataFile Version 3.0\nx\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 double\n"
@@ -943,13 +943,13 @@ CcxResult run_ccx(const TempDir& dir, const std::string& job, const Mesh& m) {
   // (each face's area shared equally by its nodes); 1 N per node if no face lies there.
   std::map<Index, double> force;
   for (std::int64_t c = 0; c < m.num_cells(); ++c) {
-    const mesh::CellFaces& faces = mesh::cell_faces(m.cell_type(c));
-    for (int f = 0; f < faces.count; ++f) {
-      const int n = faces.nodes[f][3] < 0 ? 3 : 4;
+    const mesh::CellTypeInfo& info = mesh::cell_info(m.cell_type(c));
+    for (int f = 0; f < info.num_faces; ++f) {
+      const int n = info.faces[f].size;
       std::array<Index, 4> v{};
       bool on_top = true;
       for (int i = 0; i < n; ++i) {
-        v[i] = m.cell_nodes(c)[faces.nodes[f][i]];
+        v[i] = m.cell_nodes(c)[info.faces[f].nodes[i]];
         on_top = on_top && m.point(v[i])[2] == top;
       }
       if (!on_top) continue;

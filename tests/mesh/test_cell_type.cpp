@@ -1,8 +1,12 @@
-// The per-type tables every generic algorithm asks: covering tets and outward faces.
+// The per-type table every generic algorithm asks: covering tets, outward faces, edges,
+// corner frames and file-format facts.
 #include <gtest/gtest.h>
 
 #include <array>
 #include <cmath>
+#include <set>
+#include <utility>
+#include <vector>
 
 #include "voxmesh/mesh/cell_type.h"
 
@@ -11,7 +15,7 @@ namespace {
 
 using P = std::array<double, 3>;
 
-// Reference cells in VTK order and their volumes.
+// Reference cells in VTK order and their volumes (areas for surface cells).
 struct Reference {
   CellType type;
   std::vector<P> points;
@@ -20,6 +24,8 @@ struct Reference {
 
 std::vector<Reference> references() {
   return {
+      {CellType::kTriangle, {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, 0.5},
+      {CellType::kQuad, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}, 1.0},
       {CellType::kTetrahedron, {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}}, 1.0 / 6},
       {CellType::kHexahedron,
        {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}},
@@ -36,35 +42,108 @@ P cross(const P& a, const P& b) {
 }
 double dot(const P& a, const P& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
-TEST(CellTables, CoveringTetsArePositiveAndFillTheCell) {
+TEST(CellTables, EveryTypeHasAnEntryFoundByItsId) {
+  ASSERT_EQ(kNumCellTypes, static_cast<int>(references().size()));
+  for (int i = 0; i < kNumCellTypes; ++i) {
+    const CellTypeInfo& info = kCellTypes[i];
+    EXPECT_EQ(cell_type_slot(info.type), i);
+    EXPECT_EQ(&cell_info(info.type), &info);
+    EXPECT_EQ(info.vtk_id, static_cast<int>(info.type));
+    EXPECT_TRUE(is_known_cell_type(info.vtk_id));
+    EXPECT_LE(info.num_nodes, kMaxCellNodes);
+  }
+  EXPECT_FALSE(is_known_cell_type(0));
+  EXPECT_FALSE(is_known_cell_type(11));
+  EXPECT_FALSE(is_known_cell_type(-3));
+  EXPECT_FALSE(is_known_cell_type(99));
+  static_assert(num_cell_nodes(CellType::kHexahedron) == 8);
+  static_assert(cell_dimension(CellType::kQuad) == 2);
+}
+
+TEST(CellTables, CoveringSimplicesArePositiveAndFillTheCell) {
   for (const auto& r : references()) {
-    const CellTets& tets = cell_tets(r.type);
+    const CellTypeInfo& info = cell_info(r.type);
     double total = 0;
-    for (int t = 0; t < tets.count; ++t) {
-      const int* k = tets.nodes[t];
-      const double v =
-          dot(sub(r.points[k[1]], r.points[k[0]]),
-              cross(sub(r.points[k[2]], r.points[k[0]]), sub(r.points[k[3]], r.points[k[0]])));
-      EXPECT_GT(v, 0) << cell_type_name(r.type) << " tet " << t;
-      total += v / 6;
+    for (int t = 0; t < info.num_tets; ++t) {
+      const int* k = info.tets[t];
+      if (info.dimension == 3) {
+        const double v =
+            dot(sub(r.points[k[1]], r.points[k[0]]),
+                cross(sub(r.points[k[2]], r.points[k[0]]), sub(r.points[k[3]], r.points[k[0]])));
+        EXPECT_GT(v, 0) << info.name << " tet " << t;
+        total += v / 6;
+      } else {
+        // Triangles of a surface cell wind like the cell (+z for the references).
+        const P n = cross(sub(r.points[k[1]], r.points[k[0]]), sub(r.points[k[2]], r.points[k[0]]));
+        EXPECT_GT(n[2], 0) << info.name << " triangle " << t;
+        total += n[2] / 2;
+      }
     }
-    EXPECT_NEAR(total, r.volume, 1e-12) << cell_type_name(r.type);
+    EXPECT_NEAR(total, r.volume, 1e-12) << info.name;
   }
 }
 
-TEST(CellTables, FacesPointOutward) {
+TEST(CellTables, FacesPointOutwardAndCoverEveryEdgeTwice) {
   for (const auto& r : references()) {
+    const CellTypeInfo& info = cell_info(r.type);
+    if (info.dimension != 3) {
+      EXPECT_EQ(info.num_faces, 0) << info.name;
+      continue;
+    }
     P centre{0, 0, 0};
     for (const auto& p : r.points)
       for (int d = 0; d < 3; ++d) centre[d] += p[d] / r.points.size();
-    const CellFaces& faces = cell_faces(r.type);
-    for (int f = 0; f < faces.count; ++f) {
-      const int* n = faces.nodes[f];
+    std::set<std::pair<int, int>> directed;
+    for (int f = 0; f < info.num_faces; ++f) {
+      const LocalFace& lf = info.faces[f];
+      const int* n = lf.nodes;
       const P normal =
           cross(sub(r.points[n[1]], r.points[n[0]]), sub(r.points[n[2]], r.points[n[0]]));
-      EXPECT_GT(dot(normal, sub(r.points[n[0]], centre)), 0)
-          << cell_type_name(r.type) << " face " << f;
+      EXPECT_GT(dot(normal, sub(r.points[n[0]], centre)), 0) << info.name << " face " << f;
+      for (int i = 0; i < lf.size; ++i) {
+        EXPECT_TRUE(directed.insert({n[i], n[(i + 1) % lf.size]}).second) << info.name;
+      }
+      for (int i = lf.size; i < 4; ++i) EXPECT_EQ(n[i], -1);
     }
+    // A closed, consistently oriented boundary: every edge once in each direction, and
+    // those are exactly the table's edges.
+    std::set<std::pair<int, int>> edges;
+    for (int e = 0; e < info.num_edges; ++e) {
+      edges.insert(std::minmax(info.edges[e][0], info.edges[e][1]));
+    }
+    EXPECT_EQ(static_cast<int>(edges.size()), info.num_edges) << info.name;
+    for (const auto& [a, b] : directed) {
+      EXPECT_TRUE(directed.count({b, a})) << info.name << " edge " << a << "-" << b;
+      EXPECT_TRUE(edges.count(std::minmax(a, b))) << info.name << " edge " << a << "-" << b;
+    }
+    EXPECT_EQ(directed.size(), 2 * edges.size()) << info.name;
+  }
+}
+
+TEST(CellTables, CornerFramesAreRightHandedEdges) {
+  for (const auto& r : references()) {
+    const CellTypeInfo& info = cell_info(r.type);
+    std::set<std::pair<int, int>> edges;
+    for (int e = 0; e < info.num_edges; ++e) {
+      edges.insert(std::minmax(info.edges[e][0], info.edges[e][1]));
+    }
+    for (int k = 0; k < info.num_corner_frames; ++k) {
+      const int* f = info.corner_frames[k];
+      const P o = r.points[f[0]];
+      EXPECT_GT(dot(sub(r.points[f[1]], o), cross(sub(r.points[f[2]], o), sub(r.points[f[3]], o))),
+                0)
+          << info.name << " corner " << f[0];
+      for (int i = 1; i < 4; ++i) EXPECT_TRUE(edges.count(std::minmax(f[0], f[i]))) << info.name;
+    }
+  }
+}
+
+TEST(CellTables, FeOrderIsAPermutation) {
+  for (const auto& info : kCellTypes) {
+    std::set<int> seen(info.fe_order, info.fe_order + info.num_nodes);
+    EXPECT_EQ(static_cast<int>(seen.size()), info.num_nodes) << info.name;
+    EXPECT_EQ(*seen.begin(), 0);
+    EXPECT_EQ(*seen.rbegin(), info.num_nodes - 1);
   }
 }
 

@@ -19,24 +19,6 @@
 #include "mesh_writers.h"
 
 namespace voxmesh::io {
-namespace {
-
-const char* abaqus_type(mesh::CellType t) {
-  switch (t) {
-    case mesh::CellType::kTetrahedron:
-      return "C3D4";
-    case mesh::CellType::kHexahedron:
-      return "C3D8";
-    case mesh::CellType::kWedge:
-      return "C3D6";
-    case mesh::CellType::kPyramid:
-      return "C3D5";
-  }
-  return "";
-}
-
-}  // namespace
-
 Status write_abaqus_mesh(const mesh::Mesh& m, const std::string& path) {
   const CellGroups grouped = group_cells(m, GroupBy::kLabelThenType);
   return write_atomically(path, [&](OutputFile& out) {
@@ -61,12 +43,12 @@ Status write_abaqus_mesh(const mesh::Mesh& m, const std::string& path) {
 
     for (const CellGroup& g : grouped.groups) {
       out.text("*ELEMENT, TYPE=");
-      out.text(abaqus_type(g.type));
+      out.text(mesh::cell_info(g.type).abaqus_name);
       out.text(", ELSET=LABEL_");
       out.integer(g.label);
       out.ch('\n');
       const int k = mesh::num_cell_nodes(g.type);
-      const int* order = fe_node_order(g.type);
+      const int* order = mesh::cell_info(g.type).fe_order;
       for (std::int64_t i = g.begin; i < g.end; ++i) {
         const Index c = grouped.order[static_cast<std::size_t>(i)];
         const Index* nodes = m.cell_nodes(c);

@@ -28,20 +28,6 @@ namespace {
 
 using mesh::CellType;
 
-int gmsh_type(CellType t) {
-  switch (t) {
-    case CellType::kTetrahedron:
-      return 4;
-    case CellType::kHexahedron:
-      return 5;
-    case CellType::kWedge:
-      return 6;
-    case CellType::kPyramid:
-      return 7;
-  }
-  return 0;
-}
-
 void write_header(OutputFile& out, const char* version, bool binary) {
   out.text("$MeshFormat\n");
   out.text(version);
@@ -115,8 +101,8 @@ void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
     std::int64_t run_end = c + 1;
     while (run_end < num_cells && m.cell_type(run_end) == t) ++run_end;
     const int k = mesh::num_cell_nodes(t);
-    const int* order = fe_node_order(t);
-    const std::int32_t type = gmsh_type(t);
+    const int* order = mesh::cell_info(t).fe_order;
+    const std::int32_t type = mesh::cell_info(t).gmsh_id;
     if (binary) {
       const std::int32_t block[3] = {type, static_cast<std::int32_t>(run_end - c), 2};
       out.put(block, sizeof block);
@@ -275,9 +261,13 @@ void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
   f.size(static_cast<std::int64_t>(grouped.groups.size())).size(num_cells).size(1).size(num_cells);
   f.end_line();
   for (const CellGroup& g : grouped.groups) {
-    f.integer(3).integer(g.label).integer(gmsh_type(g.type)).size(g.end - g.begin).end_line();
+    f.integer(3)
+        .integer(g.label)
+        .integer(mesh::cell_info(g.type).gmsh_id)
+        .size(g.end - g.begin)
+        .end_line();
     const int k = mesh::num_cell_nodes(g.type);
-    const int* order = fe_node_order(g.type);
+    const int* order = mesh::cell_info(g.type).fe_order;
     for (std::int64_t i = g.begin; i < g.end; ++i) {
       const Index c = grouped.order[static_cast<std::size_t>(i)];
       const Index* nodes = m.cell_nodes(c);

@@ -22,24 +22,6 @@
 #include "mesh_writers.h"
 
 namespace voxmesh::io {
-namespace {
-
-const char* medit_section(mesh::CellType t) {
-  switch (t) {
-    case mesh::CellType::kTetrahedron:
-      return "Tetrahedra";
-    case mesh::CellType::kHexahedron:
-      return "Hexahedra";
-    case mesh::CellType::kWedge:
-      return "Prisms";
-    case mesh::CellType::kPyramid:
-      return "Pyramids";
-  }
-  return "";
-}
-
-}  // namespace
-
 Status write_medit_mesh(const mesh::Mesh& m, const std::string& path) {
   const CellGroups grouped = group_cells(m, GroupBy::kType);
   return write_atomically(path, [&](OutputFile& out) {
@@ -57,12 +39,12 @@ Status write_medit_mesh(const mesh::Mesh& m, const std::string& path) {
     }
     for (const CellGroup& g : grouped.groups) {
       out.ch('\n');
-      out.text(medit_section(g.type));
+      out.text(mesh::cell_info(g.type).medit_section);
       out.ch('\n');
       out.integer(g.end - g.begin);
       out.ch('\n');
       const int k = mesh::num_cell_nodes(g.type);
-      const int* order = fe_node_order(g.type);
+      const int* order = mesh::cell_info(g.type).fe_order;
       for (std::int64_t i = g.begin; i < g.end; ++i) {
         const Index c = grouped.order[static_cast<std::size_t>(i)];
         const Index* nodes = m.cell_nodes(c);

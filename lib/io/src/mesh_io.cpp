@@ -25,55 +25,15 @@ constexpr const char* kReadableList = ".vtu .vtk .v";
 // Everything a writer would otherwise index out of bounds on, checked once here so the
 // writers' hot loops can trust the mesh.
 Status validate_for_writing(const mesh::Mesh& m) {
-  const std::int64_t n = m.num_cells();
-  if (n == 0) return Status::error(ErrorCode::kInvalidArgument, "mesh has no cells to write");
-  if (m.points.size() % 3 != 0) {
-    return Status::error(ErrorCode::kInvalidArgument, "mesh points size is not a multiple of 3");
+  if (m.num_cells() == 0) {
+    return Status::error(ErrorCode::kInvalidArgument, "mesh has no cells to write");
   }
-  if (m.num_points() > kMaxIndex || n > kMaxIndex) {
-    return Status::error(ErrorCode::kTooLarge, "mesh has " + std::to_string(m.num_points()) +
-                                                   " points and " + std::to_string(n) +
+  if (m.num_cells() > kMaxIndex) {
+    return Status::error(ErrorCode::kTooLarge, "mesh has " + std::to_string(m.num_cells()) +
                                                    " cells; file formats take at most " +
-                                                   std::to_string(kMaxIndex) + " of each");
+                                                   std::to_string(kMaxIndex));
   }
-  if (m.uniform_type) {
-    if (!m.cell_types.empty() || !m.offsets.empty()) {
-      return Status::error(ErrorCode::kInvalidArgument,
-                           "uniform mesh must not carry cell_types or offsets");
-    }
-    if (static_cast<std::int64_t>(m.connectivity.size()) !=
-        n * mesh::num_cell_nodes(*m.uniform_type)) {
-      return Status::error(ErrorCode::kInvalidArgument,
-                           "connectivity size does not match #cells x nodes per cell");
-    }
-  } else {
-    if (static_cast<std::int64_t>(m.cell_types.size()) != n ||
-        static_cast<std::int64_t>(m.offsets.size()) != n + 1 || m.offsets[0] != 0 ||
-        m.offsets[n] != static_cast<std::int64_t>(m.connectivity.size())) {
-      return Status::error(ErrorCode::kInvalidArgument,
-                           "mixed mesh needs #cells types and #cells+1 offsets ending at the "
-                           "connectivity size");
-    }
-    for (std::int64_t c = 0; c < n; ++c) {
-      const int k = mesh::num_cell_nodes(m.cell_types[c]);
-      if (k == 0 || m.offsets[c + 1] - m.offsets[c] != k) {
-        return Status::error(ErrorCode::kInvalidArgument, "cell " + std::to_string(c) +
-                                                              " has an unknown type or a size " +
-                                                              "that does not match its type");
-      }
-    }
-  }
-  const Index num_points = static_cast<Index>(m.num_points());
-  // One branch-free pass: any id outside [0, num_points) sets the flag.
-  bool bad = false;
-  for (Index id : m.connectivity)
-    bad |= (static_cast<std::uint32_t>(id) >= static_cast<std::uint32_t>(num_points));
-  if (bad) {
-    return Status::error(
-        ErrorCode::kInvalidArgument,
-        "connectivity refers to a node id outside [0, " + std::to_string(num_points) + ")");
-  }
-  return Status::ok();
+  return m.check_invariants();
 }
 
 Status dispatch_write(const mesh::Mesh& m, const std::string& path, const std::string& ext,
@@ -214,34 +174,17 @@ Status OutputFile::close() {
 
 namespace {
 
-constexpr int kNumTypes = 4;
-constexpr std::array<mesh::CellType, kNumTypes> kTypes = {
-    mesh::CellType::kTetrahedron, mesh::CellType::kHexahedron, mesh::CellType::kWedge,
-    mesh::CellType::kPyramid};
-
-int type_slot(mesh::CellType t) {
-  switch (t) {
-    case mesh::CellType::kTetrahedron:
-      return 0;
-    case mesh::CellType::kHexahedron:
-      return 1;
-    case mesh::CellType::kWedge:
-      return 2;
-    case mesh::CellType::kPyramid:
-      return 3;
-  }
-  return 0;
-}
+constexpr int kNumTypes = mesh::kNumCellTypes;
 
 }  // namespace
 
 CellGroups group_cells(const mesh::Mesh& m, GroupBy by) {
-  // Counting sort on a dense key: 65536 labels x 4 types = 256 K buckets, two passes over
+  // Counting sort on a dense key: 65536 labels x 6 types = 384 K buckets, two passes over
   // the cells, no comparison sort of 16 M cells.
   const std::int64_t n = m.num_cells();
   const std::size_t num_keys = by == GroupBy::kType ? kNumTypes : (kMaxLabel + 1) * kNumTypes;
   auto key = [&](std::int64_t c) -> std::size_t {
-    const int slot = type_slot(m.cell_type(c));
+    const int slot = mesh::cell_type_slot(m.cell_type(c));
     if (by == GroupBy::kType) return static_cast<std::size_t>(slot);
     return static_cast<std::size_t>(m.labels[c]) * kNumTypes + slot;
   };
@@ -251,7 +194,8 @@ CellGroups group_cells(const mesh::Mesh& m, GroupBy by) {
   for (std::size_t k = 0; k < num_keys; ++k) {
     if (start[k + 1] > 0) {
       const Label label = by == GroupBy::kType ? Label{0} : static_cast<Label>(k / kNumTypes);
-      out.groups.push_back({label, kTypes[k % kNumTypes], start[k], start[k] + start[k + 1]});
+      out.groups.push_back(
+          {label, mesh::kCellTypes[k % kNumTypes].type, start[k], start[k] + start[k + 1]});
     }
     start[k + 1] += start[k];
   }

@@ -128,18 +128,6 @@ struct CellGroups {
 enum class GroupBy { kLabelThenType, kType };
 CellGroups group_cells(const mesh::Mesh& mesh, GroupBy by);
 
-// Node order of a cell in Gmsh, Abaqus and MEDIT files, as positions into the VTK cell.
-// The same as VTK's except for the wedge: VTK winds its first triangle so that the normal
-// of (0,1,2) points away from (3,4,5) (vtkWedge; vtkCellValidator rejects the other
-// winding as "faces oriented incorrectly"), while the Gmsh prism, Abaqus C3D6 and MEDIT
-// prisms point it towards (3,4,5). Swapping nodes 1,2 and 4,5 converts either way (meshio
-// does the same).
-inline const int* fe_node_order(mesh::CellType t) {
-  static constexpr int kIdentity[8] = {0, 1, 2, 3, 4, 5, 6, 7};
-  static constexpr int kWedge[6] = {0, 2, 1, 3, 5, 4};
-  return t == mesh::CellType::kWedge ? kWedge : kIdentity;
-}
-
 // Distinct labels present, ascending.
 std::vector<Label> distinct_labels(const mesh::Mesh& mesh);
 

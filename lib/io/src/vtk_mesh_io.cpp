@@ -162,12 +162,7 @@ Status run_writer(Writer* writer, const std::string& path) {
   return Status::ok();
 }
 
-bool supported_type(int vtk_type) {
-  return vtk_type == static_cast<int>(mesh::CellType::kTetrahedron) ||
-         vtk_type == static_cast<int>(mesh::CellType::kHexahedron) ||
-         vtk_type == static_cast<int>(mesh::CellType::kWedge) ||
-         vtk_type == static_cast<int>(mesh::CellType::kPyramid);
-}
+bool supported_type(int vtk_type) { return mesh::is_known_cell_type(vtk_type); }
 
 // Copies offsets/connectivity of either storage width into the Mesh.
 template <class ArrayT>

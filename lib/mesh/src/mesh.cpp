@@ -1,5 +1,9 @@
 #include "voxmesh/mesh/mesh.h"
 
+#include <algorithm>
+#include <set>
+#include <string>
+
 namespace voxmesh::mesh {
 
 void Mesh::set_uniform(CellType t) {
@@ -8,6 +12,7 @@ void Mesh::set_uniform(CellType t) {
   offsets.clear();
   connectivity.clear();
   labels.clear();
+  cell_data.clear();
 }
 
 void Mesh::add_cell(CellType t, const Index* nodes, Label label) {
@@ -35,6 +40,89 @@ std::int64_t Mesh::count_cells(CellType t) const {
   std::int64_t n = 0;
   for (CellType c : cell_types) n += (c == t);
   return n;
+}
+
+int Mesh::dimension() const {
+  if (num_cells() == 0) return 0;
+  if (uniform_type) return cell_dimension(*uniform_type);
+  int d = 0;
+  for (CellType c : cell_types) d = std::max(d, cell_dimension(c));
+  return d;
+}
+
+namespace {
+
+Status invalid(const std::string& what) { return Status::error(ErrorCode::kInvalidArgument, what); }
+
+Status check_attributes(const AttributeSet& set, std::int64_t count, const char* kind) {
+  std::set<std::string> names;
+  for (const Attribute& a : set) {
+    if (a.name.empty()) return invalid(std::string(kind) + " attribute without a name");
+    if (!names.insert(a.name).second) {
+      return invalid(std::string(kind) + " attribute '" + a.name + "' appears twice");
+    }
+    if (a.components < 1) {
+      return invalid(std::string(kind) + " attribute '" + a.name + "' has " +
+                     std::to_string(a.components) + " components");
+    }
+    const bool real = a.type == AttributeType::kFloat64;
+    if (!(real ? a.integer.empty() : a.real.empty())) {
+      return invalid(std::string(kind) + " attribute '" + a.name + "' holds values of two types");
+    }
+    if (a.size() != count * a.components) {
+      return invalid(std::string(kind) + " attribute '" + a.name + "' has " +
+                     std::to_string(a.size()) + " values, expected " + std::to_string(count) +
+                     " x " + std::to_string(a.components));
+    }
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Status Mesh::check_invariants() const {
+  const std::int64_t n = num_cells();
+  if (points.size() % 3 != 0) return invalid("mesh points size is not a multiple of 3");
+  if (uniform_type) {
+    if (!is_known_cell_type(static_cast<int>(*uniform_type))) {
+      return invalid("uniform mesh has an unknown cell type");
+    }
+    if (!cell_types.empty() || !offsets.empty()) {
+      return invalid("uniform mesh must not carry cell_types or offsets");
+    }
+    if (static_cast<std::int64_t>(connectivity.size()) != n * num_cell_nodes(*uniform_type)) {
+      return invalid("connectivity size does not match #cells x nodes per cell");
+    }
+  } else {
+    if (static_cast<std::int64_t>(cell_types.size()) != n ||
+        static_cast<std::int64_t>(offsets.size()) != n + 1 || offsets[0] != 0 ||
+        offsets[n] != static_cast<std::int64_t>(connectivity.size())) {
+      return invalid(
+          "mixed mesh needs #cells types and #cells+1 offsets ending at the connectivity size");
+    }
+    for (std::int64_t c = 0; c < n; ++c) {
+      const int t = static_cast<int>(cell_types[c]);
+      if (!is_known_cell_type(t) || offsets[c + 1] - offsets[c] != num_cell_nodes(cell_types[c])) {
+        return invalid("cell " + std::to_string(c) +
+                       " has an unknown type or a size that does not match its type");
+      }
+    }
+  }
+  if (num_points() > kMaxIndex) {
+    return Status::error(ErrorCode::kTooLarge, "mesh has " + std::to_string(num_points()) +
+                                                   " points; node ids take at most " +
+                                                   std::to_string(kMaxIndex));
+  }
+  // One branch-free pass: any id outside [0, #points) sets the flag.
+  const auto np = static_cast<std::uint32_t>(num_points());
+  bool bad = false;
+  for (Index id : connectivity) bad |= static_cast<std::uint32_t>(id) >= np;
+  if (bad) {
+    return invalid("connectivity refers to a node id outside [0, " + std::to_string(np) + ")");
+  }
+  VOXMESH_RETURN_IF_ERROR(check_attributes(point_data, num_points(), "point"));
+  VOXMESH_RETURN_IF_ERROR(check_attributes(cell_data, n, "cell"));
+  return Status::ok();
 }
 
 }  // namespace voxmesh::mesh

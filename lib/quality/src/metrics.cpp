@@ -57,6 +57,60 @@ AngleRange tet_dihedral_range(const Point& p0, const Point& p1, const Point& p2,
   return r;
 }
 
+TetKeys tet_keys(const double* p0, const double* p1, const double* p2, const double* p3) {
+  double e1[3], e2[3], e3[3];
+  for (int d = 0; d < 3; ++d) {
+    e1[d] = p1[d] - p0[d];
+    e2[d] = p2[d] - p0[d];
+    e3[d] = p3[d] - p0[d];
+  }
+  auto cross = [](const double* a, const double* b, double* out) {
+    out[0] = a[1] * b[2] - a[2] * b[1];
+    out[1] = a[2] * b[0] - a[0] * b[2];
+    out[2] = a[0] * b[1] - a[1] * b[0];
+  };
+  // Face normals with one consistent orientation (all outward for a positive tet, all
+  // inward for a negative one: the pairwise products are the same either way). Face f
+  // is opposite vertex f; the normal of face 0 uses edges from p1.
+  double n[4][3];
+  double f1[3], f2[3];
+  for (int d = 0; d < 3; ++d) {
+    f1[d] = p2[d] - p1[d];
+    f2[d] = p3[d] - p1[d];
+  }
+  cross(f1, f2, n[0]);  // (1, 2, 3): outward for a positive tet
+  cross(e3, e2, n[1]);  // (0, 3, 2)
+  cross(e1, e3, n[2]);  // (0, 1, 3)
+  cross(e2, e1, n[3]);  // (0, 2, 1)
+  TetKeys k;
+  k.volume6 = e1[0] * (e2[1] * e3[2] - e2[2] * e3[1]) - e1[1] * (e2[0] * e3[2] - e2[2] * e3[0]) +
+              e1[2] * (e2[0] * e3[1] - e2[1] * e3[0]);
+  double inv[4];
+  for (int f = 0; f < 4; ++f) {
+    const double s = n[f][0] * n[f][0] + n[f][1] * n[f][1] + n[f][2] * n[f][2];
+    inv[f] = s > 0 ? 1.0 / s : 0.0;
+  }
+  k.max_key = -1.0;
+  k.min_key = 1.0;
+  for (int a = 0; a < 4; ++a) {
+    for (int b = a + 1; b < 4; ++b) {
+      double key = 1.0;
+      if (inv[a] > 0 && inv[b] > 0) {
+        const double c = -(n[a][0] * n[b][0] + n[a][1] * n[b][1] + n[a][2] * n[b][2]);
+        key = c * std::abs(c) * inv[a] * inv[b];
+      }
+      k.max_key = std::max(k.max_key, key);
+      k.min_key = std::min(k.min_key, key);
+    }
+  }
+  return k;
+}
+
+double dihedral_deg_from_key(double key) {
+  const double c = std::clamp(std::copysign(std::sqrt(std::abs(key)), key), -1.0, 1.0);
+  return std::acos(c) * 180.0 / kPi;
+}
+
 HexMetrics hex_metrics(const std::array<Point, 8>& p) {
   // Corner frames: corner -> its three edge neighbours in right-handed order.
   static constexpr int kCorner[8][4] = {{0, 1, 3, 4}, {1, 2, 0, 5}, {2, 3, 1, 6}, {3, 0, 2, 7},

@@ -19,20 +19,20 @@ Point point_of(const mesh::Mesh& m, Index id) {
   return {p[0], p[1], p[2]};
 }
 
+// Per cell, before reduction. Dihedral extremes are kept as keys (see tet_keys) and
+// converted to degrees once per label.
 struct CellQuality {
   double volume = 0;
-  double min_dihedral = kInf, max_dihedral = -kInf;
+  double max_dihedral_key = -kInf, min_dihedral_key = kInf;
   double sj_corner = kInf, sj_gauss = kInf;
   bool inverted = false;
 };
 
 // Volume as the sum of the cell's covering tets; `bad` when one of them is not positive.
-double tets_volume(const mesh::Mesh& m, std::int64_t c, bool* bad) {
-  const mesh::CellTets& tets = mesh::cell_tets(m.cell_type(c));
-  const Index* v = m.cell_nodes(c);
+double tets_volume(const mesh::Mesh& m, const mesh::CellTypeInfo& info, const Index* v, bool* bad) {
   double vol = 0;
-  for (int t = 0; t < tets.count; ++t) {
-    const int* k = tets.nodes[t];
+  for (int t = 0; t < info.num_tets; ++t) {
+    const int* k = info.tets[t];
     const double tv = tet_volume(point_of(m, v[k[0]]), point_of(m, v[k[1]]), point_of(m, v[k[2]]),
                                  point_of(m, v[k[3]]));
     *bad |= tv <= 0;
@@ -41,87 +41,98 @@ double tets_volume(const mesh::Mesh& m, std::int64_t c, bool* bad) {
   return vol;
 }
 
+// What is measured follows the cell type's table entry: simplices get dihedral angles,
+// trilinear cells Jacobians at corners and Gauss points, other volume cells the volume
+// of their covering tets. Surface cells carry no volume and cannot be inverted.
 CellQuality evaluate(const mesh::Mesh& m, std::int64_t c) {
+  const mesh::CellTypeInfo& info = mesh::cell_info(m.cell_type(c));
   const Index* v = m.cell_nodes(c);
   CellQuality q{};  // the member initialisers mark "no angle / no Jacobian measured"
-  switch (m.cell_type(c)) {
-    case mesh::CellType::kTetrahedron: {
-      const Point a = point_of(m, v[0]), b = point_of(m, v[1]), cc = point_of(m, v[2]),
-                  d = point_of(m, v[3]);
-      q.volume = tet_volume(a, b, cc, d);
-      const AngleRange r = tet_dihedral_range(a, b, cc, d);
-      q.min_dihedral = r.min_deg;
-      q.max_dihedral = r.max_deg;
-      q.inverted = q.volume <= 0;
-      break;
-    }
-    case mesh::CellType::kHexahedron: {
-      std::array<Point, 8> p;
-      for (int i = 0; i < 8; ++i) p[i] = point_of(m, v[i]);
-      const HexMetrics h = hex_metrics(p);
-      q.volume = h.volume;
-      q.sj_corner = h.scaled_jacobian_corner;
-      q.sj_gauss = h.scaled_jacobian_gauss;
-      q.inverted = h.volume <= 0 || h.min_corner_jacobian <= 0 || h.min_gauss_jacobian <= 0;
-      break;
-    }
-    case mesh::CellType::kWedge:
-    case mesh::CellType::kPyramid: {
-      bool bad = false;
-      q.volume = tets_volume(m, c, &bad);
-      q.inverted = bad;
-      break;
-    }
+  if (info.dimension != 3) return q;
+  if (info.num_nodes == 4) {
+    const TetKeys k = tet_keys(m.point(v[0]), m.point(v[1]), m.point(v[2]), m.point(v[3]));
+    q.volume = k.volume6 / 6.0;
+    q.max_dihedral_key = k.max_key;
+    q.min_dihedral_key = k.min_key;
+    q.inverted = q.volume <= 0;
+  } else if (info.trilinear) {
+    std::array<Point, 8> p;
+    for (int i = 0; i < 8; ++i) p[i] = point_of(m, v[i]);
+    const HexMetrics h = hex_metrics(p);
+    q.volume = h.volume;
+    q.sj_corner = h.scaled_jacobian_corner;
+    q.sj_gauss = h.scaled_jacobian_gauss;
+    q.inverted = h.volume <= 0 || h.min_corner_jacobian <= 0 || h.min_gauss_jacobian <= 0;
+  } else {
+    bool bad = false;
+    q.volume = tets_volume(m, info, v, &bad);
+    q.inverted = bad;
   }
   return q;
 }
 
-QualityStats empty_stats(Label label) {
+// Running statistics of one label: the public stats plus the dihedral keys, which
+// become degrees only when the reduction is done.
+struct Accum {
   QualityStats s;
+  double max_dihedral_key = -kInf, min_dihedral_key = kInf;
+};
+
+Accum empty_accum(Label label) {
+  Accum a;
+  QualityStats& s = a.s;
   s.label = label;
   s.min_volume = kInf;
   s.max_volume = -kInf;
-  s.min_dihedral_deg = kInf;
-  s.max_dihedral_deg = -kInf;
   s.min_scaled_jacobian_corner = kInf;
   s.min_scaled_jacobian_gauss = kInf;
-  return s;
+  return a;
 }
 
-void add(QualityStats& s, mesh::CellType t, const CellQuality& q) {
-  (t == mesh::CellType::kTetrahedron  ? s.tets
-   : t == mesh::CellType::kHexahedron ? s.hexes
-                                      : s.other_cells)++;
+void add(Accum& a, const mesh::CellTypeInfo& info, const CellQuality& q) {
+  QualityStats& s = a.s;
+  (info.dimension == 3 && info.num_nodes == 4 ? s.tets
+   : info.trilinear                           ? s.hexes
+                                              : s.other_cells)++;
   s.volume += q.volume;
   s.min_volume = std::min(s.min_volume, q.volume);
   s.max_volume = std::max(s.max_volume, q.volume);
-  s.min_dihedral_deg = std::min(s.min_dihedral_deg, q.min_dihedral);
-  s.max_dihedral_deg = std::max(s.max_dihedral_deg, q.max_dihedral);
+  a.max_dihedral_key = std::max(a.max_dihedral_key, q.max_dihedral_key);
+  a.min_dihedral_key = std::min(a.min_dihedral_key, q.min_dihedral_key);
   s.min_scaled_jacobian_corner = std::min(s.min_scaled_jacobian_corner, q.sj_corner);
   s.min_scaled_jacobian_gauss = std::min(s.min_scaled_jacobian_gauss, q.sj_gauss);
   s.inverted += q.inverted;
 }
 
-void merge(QualityStats& a, const QualityStats& b) {
+void merge(Accum& x, const Accum& y) {
+  QualityStats& a = x.s;
+  const QualityStats& b = y.s;
   a.tets += b.tets;
   a.hexes += b.hexes;
   a.other_cells += b.other_cells;
   a.volume += b.volume;
   a.min_volume = std::min(a.min_volume, b.min_volume);
   a.max_volume = std::max(a.max_volume, b.max_volume);
-  a.min_dihedral_deg = std::min(a.min_dihedral_deg, b.min_dihedral_deg);
-  a.max_dihedral_deg = std::max(a.max_dihedral_deg, b.max_dihedral_deg);
+  x.max_dihedral_key = std::max(x.max_dihedral_key, y.max_dihedral_key);
+  x.min_dihedral_key = std::min(x.min_dihedral_key, y.min_dihedral_key);
   a.min_scaled_jacobian_corner =
       std::min(a.min_scaled_jacobian_corner, b.min_scaled_jacobian_corner);
   a.min_scaled_jacobian_gauss = std::min(a.min_scaled_jacobian_gauss, b.min_scaled_jacobian_gauss);
   a.inverted += b.inverted;
 }
 
-// Replace the "no such element" sentinels by neutral values for reporting.
-void finish(QualityStats& s) {
+// Degrees from the keys; the "no such element" sentinels become neutral values.
+QualityStats finish(const Accum& a) {
+  QualityStats s = a.s;
   if (s.cells() == 0) s.min_volume = s.max_volume = 0;
-  if (s.tets == 0) s.min_dihedral_deg = s.max_dihedral_deg = 0;
+  if (s.tets == 0) {
+    s.min_dihedral_deg = s.max_dihedral_deg = 0;
+  } else {
+    s.min_dihedral_deg = dihedral_deg_from_key(a.max_dihedral_key);
+    s.max_dihedral_deg = dihedral_deg_from_key(a.min_dihedral_key);
+  }
   if (s.hexes == 0) s.min_scaled_jacobian_corner = s.min_scaled_jacobian_gauss = 1;
+  return s;
 }
 
 }  // namespace
@@ -138,18 +149,18 @@ QualityReport measure_quality(const mesh::Mesh& mesh) {
   }
   std::sort(present.begin(), present.end());
   for (std::size_t i = 0; i < present.size(); ++i) slot[present[i]] = static_cast<int>(i);
-  std::vector<QualityStats> init;
-  for (Label l : present) init.push_back(empty_stats(l));
+  std::vector<Accum> init;
+  for (Label l : present) init.push_back(empty_accum(l));
 
   // Deterministic reduction: the same chunking and combination order on every run, so
   // floating-point volume sums are identical whatever the thread count.
-  using Acc = std::vector<QualityStats>;
+  using Acc = std::vector<Accum>;
   Acc per = tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::int64_t>(0, mesh.num_cells(), 1 << 16), init,
       [&](const tbb::blocked_range<std::int64_t>& r, Acc acc) {
         for (std::int64_t c = r.begin(); c != r.end(); ++c) {
-          add(acc[static_cast<std::size_t>(slot[mesh.labels[c]])], mesh.cell_type(c),
-              evaluate(mesh, c));
+          add(acc[static_cast<std::size_t>(slot[mesh.labels[c]])],
+              mesh::cell_info(mesh.cell_type(c)), evaluate(mesh, c));
         }
         return acc;
       },
@@ -158,13 +169,12 @@ QualityReport measure_quality(const mesh::Mesh& mesh) {
         return a;
       });
   QualityReport report;
-  report.total = empty_stats(0);
-  for (auto& s : per) {
-    merge(report.total, s);
-    finish(s);
+  Accum total = empty_accum(0);
+  for (const Accum& a : per) {
+    merge(total, a);
+    report.per_label.push_back(finish(a));
   }
-  finish(report.total);
-  report.per_label = std::move(per);
+  report.total = finish(total);
   return report;
 }
 

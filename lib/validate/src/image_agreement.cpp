@@ -5,8 +5,8 @@
 
 #include <cmath>
 
+#include "voxmesh/mesh/topology.h"
 #include "voxmesh/quality/report.h"
-#include "voxmesh/validate/conformity.h"
 
 namespace voxmesh::validate {
 
@@ -70,8 +70,10 @@ SphereInterfaceError sphere_interface_error(const mesh::Mesh& mesh, const Eigen:
     }
   }
   const int outside = static_cast<int>(radii.size()) + 1;
-  for (const auto& f : boundary_faces(mesh)) {
-    for (Index n : f.nodes)
+  const mesh::FaceTable boundary =
+      mesh::build_faces(mesh, mesh::node_cells(mesh), mesh::FaceSelection::kBoundary);
+  for (const mesh::Face& f : boundary.faces) {
+    for (Index n : mesh::face_nodes(mesh, f))
       if (n >= 0) hi[n] = outside;
   }
   SphereInterfaceError e;

@@ -96,7 +96,7 @@ HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int6
                    std::int64_t j, std::int64_t k, const Index v[8]) {
   static constexpr int kNeighbour[6][3] = {{0, 0, -1}, {0, 0, 1}, {0, -1, 0},
                                            {1, 0, 0},  {0, 1, 0}, {-1, 0, 0}};
-  const auto& faces = mesh::cell_faces(mesh::CellType::kHexahedron);
+  const auto& faces = mesh::cell_info(mesh::CellType::kHexahedron).faces;
   const auto& nb = grid.size();
   const double tolerance = 1e-12 * grid.e_min() * grid.e_min() * grid.e_min();
   HexVotes h;
@@ -105,7 +105,7 @@ HexVotes hex_votes(const BrickGrid& grid, const LatticeNodes& lattice, std::int6
                        nk = k + kNeighbour[f][2];
     const bool outside = ni < 0 || nj < 0 || nk < 0 || ni >= nb[0] || nj >= nb[1] || nk >= nb[2];
     if (!outside && grid.label(ni, nj, nk) != kBackground) continue;
-    const int* q = faces.nodes[f];
+    const int* q = faces[f].nodes;
     const double* p[4];
     for (int c = 0; c < 4; ++c)
       p[c] = lattice.positions.data() + 3 * static_cast<std::int64_t>(v[q[c]]);
@@ -235,7 +235,7 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
 
 std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const LatticeNodes& lattice) {
   const auto& nb = grid.size();
-  const auto& faces = mesh::cell_faces(mesh::CellType::kHexahedron);
+  const auto& faces = mesh::cell_info(mesh::CellType::kHexahedron).faces;
   std::vector<std::vector<Index>> per_slab(static_cast<std::size_t>(nb[2]));
   tbb::parallel_for(std::int64_t{0}, nb[2], [&](std::int64_t k) {
     Index v[8];
@@ -248,7 +248,7 @@ std::vector<Index> hex_split_conflict_nodes(const BrickGrid& grid, const Lattice
         for (int f = 0; f < 6; ++f) {
           if (h.face_class[f] < 0 || h.face_class[f] == chosen) continue;
           for (int c = 0; c < 4; ++c)
-            per_slab[static_cast<std::size_t>(k)].push_back(v[faces.nodes[f][c]]);
+            per_slab[static_cast<std::size_t>(k)].push_back(v[faces[f].nodes[c]]);
         }
       }
     }

@@ -1,14 +1,17 @@
-// Mesh: data only. Points (double, physical mm), cells with a type, connectivity and
-// a label each. Cells of one type (the common voxel case) need neither a type array
-// nor offsets: `uniform_type` is set and offsets are implicit, which saves 9 bytes
-// per cell on a 240 M-tet head.
+// Mesh: data only. Points (double, physical mm in ITK's LPS frame), cells with a type,
+// connectivity and a label each, and named per-node and per-cell attributes. Cells of
+// one type (the common voxel case) need neither a type array nor offsets:
+// `uniform_type` is set and offsets are implicit, which saves 9 bytes per cell on a
+// 240 M-tet head.
 #pragma once
 
 #include <cstdint>
 #include <optional>
 #include <vector>
 
+#include "voxmesh/core/status.h"
 #include "voxmesh/core/types.h"
+#include "voxmesh/mesh/attribute.h"
 #include "voxmesh/mesh/cell_type.h"
 
 namespace voxmesh::mesh {
@@ -28,6 +31,10 @@ class Mesh {
   std::vector<CellType> cell_types;
   std::vector<std::int64_t> offsets;
 
+  // Per-node (count #points) and per-cell (count #cells) arrays.
+  AttributeSet point_data;
+  AttributeSet cell_data;
+
   std::int64_t num_points() const { return static_cast<std::int64_t>(points.size() / 3); }
   std::int64_t num_cells() const { return static_cast<std::int64_t>(labels.size()); }
 
@@ -37,14 +44,25 @@ class Mesh {
     return uniform_type ? c * num_cell_nodes(*uniform_type) : offsets[c];
   }
   const Index* cell_nodes(std::int64_t c) const { return connectivity.data() + cell_begin(c); }
+  Index* cell_nodes(std::int64_t c) { return connectivity.data() + cell_begin(c); }
   const double* point(std::int64_t p) const { return points.data() + 3 * p; }
 
-  // Start a uniform mesh of the given type (clears cells, keeps points).
+  // Start a uniform mesh of the given type (clears cells and cell data, keeps points).
   void set_uniform(CellType t);
   // Append a cell; switches a uniform mesh to mixed storage on the first other type.
+  // Cell attributes are not extended: add them once the cells are complete.
   void add_cell(CellType t, const Index* nodes, Label label);
-  // Number of cells of each type present (indexed by CellType value).
+  // Number of cells of the given type.
   std::int64_t count_cells(CellType t) const;
+  // Highest dimension of its cells (3 for a volume mesh, 2 for a surface), 0 when empty.
+  int dimension() const;
+
+  // Storage invariants: points a multiple of 3; uniform storage without types and
+  // offsets, or mixed storage with #cells types and #cells+1 increasing offsets that
+  // match each type's node count and end at the connectivity size; node ids in
+  // [0, #points); every attribute with a unique non-empty name, components >= 1 and
+  // exactly #points (#cells) entities. kInvalidArgument naming the first violation.
+  Status check_invariants() const;
 };
 
 }  // namespace voxmesh::mesh

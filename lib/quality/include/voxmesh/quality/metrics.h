@@ -17,6 +17,19 @@ struct AngleRange {
 };
 AngleRange tet_dihedral_range(const Point& p0, const Point& p1, const Point& p2, const Point& p3);
 
+// The same extremes without a square root or an arccosine per tet, for passes over
+// millions of elements: a dihedral "key" is sign(cos) cos^2 of the angle, monotone
+// decreasing in the angle, so the extremes over many tets are found by comparing keys
+// and converted to degrees once (dihedral_deg_from_key). `volume6` is 6 x the signed
+// volume. A degenerate face (zero area) gives key 1 (angle 0), as in tet_dihedral_range.
+struct TetKeys {
+  double volume6;
+  double max_key;  // of the smallest dihedral angle
+  double min_key;  // of the largest dihedral angle
+};
+TetKeys tet_keys(const double* p0, const double* p1, const double* p2, const double* p3);
+double dihedral_deg_from_key(double key);
+
 // Hexahedron metrics, nodes in VTK order.
 struct HexMetrics {
   double volume;                  // exact for the trilinear map (2x2x2 Gauss)

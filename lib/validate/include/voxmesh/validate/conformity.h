@@ -11,12 +11,6 @@
 
 namespace voxmesh::validate {
 
-// A boundary face: nodes (triangles have nodes[3] = -1) oriented outward, and its cell.
-struct BoundaryFace {
-  std::array<Index, 4> nodes;
-  std::int64_t cell;
-};
-
 struct ConformityReport {
   std::int64_t faces = 0;  // distinct faces
   std::int64_t boundary_faces = 0;
@@ -39,10 +33,8 @@ struct ConformityReport {
 // Checks conformity: every face is shared by at most two cells with opposite
 // orientations, and no boundary face has mesh on its outer side (which catches hanging
 // nodes and neighbours that split a shared quad along different diagonals). Also
-// unused and duplicate nodes. Memory: about 100 bytes per cell.
+// unused and duplicate nodes. Built on mesh/topology.h (incidence and boundary faces
+// only): about 20 bytes per tet.
 ConformityReport check_conformity(const mesh::Mesh& mesh);
-
-// Faces owned by exactly one cell, outward, sorted by (cell, local face).
-std::vector<BoundaryFace> boundary_faces(const mesh::Mesh& mesh);
 
 }  // namespace voxmesh::validate
