@@ -31,6 +31,9 @@ struct MeshArgs {
   std::string msh_version = "2.2";
   bool vista_hex_offset = false;
   bool check = false;
+  std::string renumber = "keep";
+  double target_min_dihedral = 0;
+  double target_min_sj = 0;
   std::string json;
 };
 
@@ -82,7 +85,11 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   options.bricks.e_min = a.e_min;
   options.shift.surface_factor = a.shift_surface.value_or(a.shift);
   options.shift.interface_factor = a.shift_interfaces.value_or(a.shift);
-  options.convention = a.ras ? image::Convention::kRas : image::Convention::kLps;
+  auto renumbering = pipeline::parse_renumbering(a.renumber);
+  if (!renumbering) return report_error(renumbering.status());
+  options.renumbering = *renumbering;
+  options.targets.min_dihedral_deg = a.target_min_dihedral;
+  options.targets.min_scaled_jacobian = a.target_min_sj;
   if (auto s = options.validate(); !s) return report_error(s);
   auto selection = make_selection(a);
   if (!selection) return report_error(selection.status());
@@ -90,6 +97,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   write_options.binary = !a.ascii;
   write_options.gmsh_version = a.msh_version == "4.1" ? io::GmshVersion::k41 : io::GmshVersion::k22;
   write_options.vista_hex_label_offset = a.vista_hex_offset;
+  write_options.frame = a.ras ? image::Convention::kRas : image::Convention::kLps;
   // A bad output name is a usage error here (exit 2), caught before the image is read.
   if (auto s = io::check_mesh_output_path(a.output); !s) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
@@ -107,6 +115,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   timer.lap("mesh");
   const auto& mesh = result->mesh;
   const auto& rep = result->report;
+  const auto& fin = rep.finish;
 
   validate::ConformityReport conformity;
   if (a.check) {
@@ -120,10 +129,15 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   std::printf("voxmesh mesh %s -> %s\n", a.image.c_str(), a.output.c_str());
   std::printf("element %s, e_min %d, %s coordinates (mm)\n",
               voxel::element_type_name(options.element), a.e_min,
-              image::convention_name(options.convention));
-  std::printf("bricks %lld, nodes %lld, elements %lld, bandwidth %lld\n",
+              image::convention_name(write_options.frame));
+  std::printf("bricks %lld, nodes %lld, elements %lld, bandwidth %lld",
               static_cast<long long>(rep.bricks), static_cast<long long>(rep.nodes),
-              static_cast<long long>(rep.cells), static_cast<long long>(rep.bandwidth));
+              static_cast<long long>(rep.cells), static_cast<long long>(fin.bandwidth));
+  if (options.renumbering != pipeline::Renumbering::kKeep) {
+    std::printf(" (%s; %lld before)", pipeline::renumbering_name(options.renumbering),
+                static_cast<long long>(fin.bandwidth_before));
+  }
+  std::printf("\n");
   if (options.shift.enabled()) {
     std::printf(
         "node shift: surface S=%.3g (%lld nodes), interfaces S=%.3g (%lld nodes), max move %.3f "
@@ -132,14 +146,16 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         options.shift.interface_factor, static_cast<long long>(rep.shift.interface_nodes_shifted),
         rep.shift.max_displacement);
     std::printf(", %lld put back for validity, %lld to flatten hex faces\n",
-                static_cast<long long>(rep.nodes_unshifted_for_validity),
-                static_cast<long long>(rep.nodes_unshifted_for_split));
+                static_cast<long long>(fin.nodes_repaired),
+                static_cast<long long>(rep.flatten.nodes_put_back));
   }
-  print_quality_table(rep.quality);
+  print_quality_table(fin.quality);
   std::printf(
-      "all elements valid: %s (positive volume%s)\n", rep.quality.all_valid() ? "yes" : "NO",
+      "all elements valid: %s (positive volume%s)\n", fin.quality.all_valid() ? "yes" : "NO",
       options.element == voxel::ElementType::kHex ? ", Jacobian > 0 at corners and Gauss points"
                                                   : "");
+  std::printf("outcome: %s\n", pipeline::outcome_name(fin.outcome));
+  for (const auto& m : fin.missed) std::printf("  %s\n", m.c_str());
   if (a.check) {
     std::printf("conformity: %s\n", conformity.ok() ? "ok" : "FAILED");
     for (const auto& p : conformity.problems()) std::printf("  %s\n", p.c_str());
@@ -155,39 +171,14 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
               rep.cells ? static_cast<double>(peak) / rep.cells : 0.0);
 
   if (!a.json.empty()) {
-    nlohmann::json labels = nlohmann::json::array();
-    for (const auto& s : rep.quality.per_label) labels.push_back(quality_json(s));
-    nlohmann::json phases = nlohmann::json::object();
-    for (const auto& [name, s] : rep.phase_seconds) phases[name] = s;
-    for (const auto& [name, s] : timer.phases()) phases["total_" + name] = s;
-    nlohmann::json j = {
-        {"input", a.image},
-        {"output", a.output},
-        {"element", voxel::element_type_name(options.element)},
-        {"e_min", a.e_min},
-        {"convention", image::convention_name(options.convention)},
-        {"bricks", rep.bricks},
-        {"nodes", rep.nodes},
-        {"elements", rep.cells},
-        {"bandwidth", rep.bandwidth},
-        {"shift",
-         {{"surface_factor", options.shift.surface_factor},
-          {"interface_factor", options.shift.interface_factor},
-          {"surface_nodes", rep.shift.surface_nodes_shifted},
-          {"interface_nodes", rep.shift.interface_nodes_shifted},
-          {"max_displacement_voxels", rep.shift.max_displacement},
-          {"nodes_put_back", rep.nodes_unshifted_for_validity},
-          {"nodes_put_back_hex_faces", rep.nodes_unshifted_for_split}}},
-        {"quality",
-         {{"all_valid", rep.quality.all_valid()}, {"total", quality_json(rep.quality.total)}}},
-        {"labels", labels},
-        {"seconds", phases},
-        {"peak_memory_bytes", peak}};
+    MeshRunInfo info{a.image, a.output,       a.e_min, write_options.frame,
+                     options, timer.phases(), peak};
+    nlohmann::json j = mesh_report_json(info, rep);
     if (a.check) j["conformity"] = conformity_json(conformity);
     if (auto s = write_json(j, a.json); !s) return report_error(s);
   }
   if (a.check && !conformity.ok()) return kExitQuality;
-  return kExitOk;
+  return fin.outcome == pipeline::Outcome::kDone ? kExitOk : kExitQuality;
 }
 
 }  // namespace
@@ -224,6 +215,14 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_flag("--vista-hex-offset", a->vista_hex_offset,
                 "Vista: add 100 to hexahedron labels (vgrid convention)");
   app->add_flag("--check", a->check, "Run the conformity check on the mesh (exit 4 if it fails)");
+  app->add_option("--renumber", a->renumber,
+                  "Node numbering: keep (slice order) or rcm (reverse Cuthill-McKee)")
+      ->check(CLI::IsMember({"keep", "rcm"}))
+      ->capture_default_str();
+  app->add_option("--target-min-dihedral", a->target_min_dihedral,
+                  "Quality target: smallest tet dihedral angle in degrees (exit 4 if missed)");
+  app->add_option("--target-min-sj", a->target_min_sj,
+                  "Quality target: smallest hex scaled Jacobian (exit 4 if missed)");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
   return {app, [a, &global] { return run_mesh(*a, global); }};
 }

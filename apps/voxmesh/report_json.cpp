@@ -33,6 +33,49 @@ nlohmann::json conformity_json(const validate::ConformityReport& r) {
           {"problems", r.problems()}};
 }
 
+nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMeshReport& rep) {
+  const pipeline::FinishReport& fin = rep.finish;
+  nlohmann::json labels = nlohmann::json::array();
+  for (const auto& s : fin.quality.per_label) labels.push_back(quality_json(s));
+  nlohmann::json phases = nlohmann::json::object();
+  for (const auto& [name, s] : rep.phase_seconds) phases[name] = s;
+  for (const auto& [name, s] : run.cli_phases) phases["total_" + name] = s;
+  const auto& shift = run.options.shift;
+  return {{"input", run.input},
+          {"output", run.output},
+          {"element", voxel::element_type_name(run.options.element)},
+          {"e_min", run.e_min},
+          {"convention", image::convention_name(run.frame)},
+          {"bricks", rep.bricks},
+          {"nodes", rep.nodes},
+          {"elements", rep.cells},
+          {"bandwidth", fin.bandwidth},
+          {"renumbering",
+           {{"method", pipeline::renumbering_name(run.options.renumbering)},
+            {"bandwidth_before", fin.bandwidth_before}}},
+          {"shift",
+           {{"surface_factor", shift.surface_factor},
+            {"interface_factor", shift.interface_factor},
+            {"surface_nodes", rep.shift.surface_nodes_shifted},
+            {"interface_nodes", rep.shift.interface_nodes_shifted},
+            {"max_displacement_voxels", rep.shift.max_displacement},
+            {"nodes_put_back", fin.nodes_repaired},
+            {"nodes_put_back_hex_faces", rep.flatten.nodes_put_back},
+            {"flatten_rounds", rep.flatten.rounds}}},
+          {"outcome", pipeline::outcome_name(fin.outcome)},
+          {"missed", fin.missed},
+          {"targets",
+           {{"min_dihedral_deg", run.options.targets.min_dihedral_deg},
+            {"min_scaled_jacobian", run.options.targets.min_scaled_jacobian}}},
+          {"quality",
+           {{"all_valid", fin.quality.all_valid()},
+            {"repair_rounds", fin.repair_rounds},
+            {"total", quality_json(fin.quality.total)}}},
+          {"labels", labels},
+          {"seconds", phases},
+          {"peak_memory_bytes", run.peak_memory_bytes}};
+}
+
 void print_quality_table(const quality::QualityReport& q) {
   std::printf("%6s %11s %11s %15s %12s %12s %9s %9s %8s %8s\n", "label", "tets", "hexes",
               "volume mm^3", "min vol", "max vol", "min dih", "max dih", "SJ corn", "SJ gauss");

@@ -30,16 +30,17 @@ TEST_P(ShiftCorpus, ValidAndConformingAtTheLimit) {
   const auto& named = corpus[static_cast<std::size_t>(std::get<0>(GetParam()))];
   auto r = pipeline::mesh_label_image(named.image, shifted(std::get<1>(GetParam()), 0.3));
   ASSERT_TRUE(r) << r.status().message();
-  EXPECT_TRUE(r->report.quality.all_valid());
+  EXPECT_TRUE(r->report.finish.quality.all_valid());
   EXPECT_TRUE(validate::check_conformity(r->mesh).ok());
   if (std::get<1>(GetParam()) == ElementType::kHex) {
     // Theory: worst scaled Jacobian 1 - 3 S = 0.1 (boxes of any aspect keep the bound
     // only up to their anisotropy, so check the isotropic images strictly).
     const auto& sp = named.image.geometry().spacing();
     if (sp.maxCoeff() == sp.minCoeff()) {
-      EXPECT_GE(r->report.quality.total.min_scaled_jacobian_corner, 0.1 - 1e-9) << named.name;
+      EXPECT_GE(r->report.finish.quality.total.min_scaled_jacobian_corner, 0.1 - 1e-9)
+          << named.name;
     }
-    EXPECT_GT(r->report.quality.total.min_scaled_jacobian_gauss, 0) << named.name;
+    EXPECT_GT(r->report.finish.quality.total.min_scaled_jacobian_gauss, 0) << named.name;
   }
 }
 
@@ -60,7 +61,7 @@ TEST(NodeShift, SingleVoxelCornersMoveInwards) {
     EXPECT_NEAR((x - Eigen::Vector3d(1, 1, 1)).norm(), 0.7 * std::sqrt(3.0) / 2, 1e-12);
   }
   EXPECT_EQ(r->report.shift.surface_nodes_shifted, 8);
-  EXPECT_NEAR(r->report.quality.total.volume, 0.7 * 0.7 * 0.7, 1e-12);
+  EXPECT_NEAR(r->report.finish.quality.total.volume, 0.7 * 0.7 * 0.7, 1e-12);
 }
 
 TEST(NodeShift, SurfaceAndInterfaceSwitches) {
@@ -126,8 +127,8 @@ TEST(NodeShift, BringsSphereInterfacesCloser) {
       validate::sphere_interface_error(smooth->mesh, Eigen::Vector3d::Zero(), p.radii, p.voxel_mm);
   EXPECT_EQ(e0.nodes, e1.nodes);
   EXPECT_LT(e1.mean, e0.mean);
-  EXPECT_TRUE(smooth->report.quality.all_valid());
-  EXPECT_GE(smooth->report.quality.total.min_scaled_jacobian_corner, 0.1 - 1e-9);
+  EXPECT_TRUE(smooth->report.finish.quality.all_valid());
+  EXPECT_GE(smooth->report.finish.quality.total.min_scaled_jacobian_corner, 0.1 - 1e-9);
 }
 
 }  // namespace

@@ -52,8 +52,8 @@ TEST_P(RealImage, HexAtFullResolution) {
   ASSERT_TRUE(image) << image.status().message();
   auto r = pipeline::mesh_label_image(*image, options(ElementType::kHex, 1));
   ASSERT_TRUE(r) << r.status().message();
-  EXPECT_TRUE(r->report.quality.all_valid());
-  EXPECT_GT(r->report.quality.total.min_scaled_jacobian_corner, 0.999);
+  EXPECT_TRUE(r->report.finish.quality.all_valid());
+  EXPECT_GT(r->report.finish.quality.total.min_scaled_jacobian_corner, 0.999);
   expect_faithful(r->mesh, *image, true);
 }
 
@@ -65,7 +65,7 @@ TEST_P(RealImage, ShiftedTetsAtEmin2) {
   for (ElementType t : {ElementType::kTet5, ElementType::kTet6}) {
     auto r = pipeline::mesh_label_image(*image, options(t, 2, 0.3));
     ASSERT_TRUE(r) << r.status().message();
-    EXPECT_TRUE(r->report.quality.all_valid());
+    EXPECT_TRUE(r->report.finish.quality.all_valid());
     expect_faithful(r->mesh, *image, false);
   }
 }
@@ -92,7 +92,7 @@ TEST(RealKnee, EveryElementTypeAndReferee) {
   for (ElementType t : {ElementType::kHex, ElementType::kTet5, ElementType::kTet6}) {
     auto r = pipeline::mesh_label_image(*image, options(t, 1));
     ASSERT_TRUE(r) << r.status().message();
-    EXPECT_TRUE(r->report.quality.all_valid());
+    EXPECT_TRUE(r->report.finish.quality.all_valid());
     expect_faithful(r->mesh, *image, true);
     if (t == ElementType::kHex && testutil::meshcheck_available()) {
       const std::string out = dir.file("knee_hex.vtu");

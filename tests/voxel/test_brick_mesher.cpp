@@ -66,7 +66,7 @@ TEST_P(BrickMesherInvariants, ConformingPositiveAndFaithful) {
   for (const auto& p : conformity.problems()) ADD_FAILURE() << p;
   EXPECT_TRUE(conformity.ok());
 
-  const auto& q = result->report.quality;
+  const auto& q = result->report.finish.quality;
   EXPECT_TRUE(q.all_valid());
   EXPECT_GT(q.total.min_volume, 0);
   if (c.element == ElementType::kHex) {
@@ -92,7 +92,7 @@ TEST_P(BrickMesherInvariants, ConformingPositiveAndFaithful) {
   // Slice-by-slice numbering bounds the bandwidth by one lattice slice plus a row.
   const std::int64_t lx = (g.size()[0] + c.e_min - 1) / c.e_min + 1;
   const std::int64_t ly = (g.size()[1] + c.e_min - 1) / c.e_min + 1;
-  EXPECT_LE(result->report.bandwidth, lx * ly + lx + 2);
+  EXPECT_LE(result->report.finish.bandwidth, lx * ly + lx + 2);
 
   if (c.e_min == 1) {
     // Exact per-label volumes and centroids back in their own voxels.
@@ -119,14 +119,14 @@ TEST(BrickMesher, CubeSplitAngles) {
   auto five = pipeline::mesh_label_image(im, o);
   ASSERT_TRUE(five);
   EXPECT_EQ(five->mesh.num_cells(), 40);
-  EXPECT_NEAR(five->report.quality.total.min_dihedral_deg, 54.7356, 1e-3);
-  EXPECT_NEAR(five->report.quality.total.max_dihedral_deg, 90.0, 1e-9);
+  EXPECT_NEAR(five->report.finish.quality.total.min_dihedral_deg, 54.7356, 1e-3);
+  EXPECT_NEAR(five->report.finish.quality.total.max_dihedral_deg, 90.0, 1e-9);
   o.element = ElementType::kTet6;
   auto six = pipeline::mesh_label_image(im, o);
   ASSERT_TRUE(six);
   EXPECT_EQ(six->mesh.num_cells(), 48);
-  EXPECT_NEAR(six->report.quality.total.min_dihedral_deg, 45.0, 1e-9);
-  EXPECT_NEAR(six->report.quality.total.max_dihedral_deg, 90.0, 1e-9);
+  EXPECT_NEAR(six->report.finish.quality.total.min_dihedral_deg, 45.0, 1e-9);
+  EXPECT_NEAR(six->report.finish.quality.total.max_dihedral_deg, 90.0, 1e-9);
   EXPECT_EQ(six->mesh.num_points(), 27);
 }
 
@@ -196,7 +196,7 @@ TEST(BrickGrid, PartialBricksAreClipped) {
   auto r = pipeline::mesh_label_image(im, o);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->report.bricks, 3 * 2 * 2);
-  EXPECT_NEAR(r->report.quality.total.volume, 45.0, 1e-9);  // the whole image, no more
+  EXPECT_NEAR(r->report.finish.quality.total.volume, 45.0, 1e-9);  // the whole image, no more
 }
 
 TEST(BrickMesher, Errors) {
@@ -228,31 +228,24 @@ TEST(BrickMesher, SameResultWithOneThread) {
     EXPECT_EQ(many->mesh.points, single->mesh.points);
     EXPECT_EQ(many->mesh.connectivity, single->mesh.connectivity);
     EXPECT_EQ(many->mesh.labels, single->mesh.labels);
-    EXPECT_EQ(many->report.quality.total.volume, single->report.quality.total.volume);
+    EXPECT_EQ(many->report.finish.quality.total.volume, single->report.finish.quality.total.volume);
   }
 }
 
-TEST(BrickMesher, RasFlipsXY) {
+TEST(BrickMesher, NodesSitAtVoxelCornersInLps) {
+  // The library's meshes are always LPS; other frames are a property of writing.
   auto im = testutil::blank(2, 2, 2, Eigen::Vector3d(1, 1, 1), Eigen::Matrix3d::Identity(),
                             Eigen::Vector3d(10, 20, 30));
   im.at(0, 0, 0) = 1;
-  VoxelMeshOptions o;
-  auto lps = pipeline::mesh_label_image(im, o);
-  o.convention = image::Convention::kRas;
-  auto ras = pipeline::mesh_label_image(im, o);
-  ASSERT_TRUE(lps && ras);
-  ASSERT_EQ(lps->mesh.points.size(), ras->mesh.points.size());
-  for (std::size_t i = 0; i < lps->mesh.points.size(); i += 3) {
-    EXPECT_EQ(ras->mesh.points[i], -lps->mesh.points[i]);
-    EXPECT_EQ(ras->mesh.points[i + 1], -lps->mesh.points[i + 1]);
-    EXPECT_EQ(ras->mesh.points[i + 2], lps->mesh.points[i + 2]);
-  }
+  auto lps = pipeline::mesh_label_image(im, VoxelMeshOptions{});
+  ASSERT_TRUE(lps);
   // Voxel 0's corner node at continuous index -1/2 = origin - spacing/2.
   EXPECT_DOUBLE_EQ(lps->mesh.points[0], 9.5);
   EXPECT_DOUBLE_EQ(lps->mesh.points[1], 19.5);
   EXPECT_DOUBLE_EQ(lps->mesh.points[2], 29.5);
-  EXPECT_TRUE(ras->report.quality.all_valid());
-  EXPECT_TRUE(validate::check_centroid_labels(ras->mesh, im, image::Convention::kRas).ok());
+  EXPECT_TRUE(lps->report.finish.quality.all_valid());
+  EXPECT_TRUE(validate::check_centroid_labels(lps->mesh, im).ok());
+  EXPECT_TRUE(lps->mesh.point_data.empty());
 }
 
 }  // namespace

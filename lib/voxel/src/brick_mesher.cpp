@@ -138,36 +138,11 @@ void brick_corner_nodes(const BrickGrid& grid, const LatticeNodes& lattice, std:
 
 }  // namespace
 
-const char* element_type_name(ElementType t) {
-  switch (t) {
-    case ElementType::kHex:
-      return "hex";
-    case ElementType::kTet5:
-      return "tet5";
-    case ElementType::kTet6:
-      return "tet6";
-  }
-  return "?";
-}
-
 Result<ElementType> parse_element_type(const std::string& name) {
-  if (name == "hex") return ElementType::kHex;
-  if (name == "tet5") return ElementType::kTet5;
-  if (name == "tet6") return ElementType::kTet6;
+  for (const ElementTypeInfo& e : kElementTypes)
+    if (name == e.name) return e.type;
   return Status::error(ErrorCode::kInvalidArgument,
                        "unknown element type '" + name + "' (expected hex, tet5 or tet6)");
-}
-
-int elements_per_brick(ElementType t) {
-  switch (t) {
-    case ElementType::kHex:
-      return 1;
-    case ElementType::kTet5:
-      return 5;
-    case ElementType::kTet6:
-      return 6;
-  }
-  return 0;
 }
 
 Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes& lattice,
@@ -185,8 +160,7 @@ Result<mesh::Mesh> emit_brick_elements(const BrickGrid& grid, const LatticeNodes
   std::partial_sum(per_slab.begin(), per_slab.end(), per_slab.begin());
   const std::int64_t bricks = per_slab.back();
   const int per_brick = elements_per_brick(type);
-  const mesh::CellType cell =
-      type == ElementType::kHex ? mesh::CellType::kHexahedron : mesh::CellType::kTetrahedron;
+  const mesh::CellType cell = element_cell_type(type);
   const int nodes_per_cell = mesh::num_cell_nodes(cell);
   auto cells_ok = checked_index(bricks * per_brick, "number of elements");
   if (!cells_ok) return cells_ok.status();

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "voxmesh/core/status.h"
+#include "voxmesh/image/convention.h"
 #include "voxmesh/mesh/mesh.h"
 
 namespace voxmesh::io {
@@ -24,6 +25,7 @@ struct MeshWriteOptions {
   bool vista_hex_label_offset = false;
   // Vista only: voxel size written as the "voxel" attribute (informational).
   double vista_voxel[3] = {1.0, 1.0, 1.0};
+  image::Convention frame = image::Convention::kLps;
 };
 
 // kUnsupportedFormat for an unknown extension, kIoError when writing fails,

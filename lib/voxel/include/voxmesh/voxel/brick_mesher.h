@@ -13,6 +13,7 @@
 // stay positive in physical space.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include "voxmesh/core/status.h"
@@ -22,12 +23,28 @@
 
 namespace voxmesh::voxel {
 
+// How a brick becomes elements; one table row each.
 enum class ElementType { kHex, kTet5, kTet6 };
 
-const char* element_type_name(ElementType t);
+struct ElementTypeInfo {
+  ElementType type;
+  const char* name;     // as the CLI spells it
+  mesh::CellType cell;  // the cells it emits
+  int per_brick;        // cells per brick
+};
+inline constexpr ElementTypeInfo kElementTypes[] = {
+    {ElementType::kHex, "hex", mesh::CellType::kHexahedron, 1},
+    {ElementType::kTet5, "tet5", mesh::CellType::kTetrahedron, 5},
+    {ElementType::kTet6, "tet6", mesh::CellType::kTetrahedron, 6},
+};
+constexpr const ElementTypeInfo& element_info(ElementType t) {
+  return kElementTypes[static_cast<int>(t)];
+}
+constexpr const char* element_type_name(ElementType t) { return element_info(t).name; }
+constexpr int elements_per_brick(ElementType t) { return element_info(t).per_brick; }
+constexpr mesh::CellType element_cell_type(ElementType t) { return element_info(t).cell; }
 // Parses "hex", "tet5", "tet6"; kInvalidArgument otherwise.
 Result<ElementType> parse_element_type(const std::string& name);
-int elements_per_brick(ElementType t);
 
 // Cells and labels of the mesh (mesh.points is left empty: nodes are `lattice`).
 // kTooLarge when the connectivity would overflow.
