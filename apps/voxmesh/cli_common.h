@@ -46,5 +46,6 @@ Command add_info_command(CLI::App& root, const GlobalOptions& global);
 Command add_mesh_command(CLI::App& root, const GlobalOptions& global);
 Command add_phantom_command(CLI::App& root, const GlobalOptions& global);
 Command add_check_command(CLI::App& root, const GlobalOptions& global);
+Command add_surface_command(CLI::App& root, const GlobalOptions& global);
 
 }  // namespace voxmesh::cli

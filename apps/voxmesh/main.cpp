@@ -17,8 +17,8 @@ int main(int argc, char** argv) {
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
   std::vector<Command> commands = {add_info_command(app, global), add_mesh_command(app, global),
-                                   add_phantom_command(app, global),
-                                   add_check_command(app, global)};
+                                   add_phantom_command(app, global), add_check_command(app, global),
+                                   add_surface_command(app, global)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
