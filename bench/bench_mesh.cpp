@@ -7,7 +7,9 @@
 #include <filesystem>
 
 #include "voxmesh/io/mesh_io.h"
+#include "voxmesh/mesh/topology.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
+#include "voxmesh/quality/report.h"
 #include "voxmesh/validate/phantom.h"
 
 namespace {
@@ -78,6 +80,67 @@ void BM_WriteMesh(benchmark::State& state, const char* ext) {
 BENCHMARK_CAPTURE(BM_WriteMesh, vtu, ".vtu")->Unit(benchmark::kMillisecond)->Iterations(2);
 BENCHMARK_CAPTURE(BM_WriteMesh, msh, ".msh")->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK_CAPTURE(BM_WriteMesh, vista, ".v")->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// Topology of the 1 mm phantom's tet5 mesh (16.3 M tets, 3.3 M nodes): node-to-cell
+// incidence, all faces, boundary faces only. Counters give the bytes each result holds
+// (the structures' own memory; the process peak comes from /usr/bin/time -v on a
+// --benchmark_filter run).
+const mesh::Mesh& phantom_tet5() {
+  static const mesh::Mesh m = [] {
+    pipeline::VoxelMeshOptions o;
+    o.element = voxel::ElementType::kTet5;
+    return pipeline::mesh_label_image(phantom_1mm(), o).value().mesh;
+  }();
+  return m;
+}
+
+void BM_Incidence(benchmark::State& state) {
+  const mesh::Mesh& m = phantom_tet5();
+  double bytes = 0;
+  for (auto _ : state) {
+    const mesh::NodeCells inc = mesh::node_cells(m);
+    bytes = static_cast<double>(inc.start.size() * sizeof(inc.start[0]) +
+                                inc.cells.size() * sizeof(inc.cells[0]));
+    benchmark::DoNotOptimize(inc.cells.data());
+  }
+  state.counters["result_MB"] = bytes / 1e6;
+  state.counters["cells_per_s"] = benchmark::Counter(static_cast<double>(m.num_cells()),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_Incidence)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_Faces(benchmark::State& state) {
+  const mesh::Mesh& m = phantom_tet5();
+  const mesh::NodeCells inc = mesh::node_cells(m);
+  const auto selection = static_cast<mesh::FaceSelection>(state.range(0));
+  mesh::FaceTable t;
+  for (auto _ : state) {
+    t = mesh::build_faces(m, inc, selection);
+    benchmark::DoNotOptimize(t.faces.data());
+  }
+  state.counters["faces"] = static_cast<double>(t.num_faces);
+  state.counters["boundary"] = static_cast<double>(t.num_boundary);
+  state.counters["result_MB"] = static_cast<double>(t.faces.size() * sizeof(mesh::Face)) / 1e6;
+  state.counters["cells_per_s"] = benchmark::Counter(static_cast<double>(m.num_cells()),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_Faces)
+    ->Arg(static_cast<int>(mesh::FaceSelection::kAll))
+    ->Arg(static_cast<int>(mesh::FaceSelection::kBoundary))
+    ->ArgName("selection")
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+
+void BM_Quality(benchmark::State& state) {
+  const mesh::Mesh& m = phantom_tet5();
+  for (auto _ : state) {
+    auto q = quality::measure_quality(m);
+    benchmark::DoNotOptimize(q.total.volume);
+  }
+  state.counters["cells_per_s"] = benchmark::Counter(static_cast<double>(m.num_cells()),
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+}
+BENCHMARK(BM_Quality)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
