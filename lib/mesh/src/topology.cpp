@@ -2,7 +2,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <atomic>
@@ -67,24 +66,29 @@ std::int8_t cycle_sign(const Index* f, int n) {
 }
 
 // The faces whose smallest node is p, sorted by key then cell: the records of one face
-// are adjacent.
-void faces_of_node(const Mesh& mesh, const NodeCells& inc, Index p, std::vector<FaceRecord>& out) {
+// are adjacent. Only the faces of each incident cell that contain p are looked at, and
+// `degenerate` (per cell) skips cells that repeat a node.
+void faces_of_node(const Mesh& mesh, const NodeCells& inc, const std::vector<char>& degenerate,
+                   Index p, std::vector<FaceRecord>& out) {
   out.clear();
   for (const Index* it = inc.begin(p); it != inc.end(p); ++it) {
     const Index c = *it;
+    if (degenerate[c]) continue;
     const CellTypeInfo& info = cell_info(mesh.cell_type(c));
     if (info.num_faces == 0) continue;
     const Index* v = mesh.cell_nodes(c);
-    if (repeats_node(v, info.num_nodes)) continue;
+    int k = 0;
+    while (v[k] != p) ++k;
     for (int f = 0; f < info.num_faces; ++f) {
       const LocalFace& lf = info.faces[f];
-      Index fn[4] = {kPad, kPad, kPad, kPad};
-      Index lo = kPad;
+      bool has_p = false, p_lowest = true;
       for (int i = 0; i < lf.size; ++i) {
-        fn[i] = v[lf.nodes[i]];
-        lo = std::min(lo, fn[i]);
+        has_p |= lf.nodes[i] == k;
+        p_lowest &= v[lf.nodes[i]] >= p;
       }
-      if (lo != p) continue;
+      if (!has_p || !p_lowest) continue;
+      Index fn[4] = {kPad, kPad, kPad, kPad};
+      for (int i = 0; i < lf.size; ++i) fn[i] = v[lf.nodes[i]];
       FaceRecord r;
       r.sign = cycle_sign(fn, lf.size);
       sort4(fn);
@@ -180,53 +184,48 @@ NodeCells node_cells(const Mesh& mesh) {
 }
 
 FaceTable build_faces(const Mesh& mesh, const NodeCells& inc, FaceSelection selection) {
-  const std::int64_t np = mesh.num_points();
-  FaceTable table;
-  // Pass 1: count the faces kept per node (and the totals); pass 2 fills them in place.
-  std::vector<std::int32_t> kept(static_cast<std::size_t>(np), 0);
-  const FaceCounts totals = tbb::parallel_reduce(
-      tbb::blocked_range<std::int64_t>(0, np, kNodeGrain), FaceCounts{},
-      [&](const tbb::blocked_range<std::int64_t>& r, FaceCounts acc) {
-        std::vector<FaceRecord> recs;
-        for (std::int64_t p = r.begin(); p != r.end(); ++p) {
-          faces_of_node(mesh, inc, static_cast<Index>(p), recs);
-          std::int32_t k = 0;
-          group_faces(mesh, recs, selection, acc, [&](const Face&) { ++k; });
-          kept[p] = k;
-        }
-        return acc;
-      },
-      [](FaceCounts a, const FaceCounts& b) {
-        a.add(b);
-        return a;
-      });
-  const std::vector<std::int64_t> start = starts_from_counts(kept);
-  kept = {};
-  table.faces.resize(static_cast<std::size_t>(start.back()));
-  for_node_ranges(np, [&](std::int64_t b, std::int64_t e) {
-    std::vector<FaceRecord> recs;
-    FaceCounts ignored;
-    for (std::int64_t p = b; p < e; ++p) {
-      faces_of_node(mesh, inc, static_cast<Index>(p), recs);
-      Face* out = table.faces.data() + start[p];
-      group_faces(mesh, recs, selection, ignored, [&](const Face& f) { *out++ = f; });
+  const std::int64_t np = mesh.num_points(), nc = mesh.num_cells();
+  std::vector<char> degenerate(static_cast<std::size_t>(nc), 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nc, 1 << 14), [&](const auto& r) {
+    for (std::int64_t c = r.begin(); c != r.end(); ++c) {
+      degenerate[c] = cell_info(mesh.cell_type(c)).num_faces > 0 &&
+                      repeats_node(mesh.cell_nodes(c), mesh.cell_size(c));
     }
   });
+  // Fixed node chunks, each filled by one task and concatenated in chunk order: the
+  // result does not depend on the threads. (A selection keeps few faces; kAll holds the
+  // chunks and the table at once for a moment: 2 x 12 bytes per face.)
+  const std::int64_t chunks = (np + kNodeGrain - 1) / kNodeGrain;
+  std::vector<std::vector<Face>> chunk_faces(static_cast<std::size_t>(chunks));
+  std::vector<FaceCounts> chunk_counts(static_cast<std::size_t>(chunks));
+  tbb::parallel_for(std::int64_t{0}, chunks, [&](std::int64_t k) {
+    std::vector<FaceRecord> recs;
+    std::vector<Face>& out = chunk_faces[static_cast<std::size_t>(k)];
+    FaceCounts& counts = chunk_counts[static_cast<std::size_t>(k)];
+    const std::int64_t end = std::min(np, (k + 1) * kNodeGrain);
+    for (std::int64_t p = k * kNodeGrain; p < end; ++p) {
+      faces_of_node(mesh, inc, degenerate, static_cast<Index>(p), recs);
+      group_faces(mesh, recs, selection, counts, [&](const Face& f) { out.push_back(f); });
+    }
+  });
+  FaceTable table;
+  FaceCounts totals;
+  std::size_t total_faces = 0;
+  for (std::int64_t k = 0; k < chunks; ++k) {
+    totals.add(chunk_counts[static_cast<std::size_t>(k)]);
+    total_faces += chunk_faces[static_cast<std::size_t>(k)].size();
+  }
+  table.faces.reserve(total_faces);
+  for (auto& c : chunk_faces) {
+    table.faces.insert(table.faces.end(), c.begin(), c.end());
+    c = {};
+  }
   table.num_faces = totals.faces;
   table.num_boundary = totals.boundary;
   table.num_interface = totals.interface;
   table.overshared = totals.overshared;
   table.misoriented = totals.misoriented;
-  table.degenerate_cells = tbb::parallel_reduce(
-      tbb::blocked_range<std::int64_t>(0, mesh.num_cells(), 1 << 14), std::int64_t{0},
-      [&](const tbb::blocked_range<std::int64_t>& r, std::int64_t n) {
-        for (std::int64_t c = r.begin(); c != r.end(); ++c) {
-          n += cell_info(mesh.cell_type(c)).num_faces > 0 &&
-               repeats_node(mesh.cell_nodes(c), mesh.cell_size(c));
-        }
-        return n;
-      },
-      [](std::int64_t a, std::int64_t b) { return a + b; });
+  for (char d : degenerate) table.degenerate_cells += d;
   return table;
 }
 
