@@ -14,6 +14,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "image_checks.h"
 #include "label_conversion.h"
 #include "voxmesh/io/atomic_file.h"
 

@@ -34,20 +34,6 @@ Result<image::LabelImage> read_vista_image(const std::string& path);
 // 16-bit, so labels above 32767 need the 32-bit repn). Atomic.
 Status write_vista_image(const image::LabelImage& image, const std::string& path);
 
-namespace detail {
-
-// Shared by the ITK and Vista readers (defined in image_io.cpp). Refuses, before anything
-// is allocated, an image whose voxel count overflows, exceeds kMaxVoxels, or whose
-// label array (2 bytes/voxel) plus `buffer_bytes_per_voxel` of read buffer exceeds the
-// memory available (MemAvailable in /proc/meminfo). kTooLarge naming the numbers.
-constexpr std::int64_t kMaxVoxels = std::int64_t{1} << 34;
-Status check_image_size(const std::array<std::int64_t, 3>& size,
-                        std::int64_t buffer_bytes_per_voxel, const std::string& path);
-// Bytes of memory available to this process, or -1 when unknown.
-std::int64_t available_memory_bytes();
-
-}  // namespace detail
-
 namespace vista {
 
 // Owning handles for libvistaio objects.

@@ -1,0 +1,274 @@
+// Reading works on itk::ImageIOBase directly instead of itk::ImageFileReader: the header
+// is read first (ReadImageInformation) and every property that makes the file unusable
+// as a label image (dimension, components, voxel type, geometry, size) is refused before
+// a single voxel buffer is allocated; only then is the raw buffer read, in its own
+// component type, and converted to 16-bit labels with a range check.
+//
+// The ImageIO is chosen by extension (image_format.h), not by ITK's factory probing, so
+// no IO factory registration (which depends on how ITK was configured into the build) is
+// needed.
+
+#include "itk_image_io.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+// ITK 5.2 from Debian bundles Eigen 3.3 ("itkeigen") and reaches it from itkImageIOBase.h;
+// our headers bring the system Eigen 3.4 first, and the two cannot share one translation
+// unit (same include guards, different macros). Pointing ITK at the system Eigen keeps a
+// single Eigen here and everywhere else in the build (ITK's binaries expose no Eigen).
+#define ITK_USE_SYSTEM_EIGEN
+#include <itkImage.h>
+#include <itkImageFileWriter.h>
+#include <itkImageIOBase.h>
+#include <itkMetaImageIO.h>
+#include <itkNiftiImageIO.h>
+#include <itkNrrdImageIO.h>
+
+#include "image_checks.h"
+#include "label_conversion.h"
+#include "voxmesh/io/atomic_file.h"
+
+namespace voxmesh::io {
+
+namespace {
+
+itk::ImageIOBase::Pointer make_itk_io(ImageFormat f) {
+  switch (f) {
+    case ImageFormat::kNifti:
+      return itk::NiftiImageIO::New().GetPointer();
+    case ImageFormat::kNrrd:
+      return itk::NrrdImageIO::New().GetPointer();
+    case ImageFormat::kMeta:
+      return itk::MetaImageIO::New().GetPointer();
+    default:
+      return nullptr;
+  }
+}
+
+// ITK descriptions span several lines with file/line context; the first line that says
+// something is what a user needs.
+std::string first_line(const std::string& text) {
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    std::size_t b = line.find_first_not_of(" \t");
+    if (b != std::string::npos) return line.substr(b);
+  }
+  return text;
+}
+
+std::string itk_reason(const itk::ExceptionObject& e) {
+  const char* d = e.GetDescription();
+  return first_line(d != nullptr && *d != '\0' ? std::string(d) : std::string(e.what()));
+}
+
+Status convert_component(itk::IOComponentEnum type, const void* data, std::int64_t n,
+                         const std::string& path, std::vector<Label>* labels) {
+  using C = itk::IOComponentEnum;
+  switch (type) {
+    case C::UCHAR:
+      return convert_to_labels<unsigned char>(data, n, path, labels);
+    case C::CHAR:
+      return convert_to_labels<signed char>(data, n, path, labels);
+    case C::USHORT:
+      return convert_to_labels<unsigned short>(data, n, path, labels);
+    case C::SHORT:
+      return convert_to_labels<short>(data, n, path, labels);
+    case C::UINT:
+      return convert_to_labels<unsigned int>(data, n, path, labels);
+    case C::INT:
+      return convert_to_labels<int>(data, n, path, labels);
+    case C::ULONG:
+      return convert_to_labels<unsigned long>(data, n, path, labels);
+    case C::LONG:
+      return convert_to_labels<long>(data, n, path, labels);
+    case C::ULONGLONG:
+      return convert_to_labels<unsigned long long>(data, n, path, labels);
+    case C::LONGLONG:
+      return convert_to_labels<long long>(data, n, path, labels);
+    case C::FLOAT:
+      return convert_to_labels<float>(data, n, path, labels);
+    case C::DOUBLE:
+      return convert_to_labels<double>(data, n, path, labels);
+    default:
+      break;
+  }
+  return Status::error(ErrorCode::kUnsupportedFormat,
+                       path + ": voxel type " + itk::ImageIOBase::GetComponentTypeAsString(type) +
+                           " is not supported for label images");
+}
+
+template <class T>
+Status write_itk_typed(const image::LabelImage& image, const std::string& path, ImageFormat format,
+                       bool compress) {
+  using ImageType = itk::Image<T, 3>;
+  const auto& g = image.geometry();
+  typename ImageType::Pointer itk_image = ImageType::New();
+  typename ImageType::RegionType region;
+  typename ImageType::SpacingType spacing;
+  typename ImageType::PointType origin;
+  typename ImageType::DirectionType direction;
+  for (unsigned a = 0; a < 3; ++a) {
+    region.SetSize(a, static_cast<itk::SizeValueType>(g.size()[a]));
+    spacing[a] = g.spacing()[a];
+    origin[a] = g.origin()[a];
+    for (unsigned b = 0; b < 3; ++b) direction(a, b) = g.direction()(a, b);
+  }
+  itk_image->SetRegions(region);
+  itk_image->SetSpacing(spacing);
+  itk_image->SetOrigin(origin);
+  itk_image->SetDirection(direction);
+  const std::size_t n = image.labels().size();
+  if constexpr (std::is_same_v<T, Label>) {
+    // Same pixel type: let ITK read our array in place instead of copying it.
+    itk_image->GetPixelContainer()->SetImportPointer(const_cast<T*>(image.labels().data()), n,
+                                                     false);
+  } else {
+    itk_image->Allocate();
+    T* dst = itk_image->GetBufferPointer();
+    for (std::size_t i = 0; i < n; ++i) dst[i] = static_cast<T>(image.labels()[i]);
+  }
+
+  AtomicFile file(path, AtomicFile::TempLayout::kDirectory);
+  VOXMESH_RETURN_IF_ERROR(file.ready());
+  try {
+    auto writer = itk::ImageFileWriter<ImageType>::New();
+    writer->SetImageIO(make_itk_io(format));
+    writer->SetFileName(file.temp_path());
+    writer->SetInput(itk_image);
+    writer->SetUseCompression(compress);
+    writer->Update();
+  } catch (const itk::ExceptionObject& e) {
+    return Status::error(ErrorCode::kIoError, "cannot write " + path + ": " + itk_reason(e));
+  } catch (const std::exception& e) {
+    return Status::error(ErrorCode::kIoError, "cannot write " + path + ": " + e.what());
+  }
+  return file.commit();
+}
+
+}  // namespace
+
+Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat format) {
+  itk::ImageIOBase::Pointer io = make_itk_io(format);
+  const std::string kind = format_name(format);
+  try {
+    if (!io->CanReadFile(path.c_str())) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + " is not a readable " + kind + " file (bad or missing header)");
+    }
+    io->SetFileName(path);
+    io->ReadImageInformation();
+  } catch (const itk::ExceptionObject& e) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         "cannot read the " + kind + " header of " + path + ": " + itk_reason(e));
+  } catch (const std::exception& e) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         "cannot read the " + kind + " header of " + path + ": " + e.what());
+  }
+
+  // Dimension: 2-D images become one slice; a 4-D image is accepted when its fourth axis
+  // holds a single volume (NIfTI writers often emit dim[4] = 1).
+  const unsigned ndims = io->GetNumberOfDimensions();
+  if (ndims < 2 || ndims > 4 || (ndims == 4 && io->GetDimensions(3) != 1)) {
+    std::string dims;
+    for (unsigned d = 0; d < ndims; ++d) {
+      dims += (d ? " x " : "") + std::to_string(io->GetDimensions(d));
+    }
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         path + " has " + std::to_string(ndims) + " dimensions (" + dims +
+                             "): a label image must be 3-D (or 2-D, or 4-D with one volume)");
+  }
+  if (io->GetNumberOfComponents() != 1) {
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         path + " has " + std::to_string(io->GetNumberOfComponents()) +
+                             " components per voxel (" +
+                             itk::ImageIOBase::GetPixelTypeAsString(io->GetPixelType()) +
+                             "): a label image has one value per voxel");
+  }
+  const itk::IOComponentEnum component = io->GetComponentType();
+  const std::size_t component_size = io->GetComponentSize();
+  if (component == itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE || component_size == 0 ||
+      component_size > 8) {
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         path + ": voxel type " +
+                             itk::ImageIOBase::GetComponentTypeAsString(component) +
+                             " is not supported for label images");
+  }
+
+  const unsigned nd = std::min(ndims, 3u);
+  std::array<std::int64_t, 3> size{1, 1, 1};
+  Eigen::Vector3d spacing = Eigen::Vector3d::Ones();
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();
+  for (unsigned a = 0; a < nd; ++a) {
+    const itk::SizeValueType dim = io->GetDimensions(a);
+    if (dim == 0 ||
+        dim > static_cast<itk::SizeValueType>(std::numeric_limits<std::int64_t>::max())) {
+      return Status::error(
+          ErrorCode::kCorruptFile,
+          path + ": image size along axis " + std::to_string(a) + " is " + std::to_string(dim));
+    }
+    size[a] = static_cast<std::int64_t>(dim);
+    spacing[a] = io->GetSpacing(a);
+    origin[a] = io->GetOrigin(a);
+    const std::vector<double> column = io->GetDirection(a);
+    for (unsigned r = 0; r < nd && r < column.size(); ++r) direction(r, a) = column[r];
+  }
+  auto geometry = image::ImageGeometry::create(size, spacing, origin, direction);
+  if (!geometry) {
+    return Status::error(ErrorCode::kInvalidGeometry, path + ": " + geometry.status().message());
+  }
+  VOXMESH_RETURN_IF_ERROR(
+      detail::check_image_size(size, static_cast<std::int64_t>(component_size), path));
+  const std::int64_t nvox = geometry->num_voxels();
+  const std::int64_t data_bytes = nvox * static_cast<std::int64_t>(component_size);
+  if (format == ImageFormat::kNifti) {
+    VOXMESH_RETURN_IF_ERROR(
+        detail::check_nifti_data(path, nvox, static_cast<std::int64_t>(component_size)));
+  }
+  if (format == ImageFormat::kMeta)
+    VOXMESH_RETURN_IF_ERROR(detail::check_meta_data(path, data_bytes));
+
+  // The raw buffer in the file's own component type. Undecodable data (and short NRRD
+  // data) make ITK throw, which becomes kCorruptFile; short NIfTI/MetaImage data, which
+  // ITK would not notice, were refused just above.
+  std::vector<unsigned char> buffer;
+  try {
+    buffer.resize(static_cast<std::size_t>(nvox) * component_size);
+    itk::ImageIORegion region(ndims);
+    for (unsigned d = 0; d < ndims; ++d) {
+      region.SetIndex(d, 0);
+      region.SetSize(d, io->GetDimensions(d));
+    }
+    io->SetIORegion(region);
+    io->Read(buffer.data());
+  } catch (const itk::ExceptionObject& e) {
+    return Status::error(ErrorCode::kCorruptFile, "cannot read the voxel data of " + path +
+                                                      " (truncated or damaged?): " + itk_reason(e));
+  } catch (const std::bad_alloc&) {
+    return Status::error(ErrorCode::kTooLarge, "not enough memory to read " + path + " (" +
+                                                   std::to_string(nvox) + " voxels)");
+  } catch (const std::exception& e) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         "cannot read the voxel data of " + path + ": " + e.what());
+  }
+
+  std::vector<Label> labels;
+  VOXMESH_RETURN_IF_ERROR(convert_component(component, buffer.data(), nvox, path, &labels));
+  return image::LabelImage(std::move(geometry).value(), std::move(labels));
+}
+
+Status write_itk_image(const image::LabelImage& image, const std::string& path, ImageFormat format,
+                       bool compress) {
+  const Label max_label = *std::max_element(image.labels().begin(), image.labels().end());
+  if (max_label <= 255) return write_itk_typed<std::uint8_t>(image, path, format, compress);
+  return write_itk_typed<std::uint16_t>(image, path, format, compress);
+}
+
+}  // namespace voxmesh::io
