@@ -9,7 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "vista_image.h"
+#include "vista_attributes.h"
+#include "vista_session.h"
 #include "voxmesh/io/atomic_file.h"
 
 namespace voxmesh::io {
