@@ -1,6 +1,7 @@
 # Modules in dependency order; each links only modules below it.
 add_subdirectory(core)
 add_subdirectory(image)
+add_subdirectory(itk)
 add_subdirectory(mesh)
 add_subdirectory(voxel)
 add_subdirectory(boundary)

@@ -23,6 +23,7 @@ endfunction()
 
 voxmesh_test(core voxmesh::core)
 voxmesh_test(image voxmesh::image)
+voxmesh_test(itk voxmesh::itk)
 voxmesh_test(mesh voxmesh::mesh TBB::tbb)
 voxmesh_test(voxel voxmesh::pipeline voxmesh::validate)
 voxmesh_test(boundary voxmesh::pipeline voxmesh::validate)
