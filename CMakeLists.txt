@@ -26,8 +26,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(TBB REQUIRED CONFIG)
 find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
+# No include(${ITK_USE_FILE}): it would put ITK on every target. lib/itk hands ITK on to
+# the modules that link voxmesh::itk only.
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta)
-include(${ITK_USE_FILE})
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
 find_package(ZLIB REQUIRED)
 find_package(PkgConfig REQUIRED)

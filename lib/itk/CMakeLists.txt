@@ -2,7 +2,7 @@
 # definitions as its PUBLIC usage requirements, so exactly the modules that link it
 # (privately: io, fit) compile against ITK; their own consumers only link.
 voxmesh_module(itk
-  SOURCES src/bridge.cpp
+  SOURCES src/bridge.cpp src/exception.cpp
   PUBLIC_DEPS voxmesh::image ${ITK_LIBRARIES})
 target_include_directories(voxmesh_itk SYSTEM PUBLIC ${ITK_INCLUDE_DIRS})
 # One Eigen per translation unit: see the comment in voxmesh/itk/bridge.h.

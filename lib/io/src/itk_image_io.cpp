@@ -10,19 +10,6 @@
 
 #include "itk_image_io.h"
 
-#include <algorithm>
-#include <cstdint>
-#include <limits>
-#include <sstream>
-#include <string>
-#include <type_traits>
-#include <vector>
-
-// ITK 5.2 from Debian bundles Eigen 3.3 ("itkeigen") and reaches it from itkImageIOBase.h;
-// our headers bring the system Eigen 3.4 first, and the two cannot share one translation
-// unit (same include guards, different macros). Pointing ITK at the system Eigen keeps a
-// single Eigen here and everywhere else in the build (ITK's binaries expose no Eigen).
-#define ITK_USE_SYSTEM_EIGEN
 #include <itkImage.h>
 #include <itkImageFileWriter.h>
 #include <itkImageIOBase.h>
@@ -30,9 +17,17 @@
 #include <itkNiftiImageIO.h>
 #include <itkNrrdImageIO.h>
 
+#include <algorithm>
+#include <cstdint>
+#include <string>
+#include <type_traits>
+#include <vector>
+
 #include "image_checks.h"
 #include "label_conversion.h"
 #include "voxmesh/io/atomic_file.h"
+#include "voxmesh/itk/bridge.h"
+#include "voxmesh/itk/exception.h"
 
 namespace voxmesh::io {
 
@@ -49,23 +44,6 @@ itk::ImageIOBase::Pointer make_itk_io(ImageFormat f) {
     default:
       return nullptr;
   }
-}
-
-// ITK descriptions span several lines with file/line context; the first line that says
-// something is what a user needs.
-std::string first_line(const std::string& text) {
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line)) {
-    std::size_t b = line.find_first_not_of(" \t");
-    if (b != std::string::npos) return line.substr(b);
-  }
-  return text;
-}
-
-std::string itk_reason(const itk::ExceptionObject& e) {
-  const char* d = e.GetDescription();
-  return first_line(d != nullptr && *d != '\0' ? std::string(d) : std::string(e.what()));
 }
 
 Status convert_component(itk::IOComponentEnum type, const void* data, std::int64_t n,
@@ -108,22 +86,8 @@ template <class T>
 Status write_itk_typed(const image::LabelImage& image, const std::string& path, ImageFormat format,
                        bool compress) {
   using ImageType = itk::Image<T, 3>;
-  const auto& g = image.geometry();
   typename ImageType::Pointer itk_image = ImageType::New();
-  typename ImageType::RegionType region;
-  typename ImageType::SpacingType spacing;
-  typename ImageType::PointType origin;
-  typename ImageType::DirectionType direction;
-  for (unsigned a = 0; a < 3; ++a) {
-    region.SetSize(a, static_cast<itk::SizeValueType>(g.size()[a]));
-    spacing[a] = g.spacing()[a];
-    origin[a] = g.origin()[a];
-    for (unsigned b = 0; b < 3; ++b) direction(a, b) = g.direction()(a, b);
-  }
-  itk_image->SetRegions(region);
-  itk_image->SetSpacing(spacing);
-  itk_image->SetOrigin(origin);
-  itk_image->SetDirection(direction);
+  VOXMESH_RETURN_IF_ERROR(itk_bridge::set_geometry(image.geometry(), itk_image.GetPointer()));
   const std::size_t n = image.labels().size();
   if constexpr (std::is_same_v<T, Label>) {
     // Same pixel type: let ITK read our array in place instead of copying it.
@@ -145,7 +109,8 @@ Status write_itk_typed(const image::LabelImage& image, const std::string& path, 
     writer->SetUseCompression(compress);
     writer->Update();
   } catch (const itk::ExceptionObject& e) {
-    return Status::error(ErrorCode::kIoError, "cannot write " + path + ": " + itk_reason(e));
+    return Status::error(ErrorCode::kIoError,
+                         "cannot write " + path + ": " + itk_bridge::exception_reason(e));
   } catch (const std::exception& e) {
     return Status::error(ErrorCode::kIoError, "cannot write " + path + ": " + e.what());
   }
@@ -165,8 +130,8 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
     io->SetFileName(path);
     io->ReadImageInformation();
   } catch (const itk::ExceptionObject& e) {
-    return Status::error(ErrorCode::kCorruptFile,
-                         "cannot read the " + kind + " header of " + path + ": " + itk_reason(e));
+    return Status::error(ErrorCode::kCorruptFile, "cannot read the " + kind + " header of " + path +
+                                                      ": " + itk_bridge::exception_reason(e));
   } catch (const std::exception& e) {
     return Status::error(ErrorCode::kCorruptFile,
                          "cannot read the " + kind + " header of " + path + ": " + e.what());
@@ -201,31 +166,13 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
                              " is not supported for label images");
   }
 
-  const unsigned nd = std::min(ndims, 3u);
-  std::array<std::int64_t, 3> size{1, 1, 1};
-  Eigen::Vector3d spacing = Eigen::Vector3d::Ones();
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d direction = Eigen::Matrix3d::Identity();
-  for (unsigned a = 0; a < nd; ++a) {
-    const itk::SizeValueType dim = io->GetDimensions(a);
-    if (dim == 0 ||
-        dim > static_cast<itk::SizeValueType>(std::numeric_limits<std::int64_t>::max())) {
-      return Status::error(
-          ErrorCode::kCorruptFile,
-          path + ": image size along axis " + std::to_string(a) + " is " + std::to_string(dim));
-    }
-    size[a] = static_cast<std::int64_t>(dim);
-    spacing[a] = io->GetSpacing(a);
-    origin[a] = io->GetOrigin(a);
-    const std::vector<double> column = io->GetDirection(a);
-    for (unsigned r = 0; r < nd && r < column.size(); ++r) direction(r, a) = column[r];
-  }
-  auto geometry = image::ImageGeometry::create(size, spacing, origin, direction);
+  // The geometry of the first three axes (a 2-D image is one slice of a 3-D one).
+  auto geometry = itk_bridge::geometry_of_header(*io);
   if (!geometry) {
-    return Status::error(ErrorCode::kInvalidGeometry, path + ": " + geometry.status().message());
+    return Status::error(geometry.status().code(), path + ": " + geometry.status().message());
   }
   VOXMESH_RETURN_IF_ERROR(
-      detail::check_image_size(size, static_cast<std::int64_t>(component_size), path));
+      detail::check_image_size(geometry->size(), static_cast<std::int64_t>(component_size), path));
   const std::int64_t nvox = geometry->num_voxels();
   const std::int64_t data_bytes = nvox * static_cast<std::int64_t>(component_size);
   if (format == ImageFormat::kNifti) {
@@ -249,8 +196,9 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
     io->SetIORegion(region);
     io->Read(buffer.data());
   } catch (const itk::ExceptionObject& e) {
-    return Status::error(ErrorCode::kCorruptFile, "cannot read the voxel data of " + path +
-                                                      " (truncated or damaged?): " + itk_reason(e));
+    return Status::error(ErrorCode::kCorruptFile,
+                         "cannot read the voxel data of " + path +
+                             " (truncated or damaged?): " + itk_bridge::exception_reason(e));
   } catch (const std::bad_alloc&) {
     return Status::error(ErrorCode::kTooLarge, "not enough memory to read " + path + " (" +
                                                    std::to_string(nvox) + " voxels)");

@@ -4,10 +4,11 @@
 #include <array>
 #include <limits>
 #include <new>
-#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "voxmesh/itk/exception.h"
 
 namespace voxmesh::itk_bridge {
 
@@ -23,19 +24,6 @@ std::string size_text(const ImageBase3::SizeType& size) {
 std::string index_text(const ImageBase3::IndexType& index) {
   return "(" + std::to_string(index[0]) + ", " + std::to_string(index[1]) + ", " +
          std::to_string(index[2]) + ")";
-}
-
-// ITK descriptions span several lines with file/line context; the first line that says
-// something is what a user needs.
-std::string itk_reason(const itk::ExceptionObject& e) {
-  const char* d = e.GetDescription();
-  std::istringstream in(d != nullptr && *d != '\0' ? std::string(d) : std::string(e.what()));
-  std::string line;
-  while (std::getline(in, line)) {
-    const std::size_t b = line.find_first_not_of(" \t");
-    if (b != std::string::npos) return line.substr(b);
-  }
-  return e.what();
 }
 
 template <class ItkImage, class Values>
@@ -55,8 +43,9 @@ Result<typename ItkImage::Pointer> new_itk_image(const image::ImageGeometry& geo
     return Status::error(ErrorCode::kTooLarge,
                          "not enough memory for an ITK image of " + std::to_string(n) + " voxels");
   } catch (const itk::ExceptionObject& e) {
-    return Status::error(ErrorCode::kTooLarge, "cannot allocate an ITK image of " +
-                                                   std::to_string(n) + " voxels: " + itk_reason(e));
+    return Status::error(
+        ErrorCode::kTooLarge,
+        "cannot allocate an ITK image of " + std::to_string(n) + " voxels: " + exception_reason(e));
   }
   std::copy(values.begin(), values.end(), out->GetBufferPointer());
   return out;
@@ -146,7 +135,7 @@ Status set_geometry(const image::ImageGeometry& geometry, itk::ImageBase<3>* ima
     image->SetDirection(direction);
   } catch (const itk::ExceptionObject& e) {
     return Status::error(ErrorCode::kInvalidGeometry,
-                         "ITK refuses the image geometry: " + itk_reason(e));
+                         "ITK refuses the image geometry: " + exception_reason(e));
   }
   return Status::ok();
 }
