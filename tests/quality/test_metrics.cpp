@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <vector>
 
 #include "voxmesh/quality/metrics.h"
 #include "voxmesh/quality/report.h"
@@ -22,6 +24,34 @@ TEST(Metrics, RegularTet) {
   EXPECT_NEAR(r.min_deg, std::acos(1.0 / 3.0) * 180 / M_PI, 1e-9);
   EXPECT_NEAR(r.max_deg, r.min_deg, 1e-9);
   EXPECT_NEAR(tet_volume(a, c, b, d), -v, 1e-12);
+}
+
+// The fast path (keys, one arccos at the end) agrees with the reference per tet: random
+// tets of both orientations, slivers, needles and a degenerate one.
+TEST(Metrics, TetKeysAgreeWithTheReferenceAngles) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<std::array<Point, 4>> tets;
+  for (int i = 0; i < 2000; ++i) {
+    std::array<Point, 4> t;
+    for (auto& p : t) p = {u(rng), u(rng), u(rng)};
+    tets.push_back(t);
+  }
+  tets.push_back(
+      {Point{0, 0, 0}, Point{1, 0, 0}, Point{0, 1, 0}, Point{0.5, 0.5, 1e-6}});            // sliver
+  tets.push_back({Point{0, 0, 0}, Point{1e-6, 0, 0}, Point{0, 1e-6, 0}, Point{0, 0, 1}});  // needle
+  for (const auto& t : tets) {
+    const AngleRange ref = tet_dihedral_range(t[0], t[1], t[2], t[3]);
+    const TetKeys k = tet_keys(t[0].data(), t[1].data(), t[2].data(), t[3].data());
+    EXPECT_NEAR(dihedral_deg_from_key(k.max_key), ref.min_deg, 1e-6);
+    EXPECT_NEAR(dihedral_deg_from_key(k.min_key), ref.max_deg, 1e-6);
+    EXPECT_DOUBLE_EQ(k.volume6 / 6.0, tet_volume(t[0], t[1], t[2], t[3]));
+  }
+  // Degenerate (a repeated point): zero volume, angle 0 as in the reference.
+  const Point o{0, 0, 0}, x{1, 0, 0}, y{0, 1, 0};
+  const TetKeys d = tet_keys(o.data(), x.data(), y.data(), o.data());
+  EXPECT_EQ(d.volume6, 0.0);
+  EXPECT_EQ(dihedral_deg_from_key(d.max_key), tet_dihedral_range(o, x, y, o).min_deg);
 }
 
 TEST(Metrics, UnitCube) {
