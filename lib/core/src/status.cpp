@@ -1,5 +1,8 @@
 #include "voxmesh/core/status.h"
 
+#include <cstdio>
+#include <cstdlib>
+
 namespace voxmesh {
 
 const char* error_code_name(ErrorCode code) {
@@ -29,5 +32,16 @@ const char* error_code_name(ErrorCode code) {
   }
   return "unknown";
 }
+
+namespace detail {
+
+void result_access_failure(const Status& status) {
+  std::fprintf(stderr, "voxmesh: internal error: Result accessed without a value: %s\n",
+               status.message().c_str());
+  std::fflush(stderr);
+  std::abort();
+}
+
+}  // namespace detail
 
 }  // namespace voxmesh

@@ -46,24 +46,61 @@ class [[nodiscard]] Status {
   std::string message_;
 };
 
-// A value or the Status that explains why there is none.
+namespace detail {
+// Prints "voxmesh: internal error: Result accessed without a value: <message>" on
+// stderr and aborts. Out of line so the check costs one compare at each access.
+[[noreturn]] void result_access_failure(const Status& status);
+}  // namespace detail
+
+// A value or the Status that explains why there is none: never both, never neither.
+// Reading the value of an error Result (value(), operator*, operator->) is a bug in
+// the caller; it is checked and aborts with the error's message rather than being
+// undefined. Check first (`if (!r) return r.status();`) or use value_or().
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : value_(std::move(value)) {}          // NOLINT: implicit by design
-  Result(Status status) : status_(std::move(status)) {}  // NOLINT
+  Result(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  // An OK Status carries no value, so it becomes a kInternal error rather than an
+  // empty Result.
+  Result(Status status)  // NOLINT: implicit by design
+      : status_(status.is_ok() ? Status::error(ErrorCode::kInternal,
+                                               "Result constructed from an OK Status (no value)")
+                               : std::move(status)) {}
+
   bool is_ok() const { return value_.has_value(); }
   explicit operator bool() const { return is_ok(); }
+  // OK when a value is held, else the error.
   const Status& status() const { return status_; }
-  T& value() & { return *value_; }
-  const T& value() const& { return *value_; }
-  T&& value() && { return std::move(*value_); }
-  T* operator->() { return &*value_; }
-  const T* operator->() const { return &*value_; }
-  T& operator*() & { return *value_; }
-  const T& operator*() const& { return *value_; }
+
+  T& value() & { return checked(); }
+  const T& value() const& { return checked(); }
+  T&& value() && { return std::move(checked()); }
+  T* operator->() { return &checked(); }
+  const T* operator->() const { return &checked(); }
+  T& operator*() & { return checked(); }
+  const T& operator*() const& { return checked(); }
+  T&& operator*() && { return std::move(checked()); }
+
+  // The value, or `fallback` converted to T when this is an error.
+  template <class U>
+  T value_or(U&& fallback) const& {
+    return value_ ? *value_ : static_cast<T>(std::forward<U>(fallback));
+  }
+  template <class U>
+  T value_or(U&& fallback) && {
+    return value_ ? std::move(*value_) : static_cast<T>(std::forward<U>(fallback));
+  }
 
  private:
+  T& checked() {
+    if (!value_) detail::result_access_failure(status_);
+    return *value_;
+  }
+  const T& checked() const {
+    if (!value_) detail::result_access_failure(status_);
+    return *value_;
+  }
+
   std::optional<T> value_;
   Status status_;
 };
