@@ -34,6 +34,11 @@ struct MeshArgs {
   std::string json;
 };
 
+// A library refusal of an option's value, reported under the flag that set it.
+Status option_error(const char* flag, const Status& status) {
+  return Status::error(status.code(), std::string(flag) + ": " + status.message());
+}
+
 Result<Label> parse_label(int v, const char* what) {
   if (v < 0 || v > kMaxLabel) {
     return Status::error(
@@ -68,7 +73,14 @@ Result<image::LabelSelection> make_selection(const MeshArgs& a) {
     if (!t) return t.status();
     sel.merge.emplace_back(*f, *t);
   }
-  VOXMESH_RETURN_IF_ERROR(sel.validate());
+  // Validated piece by piece so that a refusal names the flag it came from.
+  image::LabelSelection keep_only;
+  keep_only.keep = sel.keep;
+  if (auto s = keep_only.validate(); !s) return option_error("--labels", s);
+  image::LabelSelection merge_only;
+  merge_only.merge = sel.merge;
+  if (auto s = merge_only.validate(); !s) return option_error("--merge", s);
+  if (auto s = sel.validate(); !s) return option_error("--labels/--drop", s);
   return sel;
 }
 
@@ -80,6 +92,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   if (!element) return report_error(element.status());
   options.element = *element;
   options.bricks.e_min = a.e_min;
+  if (auto s = options.bricks.validate(); !s) return report_error(option_error("--emin", s));
   options.shift.surface_factor = a.shift_surface.value_or(a.shift);
   options.shift.interface_factor = a.shift_interfaces.value_or(a.shift);
   options.convention = a.ras ? image::Convention::kRas : image::Convention::kLps;

@@ -15,7 +15,26 @@ struct PhantomArgs {
   validate::SpherePhantomOptions options;
 };
 
+// The options checked one at a time against the (valid) defaults, so that a refusal
+// is reported under the flag whose value the library refused.
+Status validate_phantom_options(const validate::SpherePhantomOptions& options) {
+  const validate::SpherePhantomOptions defaults;
+  auto only = [&](const char* flag, auto set) -> Status {
+    validate::SpherePhantomOptions o = defaults;
+    set(o);
+    if (auto s = o.validate(); !s) {
+      return Status::error(s.code(), std::string(flag) + ": " + s.message());
+    }
+    return Status::ok();
+  };
+  VOXMESH_RETURN_IF_ERROR(only("--radii", [&](auto& o) { o.radii = options.radii; }));
+  VOXMESH_RETURN_IF_ERROR(only("--voxel", [&](auto& o) { o.voxel_mm = options.voxel_mm; }));
+  VOXMESH_RETURN_IF_ERROR(only("--extent", [&](auto& o) { o.extent_mm = options.extent_mm; }));
+  return options.validate();
+}
+
 int run_phantom(const PhantomArgs& args) {
+  if (auto s = validate_phantom_options(args.options); !s) return report_error(s);
   auto image = validate::make_sphere_phantom(args.options);
   if (!image) return report_error(image.status());
   if (auto s = io::write_label_image(*image, args.output); !s) return report_error(s);

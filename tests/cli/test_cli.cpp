@@ -138,6 +138,7 @@ struct BadCase {
   std::string name;
   std::vector<std::string> args;  // "@IMG" = the phantom, "@OUT" = output path
   int exit_code;
+  std::string message = "";  // when set, a part of the error line
 };
 
 class CliBadInput : public Cli, public testing::WithParamInterface<BadCase> {};
@@ -166,6 +167,7 @@ TEST_P(CliBadInput, OneLineErrorNoOutput) {
   if (GetParam().exit_code != 2) {
     EXPECT_EQ(first_newline + 1, r.err.size()) << r.err;
   }
+  EXPECT_NE(r.err.find(GetParam().message), std::string::npos) << r.err;
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -176,17 +178,42 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"text_as_nifti", {"mesh", "@TEXT", "-o", "@OUT"}, 3},
         BadCase{"unknown_mesh_ext", {"mesh", "@IMG", "-o", "@OUT.xyz"}, 2},
         BadCase{"bad_element", {"mesh", "@IMG", "-o", "@OUT", "--element", "tet4"}, 2},
-        BadCase{"emin_zero", {"mesh", "@IMG", "-o", "@OUT", "--emin", "0"}, 2},
+        BadCase{"emin_zero",
+                {"mesh", "@IMG", "-o", "@OUT", "--emin", "0"},
+                2,
+                "error: --emin: brick edge e_min must be an integer >= 1 (got 0)"},
         BadCase{"shift_too_big", {"mesh", "@IMG", "-o", "@OUT", "--shift", "0.4"}, 2},
         BadCase{"shift_negative", {"mesh", "@IMG", "-o", "@OUT", "--shift-surface", "-0.1"}, 2},
         BadCase{"no_labels_left", {"mesh", "@IMG", "-o", "@OUT", "--labels", "77"}, 3},
         BadCase{"label_out_of_range", {"mesh", "@IMG", "-o", "@OUT", "--labels", "70000"}, 2},
         BadCase{"bad_merge", {"mesh", "@IMG", "-o", "@OUT", "--merge", "4-3"}, 2},
-        BadCase{"keep_and_drop", {"mesh", "@IMG", "-o", "@OUT", "--labels", "1", "--drop", "1"}, 2},
+        BadCase{"keep_and_drop",
+                {"mesh", "@IMG", "-o", "@OUT", "--labels", "1", "--drop", "1"},
+                2,
+                "error: --labels/--drop: label 1 is both kept and dropped"},
+        BadCase{"keep_background",
+                {"mesh", "@IMG", "-o", "@OUT", "--labels", "2,0"},
+                2,
+                "error: --labels: the label selection cannot keep background label 0"},
+        BadCase{"merge_background",
+                {"mesh", "@IMG", "-o", "@OUT", "--merge", "0:3"},
+                2,
+                "error: --merge: cannot merge background label 0 into a tissue"},
         BadCase{"ras_and_lps", {"mesh", "@IMG", "-o", "@OUT", "--ras", "--lps"}, 2},
         BadCase{"unwritable_output", {"mesh", "@IMG", "-o", "@NODIR"}, 1},
         BadCase{"no_subcommand", {}, 2}, BadCase{"missing_output", {"mesh", "@IMG"}, 2},
-        BadCase{"phantom_bad_radii", {"phantom", "sphere4", "-o", "@OUT", "--radii", "5,3"}, 2},
+        BadCase{"phantom_bad_radii",
+                {"phantom", "sphere4", "-o", "@OUT", "--radii", "5,3"},
+                2,
+                "error: --radii: phantom radii must be positive and strictly increasing"},
+        BadCase{"phantom_bad_voxel",
+                {"phantom", "sphere4", "-o", "@OUT", "--voxel", "0"},
+                2,
+                "error: --voxel: phantom voxel edge must be a positive size in mm"},
+        BadCase{"phantom_bad_extent",
+                {"phantom", "sphere4", "-o", "@OUT", "--extent", "0"},
+                2,
+                "error: --extent: phantom extent must be a positive size in mm"},
         BadCase{"check_missing", {"check", "/nonexistent.vtu"}, 3}),
     [](const testing::TestParamInfo<BadCase>& i) { return i.param.name; });
 

@@ -153,9 +153,18 @@ TEST(SpherePhantom, BadOptions) {
   validate::SpherePhantomOptions o;
   o.radii = {5, 3};
   EXPECT_EQ(validate::make_sphere_phantom(o).status().code(), ErrorCode::kInvalidArgument);
+  // Messages name the phantom parameter, not the CLI flag the value came from.
+  EXPECT_EQ(o.validate().message(), "phantom radii must be positive and strictly increasing");
   o = {};
   o.voxel_mm = 0;
   EXPECT_EQ(validate::make_sphere_phantom(o).status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(o.validate().message(), "phantom voxel edge must be a positive size in mm");
+  o = {};
+  o.extent_mm = -1;
+  EXPECT_EQ(o.validate().message(), "phantom extent must be a positive size in mm");
+  o = {};
+  o.radii.clear();
+  EXPECT_EQ(o.validate().message(), "phantom radii: at least one radius is needed");
   o = {};
   o.voxel_mm = 0.01;
   EXPECT_EQ(validate::make_sphere_phantom(o).status().code(), ErrorCode::kTooLarge);

@@ -211,6 +211,8 @@ TEST(BrickMesher, Errors) {
   auto bad = pipeline::mesh_label_image(im, o);
   ASSERT_FALSE(bad);
   EXPECT_EQ(bad.status().code(), ErrorCode::kInvalidArgument);
+  // The message names the parameter, not the CLI flag.
+  EXPECT_EQ(bad.status().message(), "brick edge e_min must be an integer >= 1 (got 0)");
   EXPECT_FALSE(voxel::parse_element_type("tet4"));
 }
 

@@ -9,7 +9,8 @@ namespace voxmesh::image {
 Status LabelSelection::validate() const {
   for (Label k : keep) {
     if (k == kBackground)
-      return Status::error(ErrorCode::kInvalidArgument, "--labels cannot keep background label 0");
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "the label selection cannot keep background label 0");
     if (std::find(drop.begin(), drop.end(), k) != drop.end()) {
       return Status::error(ErrorCode::kInvalidArgument,
                            "label " + std::to_string(k) + " is both kept and dropped");

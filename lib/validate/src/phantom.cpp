@@ -9,20 +9,23 @@ namespace voxmesh::validate {
 
 Status SpherePhantomOptions::validate() const {
   if (radii.empty())
-    return Status::error(ErrorCode::kInvalidArgument, "--radii needs at least one radius");
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "phantom radii: at least one radius is needed");
   if (radii.size() > 1000)
-    return Status::error(ErrorCode::kInvalidArgument, "--radii: at most 1000 shells");
+    return Status::error(ErrorCode::kInvalidArgument, "phantom radii: at most 1000 shells");
   for (std::size_t k = 0; k < radii.size(); ++k) {
     if (!(radii[k] > 0) || !std::isfinite(radii[k]) || (k > 0 && radii[k] <= radii[k - 1])) {
       return Status::error(ErrorCode::kInvalidArgument,
-                           "--radii must be positive and strictly increasing");
+                           "phantom radii must be positive and strictly increasing");
     }
   }
   if (!(voxel_mm > 0) || !std::isfinite(voxel_mm)) {
-    return Status::error(ErrorCode::kInvalidArgument, "--voxel must be a positive size in mm");
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "phantom voxel edge must be a positive size in mm");
   }
   if (!(extent_mm > 0) || !std::isfinite(extent_mm)) {
-    return Status::error(ErrorCode::kInvalidArgument, "--extent must be a positive size in mm");
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "phantom extent must be a positive size in mm");
   }
   return Status::ok();
 }

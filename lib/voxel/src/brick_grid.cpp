@@ -8,8 +8,9 @@ namespace voxmesh::voxel {
 
 Status BrickOptions::validate() const {
   if (e_min < 1) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         "--emin must be an integer >= 1 (got " + std::to_string(e_min) + ")");
+    return Status::error(
+        ErrorCode::kInvalidArgument,
+        "brick edge e_min must be an integer >= 1 (got " + std::to_string(e_min) + ")");
   }
   return Status::ok();
 }
