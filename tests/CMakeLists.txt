@@ -10,28 +10,50 @@ target_compile_definitions(voxmesh_testutil PUBLIC
   VOXMESH_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
   VOXMESH_CLI="$<TARGET_FILE:voxmesh>")
 
+set(VOXMESH_TEST_PROPERTIES TIMEOUT 900)
+
 # One GoogleTest executable per module: tests/<module>/*.cpp -> test_<module>.
+#   voxmesh_test(module [LONG] [LONG_TESTS gtest_filter] DEPS targets...)
+# LONG labels every test of the module `long`; LONG_TESTS only those the filter matches
+# (e.g. "Suite.Test:Other.*"). `ctest -LE long` is the quick run.
+# A listed module without test sources is a configuration error, not an empty suite.
 function(voxmesh_test module)
+  cmake_parse_arguments(T "LONG" "LONG_TESTS" "DEPS" ${ARGN})
   file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT SOURCES)
-    return()
+    message(FATAL_ERROR "voxmesh_test(${module}): no test sources in "
+                        "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp")
   endif()
   add_executable(test_${module} ${SOURCES})
-  target_link_libraries(test_${module} PRIVATE ${ARGN} voxmesh_testutil GTest::gtest_main)
-  gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  target_link_libraries(test_${module} PRIVATE ${T_DEPS} voxmesh_testutil GTest::gtest_main)
+  if(T_LONG)
+    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long)
+  elseif(T_LONG_TESTS)
+    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_LONG_TESTS}"
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long)
+    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${T_LONG_TESTS}"
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES})
+  else()
+    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES ${VOXMESH_TEST_PROPERTIES})
+  endif()
 endfunction()
 
-voxmesh_test(core voxmesh::core)
-voxmesh_test(image voxmesh::image)
-voxmesh_test(mesh voxmesh::mesh)
-voxmesh_test(voxel voxmesh::pipeline voxmesh::validate)
-voxmesh_test(boundary voxmesh::pipeline voxmesh::validate)
-voxmesh_test(quality voxmesh::quality)
-voxmesh_test(order voxmesh::order)
-voxmesh_test(validate voxmesh::validate voxmesh::pipeline)
-voxmesh_test(io voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
-voxmesh_test(cli voxmesh::io voxmesh::validate)
-voxmesh_test(real voxmesh::io voxmesh::pipeline voxmesh::validate)
+voxmesh_test(core DEPS voxmesh::core)
+voxmesh_test(image DEPS voxmesh::image)
+voxmesh_test(mesh DEPS voxmesh::mesh)
+voxmesh_test(voxel DEPS voxmesh::pipeline voxmesh::validate)
+voxmesh_test(boundary DEPS voxmesh::pipeline voxmesh::validate)
+voxmesh_test(quality DEPS voxmesh::quality)
+voxmesh_test(order DEPS voxmesh::order)
+voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
+voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
+# Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
+# format, and nibabel on an oblique knee.
+voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
+             LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+# Real segmentations at full resolution: 20 s to 11 min each.
+voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
 if(TARGET test_cli)
   add_dependencies(test_cli voxmesh)
 endif()
