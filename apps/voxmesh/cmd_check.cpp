@@ -25,14 +25,23 @@ struct CheckArgs {
 };
 
 int run_check(const CheckArgs& a) {
-  auto mesh = io::read_mesh(a.mesh);
-  if (!mesh) return report_error(mesh.status());
+  io::ReadMeshOptions read_options;
+  if (a.ras) read_options.frame = image::Convention::kRas;
+  auto read = io::read_mesh_with_frame(a.mesh, read_options);
+  if (!read) return report_error(read.status());
+  const mesh::Mesh* mesh = &read->mesh;  // LPS from here on
   const auto conformity = validate::check_conformity(*mesh);
   const auto quality = quality::measure_quality(*mesh);
   bool ok = conformity.ok() && quality.all_valid();
   std::printf("mesh %s: %lld nodes, %lld cells\n", a.mesh.c_str(),
               static_cast<long long>(mesh->num_points()),
               static_cast<long long>(mesh->num_cells()));
+  const char* frame_source = a.ras ? "from --ras" : read->recorded_frame ? "recorded" : "no record";
+  std::printf("frame: %s (%s)\n", image::convention_name(read->frame), frame_source);
+  if (a.ras && read->recorded_frame && *read->recorded_frame != read->frame) {
+    std::fprintf(stderr, "voxmesh: warning: %s records frame %s; --ras overrides it\n",
+                 a.mesh.c_str(), image::convention_name(*read->recorded_frame));
+  }
   print_quality_table(quality);
   std::printf("valid elements: %s (%lld inverted)\n", quality.all_valid() ? "ok" : "FAILED",
               static_cast<long long>(quality.total.inverted));
@@ -43,6 +52,7 @@ int run_check(const CheckArgs& a) {
   nlohmann::json j = {{"mesh", a.mesh},
                       {"nodes", mesh->num_points()},
                       {"cells", mesh->num_cells()},
+                      {"frame", image::convention_name(read->frame)},
                       {"conformity", conformity_json(conformity)},
                       {"quality", quality_json(quality.total)}};
 
@@ -64,8 +74,7 @@ int run_check(const CheckArgs& a) {
     }
     j["volumes"] = vols;
     if (a.centroids) {
-      const auto c = validate::check_centroid_labels(
-          *mesh, *image, a.ras ? image::Convention::kRas : image::Convention::kLps);
+      const auto c = validate::check_centroid_labels(*mesh, *image, image::Convention::kLps);
       ok &= c.ok();
       std::printf(
           "centroids in a voxel of their own label: %s (%lld outside the image, %lld wrong "
@@ -104,7 +113,9 @@ Command add_check_command(CLI::App& root, const GlobalOptions&) {
   app->add_flag(
       "--centroids", a->centroids,
       "With --image: every element centroid must lie in a voxel of its label (e_min 1, unshifted)");
-  app->add_flag("--ras", a->ras, "The mesh has RAS coordinates (written with --ras)");
+  app->add_flag("--ras", a->ras,
+                "The mesh has RAS coordinates: for files without a frame record (the frame a "
+                "file records is used otherwise; --ras overrides it)");
   app->add_option("--volume-tol", a->volume_tol, "Relative per-label volume tolerance")
       ->capture_default_str();
   app->add_option(

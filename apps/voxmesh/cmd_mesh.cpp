@@ -82,7 +82,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   options.bricks.e_min = a.e_min;
   options.shift.surface_factor = a.shift_surface.value_or(a.shift);
   options.shift.interface_factor = a.shift_interfaces.value_or(a.shift);
-  options.convention = a.ras ? image::Convention::kRas : image::Convention::kLps;
+  // The mesh stays in LPS; the writer converts the points and records the frame.
+  const image::Convention frame = a.ras ? image::Convention::kRas : image::Convention::kLps;
   if (auto s = options.validate(); !s) return report_error(s);
   auto selection = make_selection(a);
   if (!selection) return report_error(selection.status());
@@ -90,6 +91,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   write_options.binary = !a.ascii;
   write_options.gmsh_version = a.msh_version == "4.1" ? io::GmshVersion::k41 : io::GmshVersion::k22;
   write_options.vista_hex_label_offset = a.vista_hex_offset;
+  write_options.frame = frame;
   // A bad output name is a usage error here (exit 2), caught before the image is read.
   if (auto s = io::check_mesh_output_path(a.output); !s) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
@@ -119,8 +121,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   // Summary.
   std::printf("voxmesh mesh %s -> %s\n", a.image.c_str(), a.output.c_str());
   std::printf("element %s, e_min %d, %s coordinates (mm)\n",
-              voxel::element_type_name(options.element), a.e_min,
-              image::convention_name(options.convention));
+              voxel::element_type_name(options.element), a.e_min, image::convention_name(frame));
   std::printf("bricks %lld, nodes %lld, elements %lld, bandwidth %lld\n",
               static_cast<long long>(rep.bricks), static_cast<long long>(rep.nodes),
               static_cast<long long>(rep.cells), static_cast<long long>(rep.bandwidth));
@@ -165,7 +166,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         {"output", a.output},
         {"element", voxel::element_type_name(options.element)},
         {"e_min", a.e_min},
-        {"convention", image::convention_name(options.convention)},
+        {"convention", image::convention_name(frame)},
         {"bricks", rep.bricks},
         {"nodes", rep.nodes},
         {"elements", rep.cells},

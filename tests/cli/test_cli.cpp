@@ -75,6 +75,28 @@ TEST_F(Cli, MeshReportAndVolumes) {
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
 }
 
+// A RAS mesh records its frame: check converts it back without being told, and --ras
+// overrides the record (with a warning when it disagrees).
+TEST_F(Cli, RasMeshesRecordTheirFrame) {
+  TempDir t;
+  for (const char* ext : {".vtu", ".vtk", ".v"}) {
+    const std::string out = t.file(std::string("ras") + ext);
+    auto r = voxmesh({"mesh", phantom_, "-o", out, "--element", "tet5", "--ras"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find("RAS coordinates"), std::string::npos) << r.out;
+    auto c =
+        voxmesh({"check", out, "--image", phantom_, "--centroids", "--json", t.file("c.json")});
+    EXPECT_EQ(c.exit_code, 0) << ext << c.out << c.err;
+    EXPECT_NE(c.out.find("frame: RAS (recorded)"), std::string::npos) << c.out;
+    EXPECT_EQ(nlohmann::json::parse(read_file(t.file("c.json")))["frame"], "RAS");
+  }
+  const std::string lps = t.file("lps.vtu");
+  ASSERT_EQ(voxmesh({"mesh", phantom_, "-o", lps}).exit_code, 0);
+  auto c = voxmesh({"check", lps, "--ras"});
+  EXPECT_NE(c.out.find("frame: RAS (from --ras)"), std::string::npos) << c.out;
+  EXPECT_NE(c.err.find("records frame LPS; --ras overrides it"), std::string::npos) << c.err;
+}
+
 TEST_F(Cli, ShiftReportsNodesAndSphereError) {
   TempDir t;
   auto plain = voxmesh({"mesh", phantom_, "-o", t.file("p.vtu")});

@@ -588,7 +588,9 @@ TEST_P(WriteEveryFormat, IndependentReadersSeeTheMesh) {
   if (have_meshio() && !inp_pyramid && !inp_shared) {
     auto got = meshio_summary(dir, path);
     if (got) {
-      EXPECT_EQ(*got, is_gmsh ? gmsh_summary(c.mesh) : summary(c.mesh)) << path;
+      // meshio reads the VTU frame record as field data (its legacy reader skips it).
+      const std::string frame = f.ext == ".vtu" ? "name voxmesh_frame 76 80 83\n" : "";
+      EXPECT_EQ(*got, is_gmsh ? gmsh_summary(c.mesh) : summary(c.mesh) + frame) << path;
     }
   }
 

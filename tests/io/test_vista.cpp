@@ -513,7 +513,8 @@ TEST_F(VistaTest, CorruptMeshesAreRefused) {
 #ifdef VOXMESH_TEST_HAS_VISTAIO
 // The same mesh written by libvistaio itself (graphs built node by node, VistaIOWriteFile):
 // our streamed writer must produce exactly these bytes.
-std::string libvistaio_bytes(const mesh::Mesh& m, const std::string& file) {
+std::string libvistaio_bytes(const mesh::Mesh& m, const std::string& file,
+                             const char* frame = "LPS") {
   const int np = static_cast<int>(m.num_points());
   const int nc = static_cast<int>(m.num_cells());
   VistaIOGraph v = VistaIOCreateGraph(np, 5, VistaIOFloatRepn, FALSE);
@@ -529,6 +530,7 @@ std::string libvistaio_bytes(const mesh::Mesh& m, const std::string& file) {
   VistaIOSetAttr(VistaIOGraphAttrList(v), "component_interp", nullptr, VistaIOStringRepn, "vertex");
   VistaIOSetAttr(VistaIOGraphAttrList(v), "voxel", nullptr, VistaIOStringRepn,
                  "1.000000 1.000000 1.000000");
+  VistaIOSetAttr(VistaIOGraphAttrList(v), "frame", nullptr, VistaIOStringRepn, frame);
   VistaIOGraph p = VistaIOCreateGraph(nc, 9, VistaIOLongRepn, FALSE);
   VistaIOImage labels = VistaIOCreateImage(1, 1, nc, VistaIOUByteRepn);
   for (int c = 0; c < nc; ++c) {
@@ -608,6 +610,44 @@ TEST_F(VistaTest, LibvistaioReadsOurMeshDirectly) {
   const std::string reference = libvistaio_bytes(m, path("reference.v"));
   ASSERT_FALSE(reference.empty());
   EXPECT_TRUE(read_all(path("lib.v")) == reference) << "our bytes differ from libvistaio's";
+#endif
+}
+
+// A RAS file: libvistaio reads the frame attribute, and the bytes are those libvistaio
+// writes for the RAS points with that attribute.
+TEST_F(VistaTest, LibvistaioReadsTheFrameAttribute) {
+#ifndef VOXMESH_TEST_HAS_VISTAIO
+  GTEST_SKIP() << "vistaio.h not on test_io's include path (link test_io to PkgConfig::VISTAIO)";
+#else
+  const mesh::Mesh m = mixed_mesh();
+  MeshWriteOptions options;
+  options.frame = image::Convention::kRas;
+  ASSERT_TRUE(write_vista_mesh(m, path("ras.v"), options).is_ok());
+  FILE* f = std::fopen(path("ras.v").c_str(), "rb");
+  ASSERT_NE(f, nullptr);
+  VistaIOAttrList attrs = nullptr;
+  VistaIOGraph* graphs = nullptr;
+  const int n = VistaIOReadGraphs(f, &attrs, &graphs);
+  std::fclose(f);
+  ASSERT_EQ(n, 2);
+  VistaIOString frame = nullptr;
+  EXPECT_EQ(
+      VistaIOGetAttr(VistaIOGraphAttrList(graphs[0]), "frame", nullptr, VistaIOStringRepn, &frame),
+      VistaIOAttrFound);
+  EXPECT_STREQ(frame, "RAS");
+  VistaIODestroyGraph(graphs[0]);
+  VistaIODestroyGraph(graphs[1]);
+  VistaIOFree(graphs);
+  VistaIODestroyAttrList(attrs);
+
+  mesh::Mesh flipped = m;
+  for (std::size_t i = 0; i < flipped.points.size(); i += 3) {
+    flipped.points[i] = -flipped.points[i];
+    flipped.points[i + 1] = -flipped.points[i + 1];
+  }
+  const std::string reference = libvistaio_bytes(flipped, path("reference.v"), "RAS");
+  ASSERT_FALSE(reference.empty());
+  EXPECT_TRUE(read_all(path("ras.v")) == reference) << "our bytes differ from libvistaio's";
 #endif
 }
 

@@ -1,8 +1,13 @@
 // Abaqus input (.inp): the mesh part of a model, read by Abaqus, CalculiX (ccx), meshio.
 //
-//   *HEADING
+//   *HEADING                                names the frame of the coordinates (LPS/RAS)
 //   *NODE                                   1-based ids, shortest round-trip doubles
 //   *ELEMENT, TYPE=C3D8, ELSET=LABEL_<n>    one block per (label, type), ascending
+//
+// Element types come from the cell table: C3D4, C3D8, C3D6, C3D5 for volume cells, S3 and
+// S4 (shells) for triangles and quads; a model using the shells needs a *SHELL SECTION
+// for their sets. Attributes are not written (an input deck has no generic place for
+// per-node or per-element values).
 //
 // Element ids are the cell index + 1, so ids keep the mesh's cell order although the
 // blocks group cells by label. A label with cells of two types gets two *ELEMENT blocks
@@ -19,18 +24,22 @@
 #include "mesh_writers.h"
 
 namespace voxmesh::io {
-Status write_abaqus_mesh(const mesh::Mesh& m, const std::string& path) {
+Status write_abaqus_mesh(const mesh::Mesh& m, const std::string& path,
+                         const MeshWriteOptions& options) {
   const CellGroups grouped = group_cells(m, GroupBy::kLabelThenType);
+  const FramePoints pts(m, options.frame);
   return write_atomically(path, [&](OutputFile& out) {
     out.text("*HEADING\nvoxmesh: ");
     out.integer(m.num_points());
     out.text(" nodes, ");
     out.integer(m.num_cells());
-    out.text(" elements, one ELSET LABEL_<n> per label\n");
+    out.text(" elements, one ELSET LABEL_<n> per label, coordinates in mm, frame ");
+    out.text(frame_record(pts.frame()));
+    out.ch('\n');
 
     out.text("*NODE\n");
     for (std::int64_t p = 0; p < m.num_points(); ++p) {
-      const double* x = m.point(p);
+      const double* x = pts.point(p);
       out.integer(p + 1);
       out.text(", ");
       out.real(x[0]);

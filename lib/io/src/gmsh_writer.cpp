@@ -64,8 +64,8 @@ void write_xyz_ascii(OutputFile& out, const double* p) {
 
 // ---- MSH 2.2 ----------------------------------------------------------------------------
 
-void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool binary,
-                 OutputFile& out) {
+void write_msh22(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Label>& labels,
+                 bool binary, OutputFile& out) {
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   write_header(out, "2.2", binary);
@@ -80,12 +80,12 @@ void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
       unsigned char record[sizeof(std::int32_t) + 3 * sizeof(double)];
       const std::int32_t id = static_cast<std::int32_t>(p + 1);
       std::memcpy(record, &id, sizeof id);
-      std::memcpy(record + sizeof id, m.point(p), 3 * sizeof(double));
+      std::memcpy(record + sizeof id, pts.point(p), 3 * sizeof(double));
       out.put(record, sizeof record);
     } else {
       out.integer(p + 1);
       out.ch(' ');
-      write_xyz_ascii(out, m.point(p));
+      write_xyz_ascii(out, pts.point(p));
     }
   }
   if (binary) out.ch('\n');
@@ -147,7 +147,8 @@ struct Box {
 };
 
 // Bounding box of the nodes of each label's cells: the entity boxes of $Entities.
-std::vector<Box> label_boxes(const mesh::Mesh& m, const std::vector<Label>& labels) {
+std::vector<Box> label_boxes(const mesh::Mesh& m, const FramePoints& pts,
+                             const std::vector<Label>& labels) {
   std::vector<int> slot(kMaxLabel + 1, -1);
   for (std::size_t i = 0; i < labels.size(); ++i) slot[labels[i]] = static_cast<int>(i);
   std::vector<Box> boxes(labels.size());
@@ -155,7 +156,7 @@ std::vector<Box> label_boxes(const mesh::Mesh& m, const std::vector<Label>& labe
     Box& b = boxes[static_cast<std::size_t>(slot[m.labels[c]])];
     const Index* nodes = m.cell_nodes(c);
     for (int i = 0; i < m.cell_size(c); ++i) {
-      const double* p = m.point(nodes[i]);
+      const double* p = pts.point(nodes[i]);
       for (int d = 0; d < 3; ++d) {
         b.lo[d] = std::min(b.lo[d], p[d]);
         b.hi[d] = std::max(b.hi[d], p[d]);
@@ -221,8 +222,8 @@ class Fields {
 // Nodes: one block, classified on the first volume. Gmsh accepts nodes of a volume that
 // are used by elements of other volumes (node tags are global), and this avoids
 // choosing an owner per interface node.
-void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool binary,
-                 OutputFile& out) {
+void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Label>& labels,
+                 bool binary, OutputFile& out) {
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   Fields f(out, binary);
@@ -230,7 +231,7 @@ void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
   write_header(out, "4.1", binary);
   write_physical_names(out, labels);
 
-  const std::vector<Box> boxes = label_boxes(m, labels);
+  const std::vector<Box> boxes = label_boxes(m, pts, labels);
   out.text("$Entities\n");
   f.size(0).size(0).size(0).size(static_cast<std::int64_t>(labels.size())).end_line();
   for (std::size_t i = 0; i < labels.size(); ++i) {
@@ -246,13 +247,13 @@ void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
   f.integer(3).integer(labels.front()).integer(0).size(num_points).end_line();
   if (binary) {
     for (std::int64_t p = 0; p < num_points; ++p) out.pod(static_cast<std::uint64_t>(p + 1));
-    out.raw(m.points.data(), m.points.size() * sizeof(double));
+    out.raw(pts.values().data(), pts.values().size() * sizeof(double));
   } else {
     for (std::int64_t p = 0; p < num_points; ++p) {
       out.integer(p + 1);
       out.ch('\n');
     }
-    for (std::int64_t p = 0; p < num_points; ++p) write_xyz_ascii(out, m.point(p));
+    for (std::int64_t p = 0; p < num_points; ++p) write_xyz_ascii(out, pts.point(p));
   }
   f.end_section("$EndNodes\n");
 
@@ -304,11 +305,12 @@ Status write_gmsh_mesh(const mesh::Mesh& m, const std::string& path,
                          "(background): relabel or drop them before writing " +
                              path);
   }
+  const FramePoints pts(m, options.frame);
   return write_atomically(path, [&](OutputFile& out) {
     if (options.gmsh_version == GmshVersion::k22) {
-      write_msh22(m, labels, options.binary, out);
+      write_msh22(m, pts, labels, options.binary, out);
     } else {
-      write_msh41(m, labels, options.binary, out);
+      write_msh41(m, pts, labels, options.binary, out);
     }
     return Status::ok();
   });

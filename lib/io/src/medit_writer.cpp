@@ -4,8 +4,11 @@
 //   Dimension 3
 //   Vertices    n, then "x y z 0"
 //   Tetrahedra  n, then "v1 v2 v3 v4 ref"   (ref = label; 1-based vertex ids)
-//   Hexahedra / Prisms / Pyramids likewise
+//   Hexahedra / Prisms / Pyramids likewise; Triangles / Quadrilaterals "v1 v2 v3 [v4] ref"
 //   End
+//
+// No frame record and no attributes: the format has neither (solution values go to
+// separate .sol files, which voxmesh does not write).
 //
 // Each section lists its cells in mesh order; a mixed mesh's cells are regrouped by type,
 // which the format requires.
@@ -22,14 +25,16 @@
 #include "mesh_writers.h"
 
 namespace voxmesh::io {
-Status write_medit_mesh(const mesh::Mesh& m, const std::string& path) {
+Status write_medit_mesh(const mesh::Mesh& m, const std::string& path,
+                        const MeshWriteOptions& options) {
   const CellGroups grouped = group_cells(m, GroupBy::kType);
+  const FramePoints pts(m, options.frame);
   return write_atomically(path, [&](OutputFile& out) {
     out.text("MeshVersionFormatted 2\n\nDimension 3\n\nVertices\n");
     out.integer(m.num_points());
     out.ch('\n');
     for (std::int64_t p = 0; p < m.num_points(); ++p) {
-      const double* x = m.point(p);
+      const double* x = pts.point(p);
       out.real(x[0]);
       out.ch(' ');
       out.real(x[1]);

@@ -12,6 +12,7 @@
 #include <exception>
 #include <new>
 #include <string>
+#include <utility>
 
 #include "mesh_writers.h"
 #include "vista_mesh.h"
@@ -38,11 +39,11 @@ Status validate_for_writing(const mesh::Mesh& m) {
 
 Status dispatch_write(const mesh::Mesh& m, const std::string& path, const std::string& ext,
                       const MeshWriteOptions& options) {
-  if (ext == ".vtu") return write_vtk_mesh(m, path, /*xml=*/true, /*binary=*/true);
-  if (ext == ".vtk") return write_vtk_mesh(m, path, /*xml=*/false, options.binary);
+  if (ext == ".vtu") return write_vtk_mesh(m, path, options, /*xml=*/true);
+  if (ext == ".vtk") return write_vtk_mesh(m, path, options, /*xml=*/false);
   if (ext == ".msh") return write_gmsh_mesh(m, path, options);
-  if (ext == ".inp") return write_abaqus_mesh(m, path);
-  if (ext == ".mesh") return write_medit_mesh(m, path);
+  if (ext == ".inp") return write_abaqus_mesh(m, path, options);
+  if (ext == ".mesh") return write_medit_mesh(m, path, options);
   return write_vista_mesh(m, path, options);  // ".v", checked by the caller
 }
 
@@ -97,7 +98,8 @@ Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
   }
 }
 
-Result<mesh::Mesh> read_mesh(const std::string& path) {
+Result<ReadMeshResult> read_mesh_with_frame(const std::string& path,
+                                            const ReadMeshOptions& options) {
   const std::string ext = file_extension(path);
   if (ext != ".vtu" && ext != ".vtk" && ext != ".v") {
     return Status::error(ErrorCode::kUnsupportedFormat, "cannot read meshes with extension '" +
@@ -109,13 +111,52 @@ Result<mesh::Mesh> read_mesh(const std::string& path) {
     return Status::error(ErrorCode::kFileNotFound, "cannot open mesh " + path);
   }
   try {
-    if (ext == ".v") return read_vista_mesh(path);
-    return read_vtk_mesh(path, /*xml=*/ext == ".vtu");
+    ReadMeshResult out;
+    Result<mesh::Mesh> m = ext == ".v"
+                               ? read_vista_mesh(path, &out.recorded_frame)
+                               : read_vtk_mesh(path, /*xml=*/ext == ".vtu", &out.recorded_frame);
+    if (!m) return m.status();
+    out.mesh = std::move(*m);
+    out.frame = options.frame.value_or(out.recorded_frame.value_or(image::Convention::kLps));
+    if (out.frame != image::Convention::kLps) flip_xy(out.mesh.points);
+    return out;
   } catch (const std::bad_alloc&) {
     return Status::error(ErrorCode::kTooLarge, "out of memory while reading " + path);
   } catch (const std::exception& e) {
     return Status::error(ErrorCode::kCorruptFile, "reading " + path + " failed: " + e.what());
   }
+}
+
+Result<mesh::Mesh> read_mesh(const std::string& path, const ReadMeshOptions& options) {
+  Result<ReadMeshResult> r = read_mesh_with_frame(path, options);
+  if (!r) return r.status();
+  return std::move(r->mesh);
+}
+
+// ---- frame ----------------------------------------------------------------------------------
+
+FramePoints::FramePoints(const mesh::Mesh& mesh, image::Convention frame)
+    : frame_(frame), values_(&mesh.points) {
+  if (frame != image::Convention::kLps) {
+    converted_ = mesh.points;
+    flip_xy(converted_);
+    values_ = &converted_;
+  }
+}
+
+void flip_xy(std::vector<double>& points) {
+  for (std::size_t i = 0; i + 2 < points.size(); i += 3) {
+    points[i] = -points[i];
+    points[i + 1] = -points[i + 1];
+  }
+}
+
+const char* frame_record(image::Convention frame) { return image::convention_name(frame); }
+
+std::optional<image::Convention> parse_frame_record(const std::string& text) {
+  if (text == "LPS") return image::Convention::kLps;
+  if (text == "RAS") return image::Convention::kRas;
+  return std::nullopt;
 }
 
 // ---- OutputFile -------------------------------------------------------------------------

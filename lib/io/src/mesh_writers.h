@@ -1,13 +1,16 @@
 // Private to io: the per-format mesh writers behind write_mesh, and the small pieces they
-// share (a buffered output file, atomic write, cells grouped by label and type).
+// share (the points in the output frame, a buffered output file, atomic write, cells
+// grouped by label and type).
 // write_mesh has validated the mesh before any of these run: at least one cell, storage
-// consistent, node ids in range, counts within the 32-bit id limit.
+// consistent, node ids in range, attributes sized to the points and cells, counts within
+// the 32-bit id limit.
 #pragma once
 
 #include <charconv>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -19,15 +22,48 @@
 
 namespace voxmesh::io {
 
-// Writers, one per format family. `path` is the final path; each writes atomically.
-Status write_vtk_mesh(const mesh::Mesh& mesh, const std::string& path, bool xml, bool binary);
+// Writers, one per format family. `path` is the final path; each writes atomically and
+// writes the points in options.frame (through FramePoints, never mesh.points directly).
+Status write_vtk_mesh(const mesh::Mesh& mesh, const std::string& path,
+                      const MeshWriteOptions& options, bool xml);
 Status write_gmsh_mesh(const mesh::Mesh& mesh, const std::string& path,
                        const MeshWriteOptions& options);
-Status write_abaqus_mesh(const mesh::Mesh& mesh, const std::string& path);
-Status write_medit_mesh(const mesh::Mesh& mesh, const std::string& path);
+Status write_abaqus_mesh(const mesh::Mesh& mesh, const std::string& path,
+                         const MeshWriteOptions& options);
+Status write_medit_mesh(const mesh::Mesh& mesh, const std::string& path,
+                        const MeshWriteOptions& options);
 
-// Readers (VTK only: the other formats are write-only).
-Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml);
+// Readers (VTK only here; Vista in vista_mesh.h; the other formats are write-only). The
+// mesh comes back with the file's coordinates as they are; `recorded_frame` receives the
+// file's "voxmesh_frame" record (nullopt: none). read_mesh converts to LPS.
+Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
+                                 std::optional<image::Convention>* recorded_frame);
+
+// The points a writer writes, #points x 3 in the output frame: the mesh's own array for
+// LPS, a converted copy of the points only (x, y negated) for RAS. Cells, labels and
+// attributes are never copied.
+class FramePoints {
+ public:
+  FramePoints(const mesh::Mesh& mesh, image::Convention frame);
+  FramePoints(const FramePoints&) = delete;
+  FramePoints& operator=(const FramePoints&) = delete;
+
+  const std::vector<double>& values() const { return *values_; }
+  const double* point(std::int64_t p) const { return values_->data() + 3 * p; }
+  image::Convention frame() const { return frame_; }
+
+ private:
+  image::Convention frame_;
+  std::vector<double> converted_;      // RAS only
+  const std::vector<double>* values_;  // mesh.points or converted_
+};
+
+// Negates x and y of every point in place: LPS <-> RAS (the flip is its own inverse).
+void flip_xy(std::vector<double>& points);
+
+// The frame record's spelling, "LPS" or "RAS", and its parse (nullopt for anything else).
+const char* frame_record(image::Convention frame);
+std::optional<image::Convention> parse_frame_record(const std::string& text);
 
 // A FILE written through one large buffer. Text is formatted with std::to_chars, which is
 // locale-independent, exact (shortest round-trip for doubles) and far faster than

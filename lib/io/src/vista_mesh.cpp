@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "mesh_writers.h"
 #include "vista_image.h"
 #include "voxmesh/io/atomic_file.h"
 
@@ -66,7 +67,8 @@ class BigEndianWriter {
 
 // The attribute header exactly as VistaIOWriteFile formats it for these two graphs
 // (data/length first, then the graph's own attributes, then ours in insertion order).
-std::string mesh_header(std::int64_t num_points, std::int64_t num_cells, const std::string& voxel) {
+std::string mesh_header(std::int64_t num_points, std::int64_t num_cells, const std::string& voxel,
+                        const char* frame) {
   const std::int64_t vertex_bytes = num_points * (8 + kVertexFields * 4);
   const std::int64_t primitive_bytes = num_cells * (8 + kPrimitiveFields * 4);
   std::ostringstream h;
@@ -82,6 +84,7 @@ std::string mesh_header(std::int64_t num_points, std::int64_t num_cells, const s
     << "\t\tconvention: natural\n"
     << "\t\tcomponent_interp: vertex\n"
     << "\t\tvoxel: \"" << voxel << "\"\n"
+    << "\t\tframe: " << frame << "\n"
     << "\t}\n"
     << "\tgraph: graph {\n"
     << "\t\tdata: " << vertex_bytes << "\n"
@@ -195,15 +198,17 @@ Status write_vista_mesh(const mesh::Mesh& mesh, const std::string& path,
                          "cannot create " + file.temp_path() + ": " + std::strerror(errno));
   }
   BigEndianWriter out(f);
+  const FramePoints pts(mesh, options.frame);
   const std::string header =
-      mesh_header(num_points, num_cells, vista::format_exact3(options.vista_voxel));
+      mesh_header(num_points, num_cells, vista::format_exact3(options.vista_voxel),
+                  frame_record(options.frame));
   out.put_bytes(header.data(), header.size());
   // Vertex graph: index, no links, (type 1.0, x, y, z, 0) as float32.
   for (std::int64_t i = 0; i < num_points; ++i) {
     out.put_i32(static_cast<std::int32_t>(i + 1));
     out.put_i32(0);
     out.put_float(1.0f);
-    const double* p = mesh.point(i);
+    const double* p = pts.point(i);
     out.put_float(static_cast<float>(p[0]));
     out.put_float(static_cast<float>(p[1]));
     out.put_float(static_cast<float>(p[2]));
@@ -229,7 +234,8 @@ Status write_vista_mesh(const mesh::Mesh& mesh, const std::string& path,
   return file.commit();
 }
 
-Result<mesh::Mesh> read_vista_mesh(const std::string& path) {
+Result<mesh::Mesh> read_vista_mesh(const std::string& path,
+                                   std::optional<image::Convention>* recorded_frame) {
   vista::Session session;
   auto list = session.read_file(path);
   if (!list) return list.status();
@@ -269,6 +275,17 @@ Result<mesh::Mesh> read_vista_mesh(const std::string& path) {
                    graph_repn_name(primitives) + " with " +
                    std::to_string(VistaIOGraphNFields(primitives)));
   }
+  VistaIOString frame_text = nullptr;
+  std::optional<image::Convention> frame;
+  if (VistaIOGetAttr(VistaIOGraphAttrList(vertices), "frame", nullptr, VistaIOStringRepn,
+                     &frame_text) == VistaIOAttrFound) {
+    frame = parse_frame_record(frame_text != nullptr ? frame_text : "");
+    if (!frame) {
+      return corrupt(std::string("the vertex graph's frame is '") +
+                     (frame_text != nullptr ? frame_text : "") + "'; expected LPS or RAS");
+    }
+  }
+  if (recorded_frame != nullptr) *recorded_frame = frame;
   // The read filter has already required indices 1..size without holes.
   const int num_points = VistaIOGraphNSize(vertices);
   const int num_cells = VistaIOGraphNSize(primitives);

@@ -1,19 +1,29 @@
 // VTK unstructured grids out (.vtu XML appended raw, .vtk legacy) and back in.
 //
+// What a file holds: points (in the output frame), cells of any table type (volume and
+// surface), the cell array "label" (uint16, active scalars), and the field data array
+// "voxmesh_frame": 3 chars spelling LPS or RAS. A char array rather than a
+// string array because meshio (and so the referee) reads char arrays in both VTK formats
+// but fails on string arrays.
+//
 // Speed: the grid is built around the Mesh's own arrays (SetArray with save = 1, so VTK
 // never frees them) and one vtkCellArray::SetData call; inserting 16 M cells one by one
 // costs more than writing the file. Only the offsets (#cells + 1) and the cell types are
-// new memory. VTK only reads these arrays while writing, so the const_casts are safe.
+// new memory (and the points, for RAS). VTK only reads these arrays while writing, so the
+// const_casts are safe.
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
+#include <vtkCharArray.h>
 #include <vtkCommand.h>
 #include <vtkDataArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>
 #include <vtkExecutive.h>
+#include <vtkFieldData.h>
 #include <vtkNew.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
+#include <vtkStringArray.h>
 #include <vtkTypeInt32Array.h>
 #include <vtkTypeInt64Array.h>
 #include <vtkUnsignedCharArray.h>
@@ -27,6 +37,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "mesh_writers.h"
@@ -64,13 +75,17 @@ void watch(vtkObject* object, MessageCapture* capture) {
   object->AddObserver(vtkCommand::WarningEvent, capture);
 }
 
-vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m) {
+constexpr const char* kFrameArray = "voxmesh_frame";
+constexpr const char* kLabelArray = "label";
+
+vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m, const FramePoints& framed) {
   const vtkIdType num_cells = m.num_cells();
   auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
 
+  const std::vector<double>& pts = framed.values();
   vtkNew<vtkDoubleArray> coords;
   coords->SetNumberOfComponents(3);
-  coords->SetArray(const_cast<double*>(m.points.data()), static_cast<vtkIdType>(m.points.size()),
+  coords->SetArray(const_cast<double*>(pts.data()), static_cast<vtkIdType>(pts.size()),
                    /*save=*/1);
   vtkNew<vtkPoints> points;
   points->SetData(coords);
@@ -121,10 +136,16 @@ vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m) {
   grid->SetCells(types, cells);
 
   vtkNew<vtkUnsignedShortArray> labels;
-  labels->SetName("label");
+  labels->SetName(kLabelArray);
   labels->SetArray(const_cast<Label*>(m.labels.data()), num_cells, /*save=*/1);
   // Active scalars, so ParaView colours by label when the file is opened.
   grid->GetCellData()->SetScalars(labels);
+
+  vtkNew<vtkCharArray> frame;
+  frame->SetName(kFrameArray);
+  const std::string record = frame_record(framed.frame());
+  for (char c : record) frame->InsertNextValue(c);
+  grid->GetFieldData()->AddArray(frame);
   return grid;
 }
 
@@ -163,6 +184,29 @@ Status run_writer(Writer* writer, const std::string& path) {
 }
 
 bool supported_type(int vtk_type) { return mesh::is_known_cell_type(vtk_type); }
+
+// The field data record "voxmesh_frame": chars (ours) or a string (tolerated).
+Result<std::optional<image::Convention>> read_frame_record(vtkUnstructuredGrid* grid,
+                                                           const std::string& path) {
+  vtkFieldData* fd = grid->GetFieldData();
+  vtkAbstractArray* array = fd != nullptr ? fd->GetAbstractArray(kFrameArray) : nullptr;
+  if (array == nullptr) return std::optional<image::Convention>();
+  std::string text;
+  if (auto* s = vtkStringArray::SafeDownCast(array)) {
+    if (s->GetNumberOfValues() > 0) text = s->GetValue(0);
+  } else if (auto* d = vtkDataArray::SafeDownCast(array)) {
+    for (vtkIdType i = 0; i < d->GetNumberOfValues() && i < 8; ++i) {
+      text += static_cast<char>(d->GetComponent(i / d->GetNumberOfComponents(),
+                                                static_cast<int>(i % d->GetNumberOfComponents())));
+    }
+  }
+  const std::optional<image::Convention> frame = parse_frame_record(text);
+  if (!frame) {
+    return Status::error(ErrorCode::kCorruptFile, path + ": field data '" + kFrameArray + "' is '" +
+                                                      text + "'; expected LPS or RAS");
+  }
+  return std::optional<image::Convention>(frame);
+}
 
 // Copies offsets/connectivity of either storage width into the Mesh.
 template <class ArrayT>
@@ -238,7 +282,7 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
   // Labels: ours, else the names meshio gives Gmsh physical tags and MEDIT references.
   vtkCellData* cd = grid->GetCellData();
   vtkDataArray* labels = nullptr;
-  for (const char* name : {"label", "gmsh:physical", "medit:ref"}) {
+  for (const char* name : {kLabelArray, "gmsh:physical", "medit:ref"}) {
     if ((labels = cd->GetArray(name)) != nullptr) break;
   }
   if (labels == nullptr || labels->GetNumberOfComponents() != 1 ||
@@ -276,8 +320,10 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
 
 }  // namespace
 
-Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bool binary) {
-  vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m);
+Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, const MeshWriteOptions& options,
+                      bool xml) {
+  const FramePoints points(m, options.frame);
+  vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m, points);
   AtomicFile atomic(path);
   if (xml) {
     vtkNew<vtkXMLUnstructuredGridWriter> writer;
@@ -296,7 +342,7 @@ Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bo
     // Legacy 4.2, not VTK 9's default 5.1: .vtk is the format for other programs, and
     // many read only 4.2 (ParaView < 5.8, VisIt, meshio's 5.1 reader lacks uint16 arrays).
     writer->SetFileVersion(vtkDataWriter::VTK_LEGACY_READER_VERSION_4_2);
-    if (binary) {
+    if (options.binary) {
       writer->SetFileTypeToBinary();
     } else {
       writer->SetFileTypeToASCII();
@@ -306,7 +352,8 @@ Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bo
   return atomic.commit();
 }
 
-Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml) {
+Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
+                                 std::optional<image::Convention>* recorded_frame) {
   vtkNew<MessageCapture> capture;
   vtkNew<MessageCapture> executive_capture;  // failure detection only, as for writers
   vtkUnstructuredGrid* grid = nullptr;
@@ -348,6 +395,9 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml) {
     grid = legacy_reader->GetOutput();
   }
   if (grid == nullptr) return Status::error(ErrorCode::kCorruptFile, "cannot read " + path);
+  auto frame = read_frame_record(grid, path);
+  if (!frame) return frame.status();
+  if (recorded_frame != nullptr) *recorded_frame = *frame;
   return grid_to_mesh(grid, path);
 }
 

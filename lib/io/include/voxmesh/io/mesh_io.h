@@ -1,4 +1,4 @@
-// Meshes out (and back in, for checking). Format is chosen by extension:
+// Meshes out (and back in). Format is chosen by extension:
 //   .vtu  VTK XML unstructured grid, appended raw binary (via VTK), cell array "label"
 //   .vtk  VTK legacy unstructured grid (via VTK), cell array "label"
 //   .msh  Gmsh 2.2 (ASCII or binary) or 4.1; labels as physical AND elementary tags
@@ -6,11 +6,22 @@
 //   .mesh MEDIT, references = labels
 //   .v    Vista FE mesh (SimBio/FieldTrip layout, see shared/docs/vista-format.md)
 // Every writer writes a temporary file beside `path` and renames it on success.
+//
+// Frame: a Mesh is always in ITK's LPS frame. MeshWriteOptions::frame chooses the frame of
+// the coordinates in the file (RAS negates x and y); files that can say so record it:
+//   .vtu .vtk  field data "voxmesh_frame", a char array spelling LPS or RAS
+//   .v         attribute "frame: LPS" / "frame: RAS" of the vertex graph
+//   .inp       the frame is named in the *HEADING (text, not read)
+//   .msh .mesh no record
+// read_mesh converts the file's coordinates back to LPS.
+//
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include "voxmesh/core/status.h"
+#include "voxmesh/image/convention.h"
 #include "voxmesh/mesh/mesh.h"
 
 namespace voxmesh::io {
@@ -24,10 +35,14 @@ struct MeshWriteOptions {
   bool vista_hex_label_offset = false;
   // Vista only: voxel size written as the "voxel" attribute (informational).
   double vista_voxel[3] = {1.0, 1.0, 1.0};
+  // Frame of the coordinates written (the Mesh itself is LPS): kRas negates x and y of
+  // every point in the file (only the points are converted, into a copy). Recorded in the
+  // file where the format can hold it (see above).
+  image::Convention frame = image::Convention::kLps;
 };
 
-// kUnsupportedFormat for an unknown extension, kIoError when writing fails,
-// kTooLarge when a format limit (e.g. Vista ubyte labels) is exceeded.
+// kUnsupportedFormat for an unknown extension, kIoError when writing fails, kTooLarge when a format
+// limit (e.g. Vista ubyte labels) is exceeded, kInvalidArgument for an inconsistent mesh.
 Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
                   const MeshWriteOptions& options = {});
 
@@ -35,8 +50,30 @@ Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
 // refuse a bad output name before any long work.
 Status check_mesh_output_path(const std::string& path);
 
-// Reads .vtu, .vtk (VTK) and .v (libvistaio) back, with labels; used by `voxmesh check`.
-Result<mesh::Mesh> read_mesh(const std::string& path);
+struct ReadMeshOptions {
+  // Frame of the file's coordinates. Set: used whatever the file records (an override).
+  // Unset: the file's record ("voxmesh_frame", Vista "frame"), and LPS for a file without
+  // one (files of other programs, voxmesh files before the record existed).
+  std::optional<image::Convention> frame;
+};
+
+struct ReadMeshResult {
+  mesh::Mesh mesh;  // points in LPS, converted from `frame`
+  // The frame the file records; nullopt when it has no record.
+  std::optional<image::Convention> recorded_frame;
+  // The frame the coordinates were taken to be in: options.frame, else recorded_frame,
+  // else LPS.
+  image::Convention frame = image::Convention::kLps;
+};
+
+// Reads .vtu, .vtk (VTK) and .v (libvistaio) back, with labels, in LPS; used by
+// `voxmesh check`. kUnsupportedFormat for other extensions or cell types outside the
+// table, kFileNotFound, kCorruptFile (unreadable, inconsistent, a frame record other than
+// LPS/RAS).
+Result<ReadMeshResult> read_mesh_with_frame(const std::string& path,
+                                            const ReadMeshOptions& options = {});
+// The same, mesh only.
+Result<mesh::Mesh> read_mesh(const std::string& path, const ReadMeshOptions& options = {});
 
 // Lower-case extension including the dot; ".nii.gz"-style double extensions kept.
 std::string file_extension(const std::string& path);
