@@ -651,6 +651,18 @@ TEST_F(VistaTest, LibvistaioReadsTheFrameAttribute) {
 #endif
 }
 
+TEST_F(VistaTest, SurfaceCellsAreUnsupported) {
+  mesh::Mesh m = mixed_mesh();
+  const Index triangle[3] = {0, 1, 2};
+  m.add_cell(mesh::CellType::kTriangle, triangle, 1);
+  const Status s = write_mesh(m, path("tri.v"));
+  EXPECT_EQ(s.code(), ErrorCode::kUnsupportedFormat);
+  EXPECT_NE(s.message().find("surface cell"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("triangle"), std::string::npos) << s.message();
+  EXPECT_EQ(s.message().find('\n'), std::string::npos);
+  EXPECT_FALSE(fs::exists(path("tri.v")));
+}
+
 TEST_F(VistaTest, SharedRefereeAcceptsOurMeshes) {
   if (!testutil::meshcheck_available()) GTEST_SKIP() << "meshcheck or its Python modules missing";
   for (bool hex : {false, true}) {

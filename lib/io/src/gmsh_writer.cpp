@@ -2,6 +2,11 @@
 //
 // Labels become physical tags AND elementary (entity) tags, with a $PhysicalNames entry
 // "label_<n>" each, so Gmsh, meshio, deal.II and DUNE all see the tissue of every cell.
+// Physical groups and entities are per (dimension, label): volume cells of label n belong
+// to volume n, triangles and quads of label n to surface n (Gmsh keeps one tag space per
+// dimension), so a surface mesh, or a volume mesh with labelled boundary faces, is read
+// with the right dimension.
+//
 // Element tags are the cell index + 1 in every variant, so cell order survives a round
 // trip even where 4.1 groups elements by entity.
 //
@@ -39,15 +44,37 @@ void write_header(OutputFile& out, const char* version, bool binary) {
   out.text("$EndMeshFormat\n");
 }
 
-void write_physical_names(OutputFile& out, const std::vector<Label>& labels) {
+// A physical group and entity: the cells of one label and one dimension.
+struct Entity {
+  int dimension;
+  Label label;
+};
+
+// Entities present, by dimension, then label.
+std::vector<Entity> mesh_entities(const mesh::Mesh& m) {
+  std::vector<unsigned char> dims(kMaxLabel + 1, 0);  // bit d: label has cells of dimension d
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    dims[m.labels[c]] |= static_cast<unsigned char>(1u << mesh::cell_dimension(m.cell_type(c)));
+  }
+  std::vector<Entity> out;
+  for (int d = 0; d <= 3; ++d) {
+    for (std::int64_t l = 0; l <= kMaxLabel; ++l) {
+      if (dims[l] & (1u << d)) out.push_back({d, static_cast<Label>(l)});
+    }
+  }
+  return out;
+}
+
+void write_physical_names(OutputFile& out, const std::vector<Entity>& entities) {
   out.text("$PhysicalNames\n");
-  out.integer(static_cast<std::int64_t>(labels.size()));
+  out.integer(static_cast<std::int64_t>(entities.size()));
   out.ch('\n');
-  for (Label l : labels) {
-    out.text("3 ");
-    out.integer(l);
+  for (const Entity& e : entities) {
+    out.integer(e.dimension);
+    out.ch(' ');
+    out.integer(e.label);
     out.text(" \"label_");
-    out.integer(l);
+    out.integer(e.label);
     out.text("\"\n");
   }
   out.text("$EndPhysicalNames\n");
@@ -64,12 +91,12 @@ void write_xyz_ascii(OutputFile& out, const double* p) {
 
 // ---- MSH 2.2 ----------------------------------------------------------------------------
 
-void write_msh22(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Label>& labels,
+void write_msh22(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Entity>& entities,
                  bool binary, OutputFile& out) {
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   write_header(out, "2.2", binary);
-  write_physical_names(out, labels);
+  write_physical_names(out, entities);
 
   out.text("$Nodes\n");
   out.integer(num_points);
@@ -146,14 +173,20 @@ struct Box {
                   std::numeric_limits<double>::lowest()};
 };
 
-// Bounding box of the nodes of each label's cells: the entity boxes of $Entities.
-std::vector<Box> label_boxes(const mesh::Mesh& m, const FramePoints& pts,
-                             const std::vector<Label>& labels) {
-  std::vector<int> slot(kMaxLabel + 1, -1);
-  for (std::size_t i = 0; i < labels.size(); ++i) slot[labels[i]] = static_cast<int>(i);
-  std::vector<Box> boxes(labels.size());
+// Bounding box of the nodes of each entity's cells: the entity boxes of $Entities.
+std::vector<Box> entity_boxes(const mesh::Mesh& m, const FramePoints& pts,
+                              const std::vector<Entity>& entities) {
+  std::vector<int> slot(std::size_t{4} * (kMaxLabel + 1), -1);  // (dimension, label) -> box
+  for (std::size_t i = 0; i < entities.size(); ++i) {
+    slot[static_cast<std::size_t>(entities[i].dimension) * (kMaxLabel + 1) + entities[i].label] =
+        static_cast<int>(i);
+  }
+  std::vector<Box> boxes(entities.size());
   for (std::int64_t c = 0; c < m.num_cells(); ++c) {
-    Box& b = boxes[static_cast<std::size_t>(slot[m.labels[c]])];
+    const std::size_t key =
+        static_cast<std::size_t>(mesh::cell_dimension(m.cell_type(c))) * (kMaxLabel + 1) +
+        m.labels[c];
+    Box& b = boxes[static_cast<std::size_t>(slot[key])];
     const Index* nodes = m.cell_nodes(c);
     for (int i = 0; i < m.cell_size(c); ++i) {
       const double* p = pts.point(nodes[i]);
@@ -218,33 +251,45 @@ class Fields {
   bool first_ = true;
 };
 
-// Entities: one volume per label, entity tag = physical tag = label, no boundary.
-// Nodes: one block, classified on the first volume. Gmsh accepts nodes of a volume that
-// are used by elements of other volumes (node tags are global), and this avoids
-// choosing an owner per interface node.
-void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Label>& labels,
+// Entities: one surface or volume per (dimension, label), entity tag = physical tag =
+// label, no boundary. Nodes: one block, classified on the first entity of the highest
+// dimension. Gmsh accepts nodes of an entity that are used by elements of other entities
+// (node tags are global), and this avoids choosing an owner per interface node.
+void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Entity>& entities,
                  bool binary, OutputFile& out) {
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   Fields f(out, binary);
 
   write_header(out, "4.1", binary);
-  write_physical_names(out, labels);
+  write_physical_names(out, entities);
 
-  const std::vector<Box> boxes = label_boxes(m, pts, labels);
+  const std::vector<Box> boxes = entity_boxes(m, pts, entities);
+  std::int64_t per_dimension[4] = {0, 0, 0, 0};
+  for (const Entity& e : entities) ++per_dimension[e.dimension];
   out.text("$Entities\n");
-  f.size(0).size(0).size(0).size(static_cast<std::int64_t>(labels.size())).end_line();
-  for (std::size_t i = 0; i < labels.size(); ++i) {
+  for (std::int64_t n : per_dimension) f.size(n);
+  f.end_line();
+  for (std::size_t i = 0; i < entities.size(); ++i) {
     const Box& b = boxes[i];
-    f.integer(labels[i]);
+    f.integer(entities[i].label);
     f.real(b.lo[0]).real(b.lo[1]).real(b.lo[2]).real(b.hi[0]).real(b.hi[1]).real(b.hi[2]);
-    f.size(1).integer(labels[i]).size(0).end_line();
+    f.size(1).integer(entities[i].label).size(0).end_line();
   }
   f.end_section("$EndEntities\n");
 
+  const Entity& owner = entities.back();  // sorted by dimension: the highest comes last
+  const Entity* first_of_top = &owner;
+  for (const Entity& e : entities) {
+    if (e.dimension == owner.dimension) {
+      first_of_top = &e;
+      break;
+    }
+  }
   out.text("$Nodes\n");
   f.size(1).size(num_points).size(1).size(num_points).end_line();
-  f.integer(3).integer(labels.front()).integer(0).size(num_points).end_line();
+  f.integer(first_of_top->dimension).integer(first_of_top->label).integer(0).size(num_points);
+  f.end_line();
   if (binary) {
     for (std::int64_t p = 0; p < num_points; ++p) out.pod(static_cast<std::uint64_t>(p + 1));
     out.raw(pts.values().data(), pts.values().size() * sizeof(double));
@@ -262,7 +307,7 @@ void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
   f.size(static_cast<std::int64_t>(grouped.groups.size())).size(num_cells).size(1).size(num_cells);
   f.end_line();
   for (const CellGroup& g : grouped.groups) {
-    f.integer(3)
+    f.integer(mesh::cell_dimension(g.type))
         .integer(g.label)
         .integer(mesh::cell_info(g.type).gmsh_id)
         .size(g.end - g.begin)
@@ -296,10 +341,11 @@ void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
 
 Status write_gmsh_mesh(const mesh::Mesh& m, const std::string& path,
                        const MeshWriteOptions& options) {
-  const std::vector<Label> labels = distinct_labels(m);
+  const std::vector<Entity> entities = mesh_entities(m);
   // Gmsh physical and entity tags are strictly positive; label 0 is background and has no
   // tag to go to.
-  if (labels.front() == kBackground) {
+  if (std::any_of(entities.begin(), entities.end(),
+                  [](const Entity& e) { return e.label == kBackground; })) {
     return Status::error(ErrorCode::kInvalidArgument,
                          "Gmsh needs positive physical tags; the mesh has cells with label 0 "
                          "(background): relabel or drop them before writing " +
@@ -308,9 +354,9 @@ Status write_gmsh_mesh(const mesh::Mesh& m, const std::string& path,
   const FramePoints pts(m, options.frame);
   return write_atomically(path, [&](OutputFile& out) {
     if (options.gmsh_version == GmshVersion::k22) {
-      write_msh22(m, pts, labels, options.binary, out);
+      write_msh22(m, pts, entities, options.binary, out);
     } else {
-      write_msh41(m, pts, labels, options.binary, out);
+      write_msh41(m, pts, entities, options.binary, out);
     }
     return Status::ok();
   });

@@ -245,14 +245,4 @@ CellGroups group_cells(const mesh::Mesh& m, GroupBy by) {
   return out;
 }
 
-std::vector<Label> distinct_labels(const mesh::Mesh& m) {
-  std::vector<bool> seen(kMaxLabel + 1, false);
-  for (Label l : m.labels) seen[l] = true;
-  std::vector<Label> out;
-  for (std::int64_t l = 0; l <= kMaxLabel; ++l) {
-    if (seen[l]) out.push_back(static_cast<Label>(l));
-  }
-  return out;
-}
-
 }  // namespace voxmesh::io

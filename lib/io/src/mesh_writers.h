@@ -164,7 +164,4 @@ struct CellGroups {
 enum class GroupBy { kLabelThenType, kType };
 CellGroups group_cells(const mesh::Mesh& mesh, GroupBy by);
 
-// Distinct labels present, ascending.
-std::vector<Label> distinct_labels(const mesh::Mesh& mesh);
-
 }  // namespace voxmesh::io

@@ -144,6 +144,14 @@ Status write_vista_mesh(const mesh::Mesh& mesh, const std::string& path,
   const std::int64_t connectivity_size = static_cast<std::int64_t>(mesh.connectivity.size());
   for (std::int64_t c = 0; c < num_cells; ++c) {
     const mesh::CellType t = mesh.cell_type(c);
+    if (mesh::cell_dimension(t) != 3) {
+      return Status::error(ErrorCode::kUnsupportedFormat,
+                           "cannot write " + path +
+                               ": the Vista FE mesh layout holds volume cells only (tetrahedra, "
+                               "hexahedra), cell " +
+                               std::to_string(c) + " is a " + mesh::cell_type_name(t) +
+                               " (a surface cell); use .vtu, .msh or .obj for surfaces");
+    }
     if (t != mesh::CellType::kTetrahedron && t != mesh::CellType::kHexahedron) {
       return Status::error(ErrorCode::kUnsupportedFormat,
                            "cannot write " + path +

@@ -28,7 +28,8 @@
 
 namespace voxmesh::io {
 
-// Tetrahedra and hexahedra only (kUnsupportedFormat otherwise). Labels are stored as
+// Tetrahedra and hexahedra only (kUnsupportedFormat otherwise, naming 2-D cells as
+// surface cells the layout cannot hold). Labels are stored as
 // ubyte: a label (after adding 100 to hexahedra when options.vista_hex_label_offset is
 // set) above 255 is kTooLarge. Coordinates are stored as float32. Atomic.
 Status write_vista_mesh(const mesh::Mesh& mesh, const std::string& path,

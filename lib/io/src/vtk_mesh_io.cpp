@@ -185,6 +185,14 @@ Status run_writer(Writer* writer, const std::string& path) {
 
 bool supported_type(int vtk_type) { return mesh::is_known_cell_type(vtk_type); }
 
+std::string supported_type_list() {
+  std::string out;
+  for (const mesh::CellTypeInfo& t : mesh::kCellTypes) {
+    out += (out.empty() ? "" : ", ") + std::string(t.name) + " (" + std::to_string(t.vtk_id) + ")";
+  }
+  return out;
+}
+
 // The field data record "voxmesh_frame": chars (ours) or a string (tolerated).
 Result<std::optional<image::Convention>> read_frame_record(vtkUnstructuredGrid* grid,
                                                            const std::string& path) {
@@ -263,8 +271,7 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
     if (!supported_type(t)) {
       return Status::error(ErrorCode::kUnsupportedFormat,
                            path + ": cell " + std::to_string(c) + " has VTK type " +
-                               std::to_string(t) +
-                               "; only tetra (10), hexahedron (12), wedge (13), pyramid (14)");
+                               std::to_string(t) + "; readable: " + supported_type_list());
     }
     m.cell_types[c] = static_cast<mesh::CellType>(t);
   }

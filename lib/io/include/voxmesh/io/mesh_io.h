@@ -15,6 +15,7 @@
 //   .msh .mesh no record
 // read_mesh converts the file's coordinates back to LPS.
 //
+// Surface cells (triangle, quad): .vtu .vtk .msh .inp (S3, S4) .mesh; .v refuses them.
 #pragma once
 
 #include <optional>
@@ -41,8 +42,9 @@ struct MeshWriteOptions {
   image::Convention frame = image::Convention::kLps;
 };
 
-// kUnsupportedFormat for an unknown extension, kIoError when writing fails, kTooLarge when a format
-// limit (e.g. Vista ubyte labels) is exceeded, kInvalidArgument for an inconsistent mesh.
+// kUnsupportedFormat for an unknown extension or cells the format cannot hold (2-D cells in
+// .v), kIoError when writing fails, kTooLarge when a format limit (e.g. Vista ubyte labels)
+// is exceeded, kInvalidArgument for an inconsistent mesh.
 Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
                   const MeshWriteOptions& options = {});
 
