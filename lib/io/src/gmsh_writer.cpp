@@ -7,8 +7,17 @@
 // dimension), so a surface mesh, or a volume mesh with labelled boundary faces, is read
 // with the right dimension.
 //
-// Element tags are the cell index + 1 in every variant, so cell order survives a round
-// trip even where 4.1 groups elements by entity.
+// Element tags: 2.2 writes cells in mesh order, tag = cell index + 1. 4.1 writes them
+// grouped in entity blocks (label, then type) and numbers them 1..N in that file order:
+// meshio reads $ElementData by position in the file and (binary) requires tags 1..N in
+// order, so tags that followed the mesh order would misplace element data there.
+//
+// Attributes: one post-processing view per attribute, $NodeData for point data and
+// $ElementData for cell data (the same section layout in 2.2 and 4.1): one string tag
+// (the name), one real tag (time 0), integer tags (time step 0, components, count), then
+// per entity its tag and the values as doubles (int tag + doubles in binary). Int32
+// values are exact as doubles. Attributes are written as they are in any frame: a
+// 3-component attribute is not turned with the coordinates.
 //
 // Node order: Gmsh numbers tets, hexes and pyramids as VTK does (tet (0,0,0) (1,0,0)
 // (0,1,0) (0,0,1); hex bottom quad counter-clockwise seen from the top, then the top quad;
@@ -78,6 +87,67 @@ void write_physical_names(OutputFile& out, const std::vector<Entity>& entities) 
     out.text("\"\n");
   }
   out.text("$EndPhysicalNames\n");
+}
+
+// One view: `tag_of(i)` is the file tag of entity i, `entity_of(i)` the mesh index whose
+// values go i-th.
+template <class TagOf, class EntityOf>
+void write_view(OutputFile& out, const char* section, const mesh::Attribute& a, std::int64_t count,
+                bool binary, TagOf tag_of, EntityOf entity_of) {
+  out.text("$");
+  out.text(section);
+  out.text("\n1\n\"");
+  out.text(a.name);
+  out.text("\"\n1\n0\n3\n0\n");
+  out.integer(a.components);
+  out.ch('\n');
+  out.integer(count);
+  out.ch('\n');
+  const int k = a.components;
+  const bool real = a.type == mesh::AttributeType::kFloat64;
+  for (std::int64_t i = 0; i < count; ++i) {
+    const std::size_t base = static_cast<std::size_t>(entity_of(i)) * static_cast<std::size_t>(k);
+    const std::int64_t tag = tag_of(i);
+    if (binary) {
+      out.pod(static_cast<std::int32_t>(tag));
+      if (real) {
+        out.put(a.real.data() + base, sizeof(double) * static_cast<std::size_t>(k));
+      } else {
+        for (int j = 0; j < k; ++j) out.pod(static_cast<double>(a.integer[base + j]));
+      }
+    } else {
+      out.integer(tag);
+      for (int j = 0; j < k; ++j) {
+        out.ch(' ');
+        if (real) {
+          out.real(a.real[base + j]);
+        } else {
+          out.integer(a.integer[base + j]);
+        }
+      }
+      out.ch('\n');
+    }
+  }
+  if (binary) out.ch('\n');
+  out.text("$End");
+  out.text(section);
+  out.ch('\n');
+}
+
+// Views of every attribute. Nodes are tagged p + 1; `cell_at(i)` is the cell whose element
+// tag is i + 1.
+template <class CellAt>
+void write_views(const mesh::Mesh& m, bool binary, OutputFile& out, CellAt cell_at) {
+  for (const mesh::Attribute& a : m.point_data) {
+    write_view(
+        out, "NodeData", a, m.num_points(), binary, [](std::int64_t i) { return i + 1; },
+        [](std::int64_t i) { return i; });
+  }
+  for (const mesh::Attribute& a : m.cell_data) {
+    write_view(
+        out, "ElementData", a, m.num_cells(), binary, [](std::int64_t i) { return i + 1; },
+        cell_at);
+  }
 }
 
 void write_xyz_ascii(OutputFile& out, const double* p) {
@@ -162,6 +232,7 @@ void write_msh22(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
   }
   if (binary) out.ch('\n');
   out.text("$EndElements\n");
+  write_views(m, binary, out, [](std::int64_t i) { return i; });
 }
 
 // ---- MSH 4.1 ----------------------------------------------------------------------------
@@ -315,17 +386,16 @@ void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
     const int k = mesh::num_cell_nodes(g.type);
     const int* order = mesh::cell_info(g.type).fe_order;
     for (std::int64_t i = g.begin; i < g.end; ++i) {
-      const Index c = grouped.order[static_cast<std::size_t>(i)];
-      const Index* nodes = m.cell_nodes(c);
+      const Index* nodes = m.cell_nodes(grouped.order[static_cast<std::size_t>(i)]);
       if (binary) {
         std::uint64_t record[1 + 8];
-        record[0] = static_cast<std::uint64_t>(c) + 1;
+        record[0] = static_cast<std::uint64_t>(i) + 1;
         for (int j = 0; j < k; ++j) {
           record[1 + j] = static_cast<std::uint64_t>(nodes[order[j]]) + 1;
         }
         out.put(record, sizeof(std::uint64_t) * static_cast<std::size_t>(1 + k));
       } else {
-        out.integer(std::int64_t{c} + 1);
+        out.integer(i + 1);
         for (int j = 0; j < k; ++j) {
           out.ch(' ');
           out.integer(std::int64_t{nodes[order[j]]} + 1);
@@ -335,6 +405,22 @@ void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
     }
   }
   f.end_section("$EndElements\n");
+  write_views(m, binary, out,
+              [&](std::int64_t i) { return grouped.order[static_cast<std::size_t>(i)]; });
+}
+
+// A name goes between double quotes on one line of the file.
+Status check_view_names(const mesh::AttributeSet& set, const std::string& path) {
+  for (const mesh::Attribute& a : set) {
+    for (char c : a.name) {
+      if (c == '"' || c == '\n' || c == '\r') {
+        return Status::error(ErrorCode::kInvalidArgument,
+                             "cannot write " + path + ": attribute name '" + a.name +
+                                 "' holds a quote or line break, which a Gmsh view name cannot");
+      }
+    }
+  }
+  return Status::ok();
 }
 
 }  // namespace
@@ -351,6 +437,8 @@ Status write_gmsh_mesh(const mesh::Mesh& m, const std::string& path,
                          "(background): relabel or drop them before writing " +
                              path);
   }
+  VOXMESH_RETURN_IF_ERROR(check_view_names(m.point_data, path));
+  VOXMESH_RETURN_IF_ERROR(check_view_names(m.cell_data, path));
   const FramePoints pts(m, options.frame);
   return write_atomically(path, [&](OutputFile& out) {
     if (options.gmsh_version == GmshVersion::k22) {

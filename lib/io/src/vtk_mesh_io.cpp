@@ -1,8 +1,9 @@
 // VTK unstructured grids out (.vtu XML appended raw, .vtk legacy) and back in.
 //
 // What a file holds: points (in the output frame), cells of any table type (volume and
-// surface), the cell array "label" (uint16, active scalars), and the field data array
-// "voxmesh_frame": 3 chars spelling LPS or RAS. A char array rather than a
+// surface), the cell array "label" (uint16, active scalars), one point or cell data array
+// per attribute (Float64 as Float64, Int32 as Int32, any component count), and the field
+// data array "voxmesh_frame": 3 chars spelling LPS or RAS. A char array rather than a
 // string array because meshio (and so the referee) reads char arrays in both VTK formats
 // but fails on string arrays.
 //
@@ -21,6 +22,7 @@
 #include <vtkExecutive.h>
 #include <vtkFieldData.h>
 #include <vtkNew.h>
+#include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
 #include <vtkStringArray.h>
@@ -77,6 +79,26 @@ void watch(vtkObject* object, MessageCapture* capture) {
 
 constexpr const char* kFrameArray = "voxmesh_frame";
 constexpr const char* kLabelArray = "label";
+
+// A VTK array around an attribute's values (no copy).
+vtkSmartPointer<vtkDataArray> wrap_attribute(const mesh::Attribute& a) {
+  vtkSmartPointer<vtkDataArray> array;
+  if (a.type == mesh::AttributeType::kFloat64) {
+    auto d = vtkSmartPointer<vtkDoubleArray>::New();
+    d->SetNumberOfComponents(a.components);
+    d->SetArray(const_cast<double*>(a.real.data()), static_cast<vtkIdType>(a.real.size()),
+                /*save=*/1);
+    array = d;
+  } else {
+    auto i = vtkSmartPointer<vtkTypeInt32Array>::New();
+    i->SetNumberOfComponents(a.components);
+    i->SetArray(const_cast<std::int32_t*>(a.integer.data()),
+                static_cast<vtkIdType>(a.integer.size()), /*save=*/1);
+    array = i;
+  }
+  array->SetName(a.name.c_str());
+  return array;
+}
 
 vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m, const FramePoints& framed) {
   const vtkIdType num_cells = m.num_cells();
@@ -140,6 +162,9 @@ vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m, const FrameP
   labels->SetArray(const_cast<Label*>(m.labels.data()), num_cells, /*save=*/1);
   // Active scalars, so ParaView colours by label when the file is opened.
   grid->GetCellData()->SetScalars(labels);
+
+  for (const mesh::Attribute& a : m.point_data) grid->GetPointData()->AddArray(wrap_attribute(a));
+  for (const mesh::Attribute& a : m.cell_data) grid->GetCellData()->AddArray(wrap_attribute(a));
 
   vtkNew<vtkCharArray> frame;
   frame->SetName(kFrameArray);
@@ -216,6 +241,51 @@ Result<std::optional<image::Convention>> read_frame_record(vtkUnstructuredGrid* 
   return std::optional<image::Convention>(frame);
 }
 
+bool is_floating(int vtk_data_type) {
+  return vtk_data_type == VTK_FLOAT || vtk_data_type == VTK_DOUBLE;
+}
+
+// Every named numeric array of `data` except `skip`, as attributes of `count` entities:
+// floating types as kFloat64, integer types as kInt32 when every value fits, else kFloat64.
+void read_attributes(vtkFieldData* data, vtkIdType count, const char* skip,
+                     mesh::AttributeSet& out) {
+  for (int i = 0; i < data->GetNumberOfArrays(); ++i) {
+    vtkDataArray* a = data->GetArray(i);  // null for string and other non-numeric arrays
+    if (a == nullptr || a->GetName() == nullptr || a->GetName()[0] == '\0') continue;
+    if (skip != nullptr && std::strcmp(a->GetName(), skip) == 0) continue;
+    if (a->GetNumberOfTuples() != count || a->GetNumberOfComponents() < 1) continue;
+    const int k = a->GetNumberOfComponents();
+    const std::size_t n = static_cast<std::size_t>(count) * static_cast<std::size_t>(k);
+    bool fits_int32 = !is_floating(a->GetDataType());
+    if (auto* i32 = vtkTypeInt32Array::SafeDownCast(a)) {
+      const std::int32_t* v = i32->GetPointer(0);
+      out.set(mesh::Attribute::int32(a->GetName(), k, std::vector<std::int32_t>(v, v + n)));
+      continue;
+    }
+    if (auto* f64 = vtkDoubleArray::SafeDownCast(a)) {
+      const double* v = f64->GetPointer(0);
+      out.set(mesh::Attribute::float64(a->GetName(), k, std::vector<double>(v, v + n)));
+      continue;
+    }
+    std::vector<double> values(n);
+    for (vtkIdType t = 0; t < count; ++t) {
+      for (int c = 0; c < k; ++c) {
+        const double v = a->GetComponent(t, c);
+        values[static_cast<std::size_t>(t) * k + c] = v;
+        fits_int32 = fits_int32 && v >= std::numeric_limits<std::int32_t>::min() &&
+                     v <= std::numeric_limits<std::int32_t>::max();
+      }
+    }
+    if (fits_int32) {
+      std::vector<std::int32_t> ints(n);
+      for (std::size_t j = 0; j < n; ++j) ints[j] = static_cast<std::int32_t>(values[j]);
+      out.set(mesh::Attribute::int32(a->GetName(), k, std::move(ints)));
+    } else {
+      out.set(mesh::Attribute::float64(a->GetName(), k, std::move(values)));
+    }
+  }
+}
+
 // Copies offsets/connectivity of either storage width into the Mesh.
 template <class ArrayT>
 Status copy_cells(ArrayT* offsets, ArrayT* conn, std::int64_t num_points, mesh::Mesh& m) {
@@ -289,8 +359,12 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
   // Labels: ours, else the names meshio gives Gmsh physical tags and MEDIT references.
   vtkCellData* cd = grid->GetCellData();
   vtkDataArray* labels = nullptr;
+  const char* label_name = nullptr;
   for (const char* name : {kLabelArray, "gmsh:physical", "medit:ref"}) {
-    if ((labels = cd->GetArray(name)) != nullptr) break;
+    if ((labels = cd->GetArray(name)) != nullptr) {
+      label_name = name;
+      break;
+    }
   }
   if (labels == nullptr || labels->GetNumberOfComponents() != 1 ||
       labels->GetNumberOfTuples() != num_cells) {
@@ -313,6 +387,8 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
       m.labels[c] = static_cast<Label>(v);
     }
   }
+  read_attributes(grid->GetPointData(), num_points, nullptr, m.point_data);
+  read_attributes(cd, num_cells, label_name, m.cell_data);
 
   // One type only: the compact uniform storage.
   bool uniform = num_cells > 0;
@@ -329,6 +405,12 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
 
 Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, const MeshWriteOptions& options,
                       bool xml) {
+  if (m.cell_data.find(kLabelArray) != nullptr) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "cannot write " + path +
+                             ": a cell attribute is named 'label', the name of the cell array "
+                             "that holds the labels; rename the attribute");
+  }
   const FramePoints points(m, options.frame);
   vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m, points);
   AtomicFile atomic(path);
@@ -390,7 +472,13 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
       return Status::error(ErrorCode::kCorruptFile,
                            path + " is not a VTK legacy unstructured grid file");
     }
+    // Every array, whatever section (SCALARS, VECTORS, FIELD, ...) the writer put it in.
     legacy_reader->ReadAllScalarsOn();
+    legacy_reader->ReadAllVectorsOn();
+    legacy_reader->ReadAllNormalsOn();
+    legacy_reader->ReadAllTensorsOn();
+    legacy_reader->ReadAllColorScalarsOn();
+    legacy_reader->ReadAllTCoordsOn();
     legacy_reader->ReadAllFieldsOn();
     watch(legacy_reader->GetExecutive(), executive_capture);
     legacy_reader->Update();

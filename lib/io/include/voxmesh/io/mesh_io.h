@@ -15,6 +15,11 @@
 //   .msh .mesh no record
 // read_mesh converts the file's coordinates back to LPS.
 //
+// Attributes (Mesh::point_data, cell_data) are written where the format holds them:
+//   .vtu .vtk  point and cell data arrays (Float64, Int32; any component count)
+//   .msh       one $NodeData / $ElementData view per attribute, named by its string tag;
+//              values as doubles (Int32 attributes are exact there)
+//   .inp .mesh .v  none: dropped without error
 // Surface cells (triangle, quad): .vtu .vtk .msh .inp (S3, S4) .mesh; .v refuses them.
 #pragma once
 
@@ -44,7 +49,9 @@ struct MeshWriteOptions {
 
 // kUnsupportedFormat for an unknown extension or cells the format cannot hold (2-D cells in
 // .v), kIoError when writing fails, kTooLarge when a format limit (e.g. Vista ubyte labels)
-// is exceeded, kInvalidArgument for an inconsistent mesh.
+// is exceeded, kInvalidArgument for an inconsistent mesh, a cell attribute named "label" in
+// .vtu/.vtk (the label array's name) or an attribute name with a quote or line break in
+// .msh.
 Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
                   const MeshWriteOptions& options = {});
 
@@ -69,9 +76,12 @@ struct ReadMeshResult {
 };
 
 // Reads .vtu, .vtk (VTK) and .v (libvistaio) back, with labels, in LPS; used by
-// `voxmesh check`. kUnsupportedFormat for other extensions or cell types outside the
-// table, kFileNotFound, kCorruptFile (unreadable, inconsistent, a frame record other than
-// LPS/RAS).
+// `voxmesh check`. VTK files: point and cell data arrays come back as attributes
+// (floating types as kFloat64; integer types as kInt32 when every value fits, else
+// kFloat64, exact up to 2^53; other array kinds are skipped), except the cell array that
+// held the labels and the frame record. kUnsupportedFormat for other extensions or cell
+// types outside the table, kFileNotFound, kCorruptFile (unreadable, inconsistent, a frame
+// record other than LPS/RAS).
 Result<ReadMeshResult> read_mesh_with_frame(const std::string& path,
                                             const ReadMeshOptions& options = {});
 // The same, mesh only.
