@@ -2,8 +2,22 @@
 //
 // Labels become physical tags AND elementary (entity) tags, with a $PhysicalNames entry
 // "label_<n>" each, so Gmsh, meshio, deal.II and DUNE all see the tissue of every cell.
-// Element tags are the cell index + 1 in every variant, so cell order survives a round
-// trip even where 4.1 groups elements by entity.
+// Physical groups and entities are per (dimension, label): volume cells of label n belong
+// to volume n, triangles and quads of label n to surface n (Gmsh keeps one tag space per
+// dimension), so a surface mesh, or a volume mesh with labelled boundary faces, is read
+// with the right dimension.
+//
+// Element tags: 2.2 writes cells in mesh order, tag = cell index + 1. 4.1 writes them
+// grouped in entity blocks (label, then type) and numbers them 1..N in that file order:
+// meshio reads $ElementData by position in the file and (binary) requires tags 1..N in
+// order, so tags that followed the mesh order would misplace element data there.
+//
+// Attributes: one post-processing view per attribute, $NodeData for point data and
+// $ElementData for cell data (the same section layout in 2.2 and 4.1): one string tag
+// (the name), one real tag (time 0), integer tags (time step 0, components, count), then
+// per entity its tag and the values as doubles (int tag + doubles in binary). Int32
+// values are exact as doubles. Attributes are written as they are in any frame: a
+// 3-component attribute is not turned with the coordinates.
 //
 // Node order: Gmsh numbers tets, hexes and pyramids as VTK does (tet (0,0,0) (1,0,0)
 // (0,1,0) (0,0,1); hex bottom quad counter-clockwise seen from the top, then the top quad;
@@ -39,18 +53,101 @@ void write_header(OutputFile& out, const char* version, bool binary) {
   out.text("$EndMeshFormat\n");
 }
 
-void write_physical_names(OutputFile& out, const std::vector<Label>& labels) {
+// A physical group and entity: the cells of one label and one dimension.
+struct Entity {
+  int dimension;
+  Label label;
+};
+
+// Entities present, by dimension, then label.
+std::vector<Entity> mesh_entities(const mesh::Mesh& m) {
+  std::vector<unsigned char> dims(kMaxLabel + 1, 0);  // bit d: label has cells of dimension d
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    dims[m.labels[c]] |= static_cast<unsigned char>(1u << mesh::cell_dimension(m.cell_type(c)));
+  }
+  std::vector<Entity> out;
+  for (int d = 0; d <= 3; ++d) {
+    for (std::int64_t l = 0; l <= kMaxLabel; ++l) {
+      if (dims[l] & (1u << d)) out.push_back({d, static_cast<Label>(l)});
+    }
+  }
+  return out;
+}
+
+void write_physical_names(OutputFile& out, const std::vector<Entity>& entities) {
   out.text("$PhysicalNames\n");
-  out.integer(static_cast<std::int64_t>(labels.size()));
+  out.integer(static_cast<std::int64_t>(entities.size()));
   out.ch('\n');
-  for (Label l : labels) {
-    out.text("3 ");
-    out.integer(l);
+  for (const Entity& e : entities) {
+    out.integer(e.dimension);
+    out.ch(' ');
+    out.integer(e.label);
     out.text(" \"label_");
-    out.integer(l);
+    out.integer(e.label);
     out.text("\"\n");
   }
   out.text("$EndPhysicalNames\n");
+}
+
+// One view: `tag_of(i)` is the file tag of entity i, `entity_of(i)` the mesh index whose
+// values go i-th.
+template <class TagOf, class EntityOf>
+void write_view(OutputFile& out, const char* section, const mesh::Attribute& a, std::int64_t count,
+                bool binary, TagOf tag_of, EntityOf entity_of) {
+  out.text("$");
+  out.text(section);
+  out.text("\n1\n\"");
+  out.text(a.name);
+  out.text("\"\n1\n0\n3\n0\n");
+  out.integer(a.components);
+  out.ch('\n');
+  out.integer(count);
+  out.ch('\n');
+  const int k = a.components;
+  const bool real = a.type == mesh::AttributeType::kFloat64;
+  for (std::int64_t i = 0; i < count; ++i) {
+    const std::size_t base = static_cast<std::size_t>(entity_of(i)) * static_cast<std::size_t>(k);
+    const std::int64_t tag = tag_of(i);
+    if (binary) {
+      out.pod(static_cast<std::int32_t>(tag));
+      if (real) {
+        out.put(a.real.data() + base, sizeof(double) * static_cast<std::size_t>(k));
+      } else {
+        for (int j = 0; j < k; ++j) out.pod(static_cast<double>(a.integer[base + j]));
+      }
+    } else {
+      out.integer(tag);
+      for (int j = 0; j < k; ++j) {
+        out.ch(' ');
+        if (real) {
+          out.real(a.real[base + j]);
+        } else {
+          out.integer(a.integer[base + j]);
+        }
+      }
+      out.ch('\n');
+    }
+  }
+  if (binary) out.ch('\n');
+  out.text("$End");
+  out.text(section);
+  out.ch('\n');
+}
+
+// Views of every attribute. Nodes are tagged p + 1; `cell_at(i)` is the cell whose element
+// tag is i + 1.
+template <class CellAt>
+void write_views(const mesh::Mesh& m, bool binary, OutputFile& out, CellAt cell_at) {
+  for (const mesh::Attribute& a : m.point_data) {
+    write_view(
+        out, "NodeData", a, m.num_points(), binary, [](std::int64_t i) { return i + 1; },
+        [](std::int64_t i) { return i; });
+  }
+  for (const mesh::Attribute& a : m.cell_data) {
+    write_view(
+        out, "ElementData", a, m.num_cells(), binary, [](std::int64_t i) { return i + 1; },
+        cell_at);
+  }
 }
 
 void write_xyz_ascii(OutputFile& out, const double* p) {
@@ -64,12 +161,12 @@ void write_xyz_ascii(OutputFile& out, const double* p) {
 
 // ---- MSH 2.2 ----------------------------------------------------------------------------
 
-void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool binary,
-                 OutputFile& out) {
+void write_msh22(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Entity>& entities,
+                 bool binary, OutputFile& out) {
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   write_header(out, "2.2", binary);
-  write_physical_names(out, labels);
+  write_physical_names(out, entities);
 
   out.text("$Nodes\n");
   out.integer(num_points);
@@ -80,12 +177,12 @@ void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
       unsigned char record[sizeof(std::int32_t) + 3 * sizeof(double)];
       const std::int32_t id = static_cast<std::int32_t>(p + 1);
       std::memcpy(record, &id, sizeof id);
-      std::memcpy(record + sizeof id, m.point(p), 3 * sizeof(double));
+      std::memcpy(record + sizeof id, pts.point(p), 3 * sizeof(double));
       out.put(record, sizeof record);
     } else {
       out.integer(p + 1);
       out.ch(' ');
-      write_xyz_ascii(out, m.point(p));
+      write_xyz_ascii(out, pts.point(p));
     }
   }
   if (binary) out.ch('\n');
@@ -135,6 +232,7 @@ void write_msh22(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
   }
   if (binary) out.ch('\n');
   out.text("$EndElements\n");
+  write_views(m, binary, out, [](std::int64_t i) { return i; });
 }
 
 // ---- MSH 4.1 ----------------------------------------------------------------------------
@@ -146,16 +244,23 @@ struct Box {
                   std::numeric_limits<double>::lowest()};
 };
 
-// Bounding box of the nodes of each label's cells: the entity boxes of $Entities.
-std::vector<Box> label_boxes(const mesh::Mesh& m, const std::vector<Label>& labels) {
-  std::vector<int> slot(kMaxLabel + 1, -1);
-  for (std::size_t i = 0; i < labels.size(); ++i) slot[labels[i]] = static_cast<int>(i);
-  std::vector<Box> boxes(labels.size());
+// Bounding box of the nodes of each entity's cells: the entity boxes of $Entities.
+std::vector<Box> entity_boxes(const mesh::Mesh& m, const FramePoints& pts,
+                              const std::vector<Entity>& entities) {
+  std::vector<int> slot(std::size_t{4} * (kMaxLabel + 1), -1);  // (dimension, label) -> box
+  for (std::size_t i = 0; i < entities.size(); ++i) {
+    slot[static_cast<std::size_t>(entities[i].dimension) * (kMaxLabel + 1) + entities[i].label] =
+        static_cast<int>(i);
+  }
+  std::vector<Box> boxes(entities.size());
   for (std::int64_t c = 0; c < m.num_cells(); ++c) {
-    Box& b = boxes[static_cast<std::size_t>(slot[m.labels[c]])];
+    const std::size_t key =
+        static_cast<std::size_t>(mesh::cell_dimension(m.cell_type(c))) * (kMaxLabel + 1) +
+        m.labels[c];
+    Box& b = boxes[static_cast<std::size_t>(slot[key])];
     const Index* nodes = m.cell_nodes(c);
     for (int i = 0; i < m.cell_size(c); ++i) {
-      const double* p = m.point(nodes[i]);
+      const double* p = pts.point(nodes[i]);
       for (int d = 0; d < 3; ++d) {
         b.lo[d] = std::min(b.lo[d], p[d]);
         b.hi[d] = std::max(b.hi[d], p[d]);
@@ -217,42 +322,54 @@ class Fields {
   bool first_ = true;
 };
 
-// Entities: one volume per label, entity tag = physical tag = label, no boundary.
-// Nodes: one block, classified on the first volume. Gmsh accepts nodes of a volume that
-// are used by elements of other volumes (node tags are global), and this avoids
-// choosing an owner per interface node.
-void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool binary,
-                 OutputFile& out) {
+// Entities: one surface or volume per (dimension, label), entity tag = physical tag =
+// label, no boundary. Nodes: one block, classified on the first entity of the highest
+// dimension. Gmsh accepts nodes of an entity that are used by elements of other entities
+// (node tags are global), and this avoids choosing an owner per interface node.
+void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<Entity>& entities,
+                 bool binary, OutputFile& out) {
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   Fields f(out, binary);
 
   write_header(out, "4.1", binary);
-  write_physical_names(out, labels);
+  write_physical_names(out, entities);
 
-  const std::vector<Box> boxes = label_boxes(m, labels);
+  const std::vector<Box> boxes = entity_boxes(m, pts, entities);
+  std::int64_t per_dimension[4] = {0, 0, 0, 0};
+  for (const Entity& e : entities) ++per_dimension[e.dimension];
   out.text("$Entities\n");
-  f.size(0).size(0).size(0).size(static_cast<std::int64_t>(labels.size())).end_line();
-  for (std::size_t i = 0; i < labels.size(); ++i) {
+  for (std::int64_t n : per_dimension) f.size(n);
+  f.end_line();
+  for (std::size_t i = 0; i < entities.size(); ++i) {
     const Box& b = boxes[i];
-    f.integer(labels[i]);
+    f.integer(entities[i].label);
     f.real(b.lo[0]).real(b.lo[1]).real(b.lo[2]).real(b.hi[0]).real(b.hi[1]).real(b.hi[2]);
-    f.size(1).integer(labels[i]).size(0).end_line();
+    f.size(1).integer(entities[i].label).size(0).end_line();
   }
   f.end_section("$EndEntities\n");
 
+  const Entity& owner = entities.back();  // sorted by dimension: the highest comes last
+  const Entity* first_of_top = &owner;
+  for (const Entity& e : entities) {
+    if (e.dimension == owner.dimension) {
+      first_of_top = &e;
+      break;
+    }
+  }
   out.text("$Nodes\n");
   f.size(1).size(num_points).size(1).size(num_points).end_line();
-  f.integer(3).integer(labels.front()).integer(0).size(num_points).end_line();
+  f.integer(first_of_top->dimension).integer(first_of_top->label).integer(0).size(num_points);
+  f.end_line();
   if (binary) {
     for (std::int64_t p = 0; p < num_points; ++p) out.pod(static_cast<std::uint64_t>(p + 1));
-    out.raw(m.points.data(), m.points.size() * sizeof(double));
+    out.raw(pts.values().data(), pts.values().size() * sizeof(double));
   } else {
     for (std::int64_t p = 0; p < num_points; ++p) {
       out.integer(p + 1);
       out.ch('\n');
     }
-    for (std::int64_t p = 0; p < num_points; ++p) write_xyz_ascii(out, m.point(p));
+    for (std::int64_t p = 0; p < num_points; ++p) write_xyz_ascii(out, pts.point(p));
   }
   f.end_section("$EndNodes\n");
 
@@ -261,7 +378,7 @@ void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
   f.size(static_cast<std::int64_t>(grouped.groups.size())).size(num_cells).size(1).size(num_cells);
   f.end_line();
   for (const CellGroup& g : grouped.groups) {
-    f.integer(3)
+    f.integer(mesh::cell_dimension(g.type))
         .integer(g.label)
         .integer(mesh::cell_info(g.type).gmsh_id)
         .size(g.end - g.begin)
@@ -269,17 +386,16 @@ void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
     const int k = mesh::num_cell_nodes(g.type);
     const int* order = mesh::cell_info(g.type).fe_order;
     for (std::int64_t i = g.begin; i < g.end; ++i) {
-      const Index c = grouped.order[static_cast<std::size_t>(i)];
-      const Index* nodes = m.cell_nodes(c);
+      const Index* nodes = m.cell_nodes(grouped.order[static_cast<std::size_t>(i)]);
       if (binary) {
         std::uint64_t record[1 + 8];
-        record[0] = static_cast<std::uint64_t>(c) + 1;
+        record[0] = static_cast<std::uint64_t>(i) + 1;
         for (int j = 0; j < k; ++j) {
           record[1 + j] = static_cast<std::uint64_t>(nodes[order[j]]) + 1;
         }
         out.put(record, sizeof(std::uint64_t) * static_cast<std::size_t>(1 + k));
       } else {
-        out.integer(std::int64_t{c} + 1);
+        out.integer(i + 1);
         for (int j = 0; j < k; ++j) {
           out.ch(' ');
           out.integer(std::int64_t{nodes[order[j]]} + 1);
@@ -289,26 +405,46 @@ void write_msh41(const mesh::Mesh& m, const std::vector<Label>& labels, bool bin
     }
   }
   f.end_section("$EndElements\n");
+  write_views(m, binary, out,
+              [&](std::int64_t i) { return grouped.order[static_cast<std::size_t>(i)]; });
+}
+
+// A name goes between double quotes on one line of the file.
+Status check_view_names(const mesh::AttributeSet& set, const std::string& path) {
+  for (const mesh::Attribute& a : set) {
+    for (char c : a.name) {
+      if (c == '"' || c == '\n' || c == '\r') {
+        return Status::error(ErrorCode::kInvalidArgument,
+                             "cannot write " + path + ": attribute name '" + a.name +
+                                 "' holds a quote or line break, which a Gmsh view name cannot");
+      }
+    }
+  }
+  return Status::ok();
 }
 
 }  // namespace
 
 Status write_gmsh_mesh(const mesh::Mesh& m, const std::string& path,
                        const MeshWriteOptions& options) {
-  const std::vector<Label> labels = distinct_labels(m);
+  const std::vector<Entity> entities = mesh_entities(m);
   // Gmsh physical and entity tags are strictly positive; label 0 is background and has no
   // tag to go to.
-  if (labels.front() == kBackground) {
+  if (std::any_of(entities.begin(), entities.end(),
+                  [](const Entity& e) { return e.label == kBackground; })) {
     return Status::error(ErrorCode::kInvalidArgument,
                          "Gmsh needs positive physical tags; the mesh has cells with label 0 "
                          "(background): relabel or drop them before writing " +
                              path);
   }
+  VOXMESH_RETURN_IF_ERROR(check_view_names(m.point_data, path));
+  VOXMESH_RETURN_IF_ERROR(check_view_names(m.cell_data, path));
+  const FramePoints pts(m, options.frame);
   return write_atomically(path, [&](OutputFile& out) {
     if (options.gmsh_version == GmshVersion::k22) {
-      write_msh22(m, labels, options.binary, out);
+      write_msh22(m, pts, entities, options.binary, out);
     } else {
-      write_msh41(m, labels, options.binary, out);
+      write_msh41(m, pts, entities, options.binary, out);
     }
     return Status::ok();
   });

@@ -1,19 +1,31 @@
 // VTK unstructured grids out (.vtu XML appended raw, .vtk legacy) and back in.
 //
+// What a file holds: points (in the output frame), cells of any table type (volume and
+// surface), the cell array "label" (uint16, active scalars), one point or cell data array
+// per attribute (Float64 as Float64, Int32 as Int32, any component count), and the field
+// data array "voxmesh_frame": 3 chars spelling LPS or RAS. A char array rather than a
+// string array because meshio (and so the referee) reads char arrays in both VTK formats
+// but fails on string arrays.
+//
 // Speed: the grid is built around the Mesh's own arrays (SetArray with save = 1, so VTK
 // never frees them) and one vtkCellArray::SetData call; inserting 16 M cells one by one
 // costs more than writing the file. Only the offsets (#cells + 1) and the cell types are
-// new memory. VTK only reads these arrays while writing, so the const_casts are safe.
+// new memory (and the points, for RAS). VTK only reads these arrays while writing, so the
+// const_casts are safe.
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
+#include <vtkCharArray.h>
 #include <vtkCommand.h>
 #include <vtkDataArray.h>
 #include <vtkDoubleArray.h>
 #include <vtkErrorCode.h>
 #include <vtkExecutive.h>
+#include <vtkFieldData.h>
 #include <vtkNew.h>
+#include <vtkPointData.h>
 #include <vtkPoints.h>
 #include <vtkSmartPointer.h>
+#include <vtkStringArray.h>
 #include <vtkTypeInt32Array.h>
 #include <vtkTypeInt64Array.h>
 #include <vtkUnsignedCharArray.h>
@@ -27,6 +39,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "mesh_writers.h"
@@ -64,13 +77,37 @@ void watch(vtkObject* object, MessageCapture* capture) {
   object->AddObserver(vtkCommand::WarningEvent, capture);
 }
 
-vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m) {
+constexpr const char* kFrameArray = "voxmesh_frame";
+constexpr const char* kLabelArray = "label";
+
+// A VTK array around an attribute's values (no copy).
+vtkSmartPointer<vtkDataArray> wrap_attribute(const mesh::Attribute& a) {
+  vtkSmartPointer<vtkDataArray> array;
+  if (a.type == mesh::AttributeType::kFloat64) {
+    auto d = vtkSmartPointer<vtkDoubleArray>::New();
+    d->SetNumberOfComponents(a.components);
+    d->SetArray(const_cast<double*>(a.real.data()), static_cast<vtkIdType>(a.real.size()),
+                /*save=*/1);
+    array = d;
+  } else {
+    auto i = vtkSmartPointer<vtkTypeInt32Array>::New();
+    i->SetNumberOfComponents(a.components);
+    i->SetArray(const_cast<std::int32_t*>(a.integer.data()),
+                static_cast<vtkIdType>(a.integer.size()), /*save=*/1);
+    array = i;
+  }
+  array->SetName(a.name.c_str());
+  return array;
+}
+
+vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m, const FramePoints& framed) {
   const vtkIdType num_cells = m.num_cells();
   auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
 
+  const std::vector<double>& pts = framed.values();
   vtkNew<vtkDoubleArray> coords;
   coords->SetNumberOfComponents(3);
-  coords->SetArray(const_cast<double*>(m.points.data()), static_cast<vtkIdType>(m.points.size()),
+  coords->SetArray(const_cast<double*>(pts.data()), static_cast<vtkIdType>(pts.size()),
                    /*save=*/1);
   vtkNew<vtkPoints> points;
   points->SetData(coords);
@@ -121,10 +158,19 @@ vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m) {
   grid->SetCells(types, cells);
 
   vtkNew<vtkUnsignedShortArray> labels;
-  labels->SetName("label");
+  labels->SetName(kLabelArray);
   labels->SetArray(const_cast<Label*>(m.labels.data()), num_cells, /*save=*/1);
   // Active scalars, so ParaView colours by label when the file is opened.
   grid->GetCellData()->SetScalars(labels);
+
+  for (const mesh::Attribute& a : m.point_data) grid->GetPointData()->AddArray(wrap_attribute(a));
+  for (const mesh::Attribute& a : m.cell_data) grid->GetCellData()->AddArray(wrap_attribute(a));
+
+  vtkNew<vtkCharArray> frame;
+  frame->SetName(kFrameArray);
+  const std::string record = frame_record(framed.frame());
+  for (char c : record) frame->InsertNextValue(c);
+  grid->GetFieldData()->AddArray(frame);
   return grid;
 }
 
@@ -163,6 +209,82 @@ Status run_writer(Writer* writer, const std::string& path) {
 }
 
 bool supported_type(int vtk_type) { return mesh::is_known_cell_type(vtk_type); }
+
+std::string supported_type_list() {
+  std::string out;
+  for (const mesh::CellTypeInfo& t : mesh::kCellTypes) {
+    out += (out.empty() ? "" : ", ") + std::string(t.name) + " (" + std::to_string(t.vtk_id) + ")";
+  }
+  return out;
+}
+
+// The field data record "voxmesh_frame": chars (ours) or a string (tolerated).
+Result<std::optional<image::Convention>> read_frame_record(vtkUnstructuredGrid* grid,
+                                                           const std::string& path) {
+  vtkFieldData* fd = grid->GetFieldData();
+  vtkAbstractArray* array = fd != nullptr ? fd->GetAbstractArray(kFrameArray) : nullptr;
+  if (array == nullptr) return std::optional<image::Convention>();
+  std::string text;
+  if (auto* s = vtkStringArray::SafeDownCast(array)) {
+    if (s->GetNumberOfValues() > 0) text = s->GetValue(0);
+  } else if (auto* d = vtkDataArray::SafeDownCast(array)) {
+    for (vtkIdType i = 0; i < d->GetNumberOfValues() && i < 8; ++i) {
+      text += static_cast<char>(d->GetComponent(i / d->GetNumberOfComponents(),
+                                                static_cast<int>(i % d->GetNumberOfComponents())));
+    }
+  }
+  const std::optional<image::Convention> frame = parse_frame_record(text);
+  if (!frame) {
+    return Status::error(ErrorCode::kCorruptFile, path + ": field data '" + kFrameArray + "' is '" +
+                                                      text + "'; expected LPS or RAS");
+  }
+  return std::optional<image::Convention>(frame);
+}
+
+bool is_floating(int vtk_data_type) {
+  return vtk_data_type == VTK_FLOAT || vtk_data_type == VTK_DOUBLE;
+}
+
+// Every named numeric array of `data` except `skip`, as attributes of `count` entities:
+// floating types as kFloat64, integer types as kInt32 when every value fits, else kFloat64.
+void read_attributes(vtkFieldData* data, vtkIdType count, const char* skip,
+                     mesh::AttributeSet& out) {
+  for (int i = 0; i < data->GetNumberOfArrays(); ++i) {
+    vtkDataArray* a = data->GetArray(i);  // null for string and other non-numeric arrays
+    if (a == nullptr || a->GetName() == nullptr || a->GetName()[0] == '\0') continue;
+    if (skip != nullptr && std::strcmp(a->GetName(), skip) == 0) continue;
+    if (a->GetNumberOfTuples() != count || a->GetNumberOfComponents() < 1) continue;
+    const int k = a->GetNumberOfComponents();
+    const std::size_t n = static_cast<std::size_t>(count) * static_cast<std::size_t>(k);
+    bool fits_int32 = !is_floating(a->GetDataType());
+    if (auto* i32 = vtkTypeInt32Array::SafeDownCast(a)) {
+      const std::int32_t* v = i32->GetPointer(0);
+      out.set(mesh::Attribute::int32(a->GetName(), k, std::vector<std::int32_t>(v, v + n)));
+      continue;
+    }
+    if (auto* f64 = vtkDoubleArray::SafeDownCast(a)) {
+      const double* v = f64->GetPointer(0);
+      out.set(mesh::Attribute::float64(a->GetName(), k, std::vector<double>(v, v + n)));
+      continue;
+    }
+    std::vector<double> values(n);
+    for (vtkIdType t = 0; t < count; ++t) {
+      for (int c = 0; c < k; ++c) {
+        const double v = a->GetComponent(t, c);
+        values[static_cast<std::size_t>(t) * k + c] = v;
+        fits_int32 = fits_int32 && v >= std::numeric_limits<std::int32_t>::min() &&
+                     v <= std::numeric_limits<std::int32_t>::max();
+      }
+    }
+    if (fits_int32) {
+      std::vector<std::int32_t> ints(n);
+      for (std::size_t j = 0; j < n; ++j) ints[j] = static_cast<std::int32_t>(values[j]);
+      out.set(mesh::Attribute::int32(a->GetName(), k, std::move(ints)));
+    } else {
+      out.set(mesh::Attribute::float64(a->GetName(), k, std::move(values)));
+    }
+  }
+}
 
 // Copies offsets/connectivity of either storage width into the Mesh.
 template <class ArrayT>
@@ -219,8 +341,7 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
     if (!supported_type(t)) {
       return Status::error(ErrorCode::kUnsupportedFormat,
                            path + ": cell " + std::to_string(c) + " has VTK type " +
-                               std::to_string(t) +
-                               "; only tetra (10), hexahedron (12), wedge (13), pyramid (14)");
+                               std::to_string(t) + "; readable: " + supported_type_list());
     }
     m.cell_types[c] = static_cast<mesh::CellType>(t);
   }
@@ -238,8 +359,12 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
   // Labels: ours, else the names meshio gives Gmsh physical tags and MEDIT references.
   vtkCellData* cd = grid->GetCellData();
   vtkDataArray* labels = nullptr;
-  for (const char* name : {"label", "gmsh:physical", "medit:ref"}) {
-    if ((labels = cd->GetArray(name)) != nullptr) break;
+  const char* label_name = nullptr;
+  for (const char* name : {kLabelArray, "gmsh:physical", "medit:ref"}) {
+    if ((labels = cd->GetArray(name)) != nullptr) {
+      label_name = name;
+      break;
+    }
   }
   if (labels == nullptr || labels->GetNumberOfComponents() != 1 ||
       labels->GetNumberOfTuples() != num_cells) {
@@ -262,6 +387,8 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
       m.labels[c] = static_cast<Label>(v);
     }
   }
+  read_attributes(grid->GetPointData(), num_points, nullptr, m.point_data);
+  read_attributes(cd, num_cells, label_name, m.cell_data);
 
   // One type only: the compact uniform storage.
   bool uniform = num_cells > 0;
@@ -276,8 +403,16 @@ Result<mesh::Mesh> grid_to_mesh(vtkUnstructuredGrid* grid, const std::string& pa
 
 }  // namespace
 
-Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bool binary) {
-  vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m);
+Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, const MeshWriteOptions& options,
+                      bool xml) {
+  if (m.cell_data.find(kLabelArray) != nullptr) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "cannot write " + path +
+                             ": a cell attribute is named 'label', the name of the cell array "
+                             "that holds the labels; rename the attribute");
+  }
+  const FramePoints points(m, options.frame);
+  vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m, points);
   AtomicFile atomic(path);
   if (xml) {
     vtkNew<vtkXMLUnstructuredGridWriter> writer;
@@ -296,7 +431,7 @@ Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bo
     // Legacy 4.2, not VTK 9's default 5.1: .vtk is the format for other programs, and
     // many read only 4.2 (ParaView < 5.8, VisIt, meshio's 5.1 reader lacks uint16 arrays).
     writer->SetFileVersion(vtkDataWriter::VTK_LEGACY_READER_VERSION_4_2);
-    if (binary) {
+    if (options.binary) {
       writer->SetFileTypeToBinary();
     } else {
       writer->SetFileTypeToASCII();
@@ -306,7 +441,8 @@ Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, bool xml, bo
   return atomic.commit();
 }
 
-Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml) {
+Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
+                                 std::optional<image::Convention>* recorded_frame) {
   vtkNew<MessageCapture> capture;
   vtkNew<MessageCapture> executive_capture;  // failure detection only, as for writers
   vtkUnstructuredGrid* grid = nullptr;
@@ -336,7 +472,13 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml) {
       return Status::error(ErrorCode::kCorruptFile,
                            path + " is not a VTK legacy unstructured grid file");
     }
+    // Every array, whatever section (SCALARS, VECTORS, FIELD, ...) the writer put it in.
     legacy_reader->ReadAllScalarsOn();
+    legacy_reader->ReadAllVectorsOn();
+    legacy_reader->ReadAllNormalsOn();
+    legacy_reader->ReadAllTensorsOn();
+    legacy_reader->ReadAllColorScalarsOn();
+    legacy_reader->ReadAllTCoordsOn();
     legacy_reader->ReadAllFieldsOn();
     watch(legacy_reader->GetExecutive(), executive_capture);
     legacy_reader->Update();
@@ -348,6 +490,9 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml) {
     grid = legacy_reader->GetOutput();
   }
   if (grid == nullptr) return Status::error(ErrorCode::kCorruptFile, "cannot read " + path);
+  auto frame = read_frame_record(grid, path);
+  if (!frame) return frame.status();
+  if (recorded_frame != nullptr) *recorded_frame = *frame;
   return grid_to_mesh(grid, path);
 }
 
