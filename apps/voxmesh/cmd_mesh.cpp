@@ -93,7 +93,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   write_options.vista_hex_label_offset = a.vista_hex_offset;
   write_options.frame = frame;
   // A bad output name is a usage error here (exit 2), caught before the image is read.
-  if (auto s = io::check_mesh_output_path(a.output); !s) {
+  if (auto s = io::check_mesh_output_path(a.output, /*dimension=*/3); !s) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
   }
 

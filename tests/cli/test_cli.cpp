@@ -197,6 +197,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"unknown_image_ext", {"mesh", "/etc/hostname", "-o", "@OUT"}, 3},
         BadCase{"text_as_nifti", {"mesh", "@TEXT", "-o", "@OUT"}, 3},
         BadCase{"unknown_mesh_ext", {"mesh", "@IMG", "-o", "@OUT.xyz"}, 2},
+        BadCase{"surface_only_format", {"mesh", "@IMG", "-o", "@OUT.stl"}, 2},
         BadCase{"bad_element", {"mesh", "@IMG", "-o", "@OUT", "--element", "tet4"}, 2},
         BadCase{"emin_zero", {"mesh", "@IMG", "-o", "@OUT", "--emin", "0"}, 2},
         BadCase{"shift_too_big", {"mesh", "@IMG", "-o", "@OUT", "--shift", "0.4"}, 2},

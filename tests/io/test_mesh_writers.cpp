@@ -872,10 +872,12 @@ TEST(ReadMesh, UnsupportedCellTypeAndMissingLabels) {
 
 TEST(WriteMesh, UnknownExtension) {
   TempDir dir;
-  const Status s = write_mesh(hex_mesh(), dir.file("m.stl"));
+  const Status s = write_mesh(hex_mesh(), dir.file("m.ply"));
   EXPECT_EQ(s.code(), ErrorCode::kUnsupportedFormat);
-  EXPECT_NE(s.message().find("'.stl'"), std::string::npos) << s.message();
-  EXPECT_NE(s.message().find(".vtu .vtk .msh .inp .mesh .v"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("'.ply'"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("supported: .vtu .vtk .msh .inp .mesh .v .stl .obj"),
+            std::string::npos)
+      << s.message();
   EXPECT_EQ(s.message().find('\n'), std::string::npos);
   EXPECT_EQ(write_mesh(hex_mesh(), dir.file("noextension")).code(), ErrorCode::kUnsupportedFormat);
   EXPECT_TRUE(dir.listing().empty());

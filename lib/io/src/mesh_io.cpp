@@ -20,8 +20,30 @@
 namespace voxmesh::io {
 namespace {
 
-constexpr const char* kWritableList = ".vtu .vtk .msh .inp .mesh .v";
+// The one list of writable extensions: check_mesh_output_path, its messages and the
+// dispatch below agree on it.
+struct WritableFormat {
+  const char* ext;
+  bool surface_only;  // holds triangles and quads only
+};
+constexpr std::array<WritableFormat, 8> kWritable = {{{".vtu", false},
+                                                      {".vtk", false},
+                                                      {".msh", false},
+                                                      {".inp", false},
+                                                      {".mesh", false},
+                                                      {".v", false},
+                                                      {".stl", true},
+                                                      {".obj", true}}};
 constexpr const char* kReadableList = ".vtu .vtk .v";
+
+std::string writable_list(bool volume_formats_only) {
+  std::string out;
+  for (const WritableFormat& f : kWritable) {
+    if (volume_formats_only && f.surface_only) continue;
+    out += (out.empty() ? "" : " ") + std::string(f.ext);
+  }
+  return out;
+}
 
 // Everything a writer would otherwise index out of bounds on, checked once here so the
 // writers' hot loops can trust the mesh.
@@ -44,12 +66,16 @@ Status dispatch_write(const mesh::Mesh& m, const std::string& path, const std::s
   if (ext == ".msh") return write_gmsh_mesh(m, path, options);
   if (ext == ".inp") return write_abaqus_mesh(m, path, options);
   if (ext == ".mesh") return write_medit_mesh(m, path, options);
+  if (ext == ".stl") return write_stl_mesh(m, path, options);
+  if (ext == ".obj") return write_obj_mesh(m, path, options);
   return write_vista_mesh(m, path, options);  // ".v", checked by the caller
 }
 
-bool is_writable_extension(const std::string& ext) {
-  static const std::array<const char*, 6> kExts = {".vtu", ".vtk", ".msh", ".inp", ".mesh", ".v"};
-  return std::any_of(kExts.begin(), kExts.end(), [&](const char* e) { return ext == e; });
+const WritableFormat* find_writable(const std::string& ext) {
+  for (const WritableFormat& f : kWritable) {
+    if (ext == f.ext) return &f;
+  }
+  return nullptr;
 }
 
 }  // namespace
@@ -73,12 +99,19 @@ std::string file_extension(const std::string& path) {
   return ext;
 }
 
-Status check_mesh_output_path(const std::string& path) {
+Status check_mesh_output_path(const std::string& path, int dimension) {
   const std::string ext = file_extension(path);
-  if (!is_writable_extension(ext)) {
-    return Status::error(ErrorCode::kUnsupportedFormat, "cannot write meshes with extension '" +
-                                                            ext + "' (" + path +
-                                                            "); supported: " + kWritableList);
+  const WritableFormat* format = find_writable(ext);
+  if (format == nullptr) {
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         "cannot write meshes with extension '" + ext + "' (" + path +
+                             "); supported: " + writable_list(/*volume_formats_only=*/false));
+  }
+  if (dimension == 3 && format->surface_only) {
+    return Status::error(ErrorCode::kUnsupportedFormat,
+                         "cannot write volume cells to " + path + ": '" + ext +
+                             "' holds surfaces only; use one of " +
+                             writable_list(/*volume_formats_only=*/true));
   }
   return Status::ok();
 }
@@ -243,6 +276,13 @@ CellGroups group_cells(const mesh::Mesh& m, GroupBy by) {
   out.order.resize(static_cast<std::size_t>(n));
   for (std::int64_t c = 0; c < n; ++c) out.order[start[key(c)]++] = static_cast<Index>(c);
   return out;
+}
+
+std::int64_t first_cell_of_dimension(const mesh::Mesh& m, int dimension) {
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    if (mesh::cell_dimension(m.cell_type(c)) == dimension) return c;
+  }
+  return -1;
 }
 
 }  // namespace voxmesh::io

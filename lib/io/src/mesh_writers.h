@@ -32,6 +32,10 @@ Status write_abaqus_mesh(const mesh::Mesh& mesh, const std::string& path,
                          const MeshWriteOptions& options);
 Status write_medit_mesh(const mesh::Mesh& mesh, const std::string& path,
                         const MeshWriteOptions& options);
+Status write_stl_mesh(const mesh::Mesh& mesh, const std::string& path,
+                      const MeshWriteOptions& options);
+Status write_obj_mesh(const mesh::Mesh& mesh, const std::string& path,
+                      const MeshWriteOptions& options);
 
 // Readers (VTK only here; Vista in vista_mesh.h; the other formats are write-only). The
 // mesh comes back with the file's coordinates as they are; `recorded_frame` receives the
@@ -163,5 +167,8 @@ struct CellGroups {
 };
 enum class GroupBy { kLabelThenType, kType };
 CellGroups group_cells(const mesh::Mesh& mesh, GroupBy by);
+
+// The first cell of dimension `dimension` (2: surface, 3: volume), or -1.
+std::int64_t first_cell_of_dimension(const mesh::Mesh& mesh, int dimension);
 
 }  // namespace voxmesh::io

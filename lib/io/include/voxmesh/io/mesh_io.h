@@ -5,13 +5,15 @@
 //   .inp  Abaqus input, one element set ELSET=LABEL_<n> per label
 //   .mesh MEDIT, references = labels
 //   .v    Vista FE mesh (SimBio/FieldTrip layout, see shared/docs/vista-format.md)
+//   .stl  binary STL, triangles only (quads split), surface meshes only, no labels
+//   .obj  Wavefront OBJ, triangles and quads, one group "label_<n>" per label, surface only
 // Every writer writes a temporary file beside `path` and renames it on success.
 //
 // Frame: a Mesh is always in ITK's LPS frame. MeshWriteOptions::frame chooses the frame of
 // the coordinates in the file (RAS negates x and y); files that can say so record it:
 //   .vtu .vtk  field data "voxmesh_frame", a char array spelling LPS or RAS
 //   .v         attribute "frame: LPS" / "frame: RAS" of the vertex graph
-//   .inp       the frame is named in the *HEADING (text, not read)
+//   .inp .stl .obj  the frame is named in the heading / header / comment (text, not read)
 //   .msh .mesh no record
 // read_mesh converts the file's coordinates back to LPS.
 //
@@ -19,8 +21,9 @@
 //   .vtu .vtk  point and cell data arrays (Float64, Int32; any component count)
 //   .msh       one $NodeData / $ElementData view per attribute, named by its string tag;
 //              values as doubles (Int32 attributes are exact there)
-//   .inp .mesh .v  none: dropped without error
-// Surface cells (triangle, quad): .vtu .vtk .msh .inp (S3, S4) .mesh; .v refuses them.
+//   .inp .mesh .v .stl .obj  none: dropped without error
+// Surface cells (triangle, quad): .vtu .vtk .msh .inp (S3, S4) .mesh .stl .obj; .v refuses
+// them. .stl and .obj refuse volume cells.
 #pragma once
 
 #include <optional>
@@ -48,16 +51,17 @@ struct MeshWriteOptions {
 };
 
 // kUnsupportedFormat for an unknown extension or cells the format cannot hold (2-D cells in
-// .v), kIoError when writing fails, kTooLarge when a format limit (e.g. Vista ubyte labels)
-// is exceeded, kInvalidArgument for an inconsistent mesh, a cell attribute named "label" in
-// .vtu/.vtk (the label array's name) or an attribute name with a quote or line break in
-// .msh.
+// .v, 3-D cells in .stl/.obj), kIoError when writing fails, kTooLarge when a format limit
+// (e.g. Vista ubyte labels) is exceeded, kInvalidArgument for an inconsistent mesh, a cell
+// attribute named "label" in .vtu/.vtk (the label array's name) or an attribute name with a
+// quote or line break in .msh.
 Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
                   const MeshWriteOptions& options = {});
 
-// kUnsupportedFormat when `path` has no extension write_mesh can write; lets a caller
-// refuse a bad output name before any long work.
-Status check_mesh_output_path(const std::string& path);
+// kUnsupportedFormat when `path` has no extension write_mesh can write, or when
+// `dimension` is 3 (the caller will write volume cells) and the format holds surfaces only
+// (.stl, .obj); lets a caller refuse a bad output name before any long work.
+Status check_mesh_output_path(const std::string& path, int dimension = 0);
 
 struct ReadMeshOptions {
   // Frame of the file's coordinates. Set: used whatever the file records (an override).
