@@ -74,7 +74,7 @@ int run_check(const CheckArgs& a) {
     }
     j["volumes"] = vols;
     if (a.centroids) {
-      const auto c = validate::check_centroid_labels(*mesh, *image, image::Convention::kLps);
+      const auto c = validate::check_centroid_labels(*mesh, *image);
       ok &= c.ok();
       std::printf(
           "centroids in a voxel of their own label: %s (%lld outside the image, %lld wrong "

@@ -10,8 +10,7 @@
 
 namespace voxmesh::validate {
 
-CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image,
-                                        image::Convention convention) {
+CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image) {
   const auto& g = image.geometry();
   auto check_range = [&](const tbb::blocked_range<std::int64_t>& r, CentroidAgreement a) {
     for (std::int64_t c = r.begin(); c != r.end(); ++c) {
@@ -20,7 +19,7 @@ CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::Lab
       Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
       for (int i = 0; i < n; ++i) centroid += Eigen::Map<const Eigen::Vector3d>(mesh.point(v[i]));
       centroid /= n;
-      const Eigen::Vector3d idx = g.physical_to_index(image::to_lps(convention, centroid));
+      const Eigen::Vector3d idx = g.physical_to_index(centroid);
       ++a.cells;
       std::int64_t ijk[3];
       bool inside = true;

@@ -5,7 +5,6 @@
 #include <map>
 #include <vector>
 
-#include "voxmesh/image/convention.h"
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/mesh/mesh.h"
 
@@ -18,11 +17,10 @@ struct CentroidAgreement {
   bool ok() const { return outside_image == 0 && wrong_label == 0; }
 };
 
-// Maps every cell centroid back through the inverse image geometry (after undoing
-// `convention`) and compares the voxel's label with the cell's. Holds exactly for
-// e_min = 1 brick meshes without node shifting.
-CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image,
-                                        image::Convention convention = image::Convention::kLps);
+// Maps every cell centroid (LPS, as every Mesh) back through the inverse image geometry
+// and compares the voxel's label with the cell's. Holds exactly for e_min = 1 brick
+// meshes without node shifting.
+CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image);
 
 // Per-label mesh volume (mm^3) and image volume (voxel count * voxel volume, mm^3).
 struct LabelVolume {
