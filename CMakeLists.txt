@@ -18,8 +18,11 @@ if(VOXMESH_WERROR)
   add_compile_options(-Werror)
 endif()
 if(VOXMESH_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+  # ASan + UBSan; every UBSan finding is fatal (no recovery), so a test that triggers
+  # one fails. Leak suppressions for third-party code: tools/lsan.supp (tests/).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)

@@ -10,7 +10,16 @@ target_compile_definitions(voxmesh_testutil PUBLIC
   VOXMESH_TEST_DATA="${CMAKE_SOURCE_DIR}/tests/data"
   VOXMESH_CLI="$<TARGET_FILE:voxmesh>")
 
+# Under VOXMESH_SANITIZE every test (and the voxmesh CLI the tests run, which inherits
+# the environment) reads the checked-in leak suppressions for third-party code, and
+# UBSan prints a stack with each (fatal) finding. Two properties rather than one
+# ENVIRONMENT list: gtest_discover_tests flattens list values in PROPERTIES.
 set(VOXMESH_TEST_PROPERTIES TIMEOUT 900)
+if(VOXMESH_SANITIZE)
+  list(APPEND VOXMESH_TEST_PROPERTIES
+       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_SOURCE_DIR}/tools/lsan.supp:print_suppressions=0"
+       ENVIRONMENT_MODIFICATION "UBSAN_OPTIONS=set:print_stacktrace=1")
+endif()
 
 # One GoogleTest executable per module: tests/<module>/*.cpp -> test_<module>.
 #   voxmesh_test(module [LONG] [LONG_TESTS gtest_filter] DEPS targets...)
