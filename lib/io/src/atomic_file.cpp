@@ -1,38 +1,125 @@
 #include "voxmesh/io/atomic_file.h"
 
+#include <limits.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
 #include <cctype>
 #include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <system_error>
 #include <vector>
 
+#include "temp_registry.h"
+#include "voxmesh/io/output_paths.h"
+
 namespace voxmesh::io {
 
 namespace fs = std::filesystem;
 
-AtomicFile::AtomicFile(std::string path)
-    : path_(std::move(path)), temp_path_(path_ + ".tmp" + std::to_string(::getpid())) {}
+namespace {
+
+// FNV-1a, 64 bit: a short, stable tag for a name that had to be cut.
+std::string hash_hex(const std::string& s) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : s) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  char out[17];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
+  return out;
+}
+
+// ".<name>.tmp<pid>.<n>" in at most `limit` bytes: when it does not fit, <name> is cut
+// and followed by a hash of the whole name, so two long names sharing a prefix still get
+// different temporaries.
+std::string temp_name(const std::string& name, std::size_t limit) {
+  static std::atomic<unsigned> counter{0};
+  const std::string tag =
+      ".tmp" + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1));
+  std::string full = "." + name + tag;
+  if (full.size() <= limit) return full;
+  const std::string hash = "~" + hash_hex(name);
+  const std::size_t fixed = 1 + hash.size() + tag.size();
+  const std::size_t keep = limit > fixed ? limit - fixed : 0;
+  return "." + name.substr(0, keep) + hash + tag;
+}
+
+std::string join(const fs::path& dir, const std::string& name) {
+  return (dir.empty() ? fs::path(name) : dir / name).string();
+}
+
+// Gives `temp` the mode of the existing `target` and, when the process may, its owner
+// and group (chown fails with EPERM for other users: then the group alone is tried, and
+// failing that the file keeps ours, which is what any editor does).
+void adopt_metadata(const std::string& temp, const std::string& target) {
+  struct stat old;
+  if (::stat(target.c_str(), &old) != 0) return;  // a new file: umask decides
+  ::chmod(temp.c_str(), old.st_mode & 07777);
+  struct stat now;
+  if (::stat(temp.c_str(), &now) != 0) return;
+  if (now.st_uid == old.st_uid && now.st_gid == old.st_gid) return;
+  if (::chown(temp.c_str(), old.st_uid, old.st_gid) != 0) {
+    if (::chown(temp.c_str(), static_cast<uid_t>(-1), old.st_gid) != 0) return;
+  }
+  // chown clears set-user/group-id bits: set the mode again.
+  ::chmod(temp.c_str(), old.st_mode & 07777);
+}
+
+Status rename_over(const std::string& from, const std::string& to) {
+  VOXMESH_RETURN_IF_ERROR(check_replaceable(to));
+  adopt_metadata(from, to);
+  if (std::rename(from.c_str(), to.c_str()) != 0) {
+    return Status::error(ErrorCode::kIoError,
+                         "cannot rename " + from + " to " + to + ": " + std::strerror(errno));
+  }
+  return Status::ok();
+}
+
+void stop_for_test_hook() {
+  if (std::getenv("VOXMESH_TEST_STOP_BEFORE_COMMIT") != nullptr) ::raise(SIGSTOP);
+}
+
+}  // namespace
+
+AtomicFile::AtomicFile(std::string path) : AtomicFile(std::move(path), TempLayout::kSuffix) {}
 
 AtomicFile::AtomicFile(std::string path, TempLayout layout)
-    : path_(std::move(path)), layout_(layout) {
+    : path_(resolve_output_path(path)), layout_(layout) {
+  ready_ = check_replaceable(path_);
   if (layout_ == TempLayout::kSuffix) {
-    temp_path_ = path_ + ".tmp" + std::to_string(::getpid());
-    return;
+    prepare_suffix();
+  } else {
+    prepare_directory();
   }
-  // The counter keeps two writers of one process (threads, or a retry after a failure
-  // whose directory is still being removed) apart; the pid keeps processes apart.
-  static std::atomic<unsigned> counter{0};
+}
+
+void AtomicFile::prepare_suffix() {
+  const fs::path final_path(path_);
+  const fs::path dir = final_path.parent_path();
+  // The whole path must stay below PATH_MAX as well as the name below NAME_MAX.
+  const std::size_t room = PATH_MAX - 1 > dir.string().size() + 1
+                               ? PATH_MAX - 1 - dir.string().size() - 1
+                               : std::size_t{32};
+  temp_path_ =
+      join(dir, temp_name(final_path.filename().string(), std::min<std::size_t>(NAME_MAX, room)));
+  registry_slot_ = detail::register_temp(temp_path_, /*directory=*/false);
+}
+
+void AtomicFile::prepare_directory() {
   const fs::path final_path(path_);
   const std::string name = final_path.filename().string();
   const fs::path dir = final_path.parent_path();
-  const std::string temp_name =
-      "." + name + ".tmp" + std::to_string(::getpid()) + "." + std::to_string(counter.fetch_add(1));
-  temp_dir_ = (dir.empty() ? fs::path(temp_name) : dir / temp_name).string();
+  // "<dir>/<temp dir>/<name>" must fit PATH_MAX.
+  const std::size_t used = dir.string().size() + 2 + name.size();
+  const std::size_t room = PATH_MAX - 1 > used + 32 ? PATH_MAX - 1 - used : std::size_t{32};
+  temp_dir_ = join(dir, temp_name(name, std::min<std::size_t>(NAME_MAX, room)));
   // The extension in lower case: ITK picks its writer by a case-sensitive extension test,
   // and "x.NII.GZ" should be written as NIfTI like "x.nii.gz". commit() restores the name.
   std::string temp_file = name;
@@ -43,15 +130,24 @@ AtomicFile::AtomicFile(std::string path, TempLayout layout)
     }
   }
   temp_path_ = (fs::path(temp_dir_) / temp_file).string();
+  if (!ready_.is_ok()) {
+    temp_dir_.clear();  // never created
+    return;
+  }
+  // Registered before it exists, so that no moment has an unregistered temporary.
+  registry_slot_ = detail::register_temp(temp_dir_, /*directory=*/true);
   std::error_code ec;
   if (!fs::create_directory(temp_dir_, ec) || ec) {
     ready_ = Status::error(ErrorCode::kIoError, "cannot create temporary directory " + temp_dir_ +
                                                     ": " + (ec ? ec.message() : "already exists"));
+    detail::unregister_temp(registry_slot_);
+    registry_slot_ = -1;
     temp_dir_.clear();  // not ours: never remove it
   }
 }
 
 AtomicFile::~AtomicFile() {
+  detail::unregister_temp(registry_slot_);
   if (layout_ == TempLayout::kSuffix) {
     if (!committed_) std::remove(temp_path_.c_str());
     return;
@@ -65,15 +161,13 @@ AtomicFile::~AtomicFile() {
 }
 
 Status AtomicFile::commit() {
+  if (!ready_.is_ok()) return ready_;
+  stop_for_test_hook();
   if (layout_ == TempLayout::kSuffix) {
-    if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
-      return Status::error(ErrorCode::kIoError, "cannot rename " + temp_path_ + " to " + path_ +
-                                                    ": " + std::strerror(errno));
-    }
+    VOXMESH_RETURN_IF_ERROR(rename_over(temp_path_, path_));
     committed_ = true;
     return Status::ok();
   }
-  if (!ready_.is_ok()) return ready_;
   std::error_code ec;
   if (!fs::exists(temp_path_, ec)) {
     return Status::error(ErrorCode::kIoError, "nothing was written to " + temp_path_);
@@ -90,16 +184,11 @@ Status AtomicFile::commit() {
   }
   const fs::path dir = fs::path(path_).parent_path();
   for (const fs::path& from : companions) {
-    const fs::path to = dir.empty() ? from.filename() : dir / from.filename();
-    if (std::rename(from.c_str(), to.c_str()) != 0) {
-      return Status::error(ErrorCode::kIoError, "cannot rename " + from.string() + " to " +
-                                                    to.string() + ": " + std::strerror(errno));
-    }
+    VOXMESH_RETURN_IF_ERROR(rename_over(from.string(), join(dir, from.filename().string())));
   }
-  if (std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
-    return Status::error(ErrorCode::kIoError, "cannot rename " + temp_path_ + " to " + path_ +
-                                                  ": " + std::strerror(errno));
-  }
+  VOXMESH_RETURN_IF_ERROR(rename_over(temp_path_, path_));
+  detail::unregister_temp(registry_slot_);
+  registry_slot_ = -1;
   fs::remove(temp_dir_, ec);
   temp_dir_.clear();
   committed_ = true;

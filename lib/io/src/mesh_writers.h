@@ -142,6 +142,7 @@ class OutputFile {
 template <class Body>
 Status write_atomically(const std::string& path, Body&& body) {
   AtomicFile atomic(path);  // destroyed last: removes the temporary unless committed
+  VOXMESH_RETURN_IF_ERROR(atomic.ready());
   OutputFile out;
   VOXMESH_RETURN_IF_ERROR(out.open(atomic.temp_path(), path));
   Status body_status = body(out);

@@ -201,6 +201,7 @@ Status write_vista_mesh(const mesh::Mesh& mesh, const std::string& path,
   }
 
   AtomicFile file(path);
+  VOXMESH_RETURN_IF_ERROR(file.ready());
   FILE* f = std::fopen(file.temp_path().c_str(), "wb");
   if (f == nullptr) {
     return Status::error(ErrorCode::kIoError,

@@ -396,6 +396,7 @@ Result<AttrListPtr> Session::read_file(const std::string& path) {
 
 Status Session::write_file(VistaIOAttrList list, const std::string& path) {
   AtomicFile file(path);
+  VOXMESH_RETURN_IF_ERROR(file.ready());
   FILE* f = std::fopen(file.temp_path().c_str(), "wb");
   if (f == nullptr) {
     return Status::error(ErrorCode::kIoError,

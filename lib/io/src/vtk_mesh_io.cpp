@@ -414,6 +414,7 @@ Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, const MeshWr
   const FramePoints points(m, options.frame);
   vtkSmartPointer<vtkUnstructuredGrid> grid = wrap_mesh(m, points);
   AtomicFile atomic(path);
+  VOXMESH_RETURN_IF_ERROR(atomic.ready());
   if (xml) {
     vtkNew<vtkXMLUnstructuredGridWriter> writer;
     writer->SetInputData(grid);
