@@ -6,6 +6,8 @@
 #include <fstream>
 
 #include "voxmesh/io/atomic_file.h"
+#include "voxmesh/io/mesh_io.h"
+#include "voxmesh/io/output_paths.h"
 
 namespace voxmesh::cli {
 
@@ -50,6 +52,7 @@ ProgressCallback make_progress(const GlobalOptions& global) {
 
 Status write_json(const nlohmann::json& json, const std::string& path) {
   io::AtomicFile file(path);
+  VOXMESH_RETURN_IF_ERROR(file.ready());
   {
     std::ofstream out(file.temp_path());
     if (!out) return Status::error(ErrorCode::kIoError, "cannot write report " + path);
@@ -57,6 +60,52 @@ Status write_json(const nlohmann::json& json, const std::string& path) {
     if (!out) return Status::error(ErrorCode::kIoError, "cannot write report " + path);
   }
   return file.commit();
+}
+
+void warn(const std::string& message) {
+  std::fprintf(stderr, "voxmesh: warning: %s\n", message.c_str());
+}
+
+Status check_outputs(const std::vector<std::pair<std::string, std::string>>& inputs,
+                     const std::vector<std::pair<std::string, std::string>>& outputs) {
+  std::vector<io::NamedPath> in, out;
+  for (const auto& [option, path] : inputs) in.push_back({option, path});
+  for (const auto& [option, path] : outputs) out.push_back({option, path});
+  VOXMESH_RETURN_IF_ERROR(io::check_outputs_distinct(in, out));
+  for (const auto& o : out) {
+    if (o.path.empty()) continue;
+    if (auto s = io::check_replaceable(o.path); !s) {
+      return Status::error(s.code(), o.option + ": " + s.message());
+    }
+  }
+  return Status::ok();
+}
+
+void warn_unused_write_options(const std::string& output, const WriteOptionsGiven& given) {
+  const std::string ext = io::file_extension(output);
+  const std::string shown = ext.empty() ? std::string("this") : "'" + ext + "'";
+  if (given.ascii && ext != ".msh" && ext != ".vtk") {
+    warn("--ascii does nothing for " + shown + " output (only .msh and .vtk have an ASCII form)");
+  }
+  if (given.msh_version && ext != ".msh") {
+    warn("--msh-version does nothing for " + shown + " output (only for .msh)");
+  }
+  if (given.vista_hex_offset && ext != ".v") {
+    warn("--vista-hex-offset does nothing for " + shown + " output (only for .v)");
+  }
+}
+
+std::string exit_codes_help() {
+  return "Exit codes:\n"
+         "  0  ok\n"
+         "  1  failure (writing failed, internal error)\n"
+         "  2  usage error (invalid options, an output that is an input)\n"
+         "  3  invalid input (missing, corrupt or unsupported file, nothing to mesh)\n"
+         "  4  done, but a quality target or check was missed\n";
+}
+
+void set_help_footer(CLI::App* app, const std::string& example) {
+  app->footer("Example:\n  " + example + "\n\n" + exit_codes_help());
 }
 
 }  // namespace voxmesh::cli

@@ -5,6 +5,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "voxmesh/core/progress.h"
@@ -35,6 +36,30 @@ ProgressCallback make_progress(const GlobalOptions& global);
 
 // Writes JSON atomically (temp + rename); a Status on failure.
 Status write_json(const nlohmann::json& json, const std::string& path);
+
+// "voxmesh: warning: <message>" on stderr (also under --quiet: a warning is not progress).
+void warn(const std::string& message);
+
+// Run by every writing subcommand before any work: refuses (exit 2) an output that is
+// the same file as an input (or an input's companion data file) or as another output,
+// and (exit 1) an output that must not be replaced (read-only file, directory, dangling
+// symlink). `inputs` and `outputs` are {option, path}; empty paths are skipped.
+Status check_outputs(const std::vector<std::pair<std::string, std::string>>& inputs,
+                     const std::vector<std::pair<std::string, std::string>>& outputs);
+
+// Which format-specific write options the user set, to warn about those that do nothing
+// for the chosen output format.
+struct WriteOptionsGiven {
+  bool ascii = false;             // --ascii: .msh and .vtk only
+  bool msh_version = false;       // --msh-version: .msh only
+  bool vista_hex_offset = false;  // --vista-hex-offset: .v only
+};
+void warn_unused_write_options(const std::string& output, const WriteOptionsGiven& given);
+
+// Ends the subcommand's --help with an example command line and the exit codes.
+void set_help_footer(CLI::App* app, const std::string& example);
+// The exit-code table of the --help footers.
+std::string exit_codes_help();
 
 // A registered subcommand: its CLI11 app and what to run when it was chosen.
 struct Command {

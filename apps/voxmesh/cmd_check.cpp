@@ -25,6 +25,10 @@ struct CheckArgs {
 };
 
 int run_check(const CheckArgs& a) {
+  if (auto s = check_outputs({{"input", a.mesh}, {"--image", a.image}}, {{"--json", a.json}}); !s) {
+    return report_error(s);
+  }
+  if (a.centroids && a.image.empty()) warn("--centroids does nothing without --image");
   io::ReadMeshOptions read_options;
   if (a.ras) read_options.frame = image::Convention::kRas;
   auto read = io::read_mesh_with_frame(a.mesh, read_options);
@@ -123,6 +127,7 @@ Command add_check_command(CLI::App& root, const GlobalOptions&) {
          "Radii (mm) of a nested-sphere phantom centred at 0: report interface node distances")
       ->delimiter(',');
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
+  set_help_footer(app, "voxmesh check head.vtu --image head.nii.gz --json check.json");
   return {app, [a] { return run_check(*a); }};
 }
 

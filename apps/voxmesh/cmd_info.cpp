@@ -14,6 +14,9 @@ struct InfoArgs {
 };
 
 int run_info(const InfoArgs& args) {
+  if (auto s = check_outputs({{"input", args.image}}, {{"--json", args.json}}); !s) {
+    return report_error(s);
+  }
   auto image = io::read_label_image(args.image);
   if (!image) return report_error(image.status());
   const auto& g = image->geometry();
@@ -62,6 +65,7 @@ Command add_info_command(CLI::App& root, const GlobalOptions&) {
   app->add_option("image", args->image, "Label image (.nii .nii.gz .nrrd .nhdr .mha .mhd .hdr .v)")
       ->required();
   app->add_option("--json", args->json, "Also write the report as JSON to this file");
+  set_help_footer(app, "voxmesh info head.nii.gz --json info.json");
   return {app, [args] { return run_info(*args); }};
 }
 

@@ -35,6 +35,7 @@ struct MeshArgs {
   double target_min_dihedral = 0;
   double target_min_sj = 0;
   std::string json;
+  WriteOptionsGiven given;  // filled from the parser, for the warnings
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -115,6 +116,10 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   if (auto s = io::check_mesh_output_path(a.output, /*dimension=*/3); !s) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
   }
+  if (auto s = check_outputs({{"input", a.image}}, {{"-o", a.output}, {"--json", a.json}}); !s) {
+    return report_error(s);
+  }
+  warn_unused_write_options(a.output, a.given);
 
   auto image = io::read_label_image(a.image);
   if (!image) return report_error(image.status());
@@ -179,9 +184,14 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     if (name != "mesh") std::printf(" %s %.3fs", name.c_str(), s);
   }
   const std::int64_t peak = peak_memory_bytes();
-  std::printf("\npeak memory %s (%.1f bytes per element)\n",
-              format_bytes(static_cast<double>(peak)).c_str(),
-              rep.cells ? static_cast<double>(peak) / rep.cells : 0.0);
+  std::printf("\npeak memory %s", format_bytes(static_cast<double>(peak)).c_str());
+  // Below ~10 000 elements the peak is the program's fixed footprint (libraries, ITK/VTK
+  // factories, buffers), so dividing it by the element count says nothing about meshing.
+  constexpr std::int64_t kMinCellsForBytesPerElement = 10000;
+  if (rep.cells >= kMinCellsForBytesPerElement) {
+    std::printf(" (%.1f bytes per element)", static_cast<double>(peak) / rep.cells);
+  }
+  std::printf("\n");
 
   if (!a.json.empty()) {
     MeshRunInfo info{a.image, a.output,       a.e_min, write_options.frame,
@@ -237,7 +247,12 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--target-min-sj", a->target_min_sj,
                   "Quality target: smallest hex scaled Jacobian (exit 4 if missed)");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
-  return {app, [a, &global] { return run_mesh(*a, global); }};
+  set_help_footer(app, "voxmesh mesh head.nii.gz -o head.msh --element tet5 --json report.json");
+  return {app, [a, app, &global] {
+            a->given = {app->count("--ascii") > 0, app->count("--msh-version") > 0,
+                        app->count("--vista-hex-offset") > 0};
+            return run_mesh(*a, global);
+          }};
 }
 
 }  // namespace voxmesh::cli

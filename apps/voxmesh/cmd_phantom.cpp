@@ -35,6 +35,7 @@ Status validate_phantom_options(const validate::SpherePhantomOptions& options) {
 
 int run_phantom(const PhantomArgs& args) {
   if (auto s = validate_phantom_options(args.options); !s) return report_error(s);
+  if (auto s = check_outputs({}, {{"-o", args.output}}); !s) return report_error(s);
   auto image = validate::make_sphere_phantom(args.options);
   if (!image) return report_error(image.status());
   if (auto s = io::write_label_image(*image, args.output); !s) return report_error(s);
@@ -64,6 +65,7 @@ Command add_phantom_command(CLI::App& root, const GlobalOptions&) {
       ->delimiter(',')
       ->capture_default_str();
   app->add_option("--extent", args->options.extent_mm, "Cube edge in mm")->capture_default_str();
+  set_help_footer(app, "voxmesh phantom sphere4 -o head.nii.gz --voxel 1");
   return {app, [args] { return run_phantom(*args); }};
 }
 

@@ -21,6 +21,7 @@ struct SurfaceArgs {
   bool ras = false;
   bool ascii = false;
   std::string json;
+  WriteOptionsGiven given;  // filled from the parser, for the warnings
 };
 
 int run_surface(const SurfaceArgs& a) {
@@ -37,6 +38,10 @@ int run_surface(const SurfaceArgs& a) {
   if (auto s = io::check_mesh_output_path(a.output); !s) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
   }
+  if (auto s = check_outputs({{"input", a.mesh}}, {{"-o", a.output}, {"--json", a.json}}); !s) {
+    return report_error(s);
+  }
+  warn_unused_write_options(a.output, a.given);
   auto volume = io::read_mesh(a.mesh);
   if (!volume) return report_error(volume.status());
   auto surface = mesh::extract_surface(*volume, options);
@@ -113,7 +118,11 @@ Command add_surface_command(CLI::App& root, const GlobalOptions&) {
   app->add_flag("--lps", "Write LPS coordinates (the default)")->excludes(ras);
   app->add_flag("--ascii", a->ascii, "ASCII instead of binary for .msh and .vtk");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
-  return {app, [a] { return run_surface(*a); }};
+  set_help_footer(app, "voxmesh surface head.vtu -o head.stl --labels 1,2");
+  return {app, [a, app] {
+            a->given.ascii = app->count("--ascii") > 0;
+            return run_surface(*a);
+          }};
 }
 
 }  // namespace voxmesh::cli

@@ -4,7 +4,14 @@
 
 namespace voxmesh::cli {
 
+// Dihedral angles are a tetrahedron metric and the scaled Jacobian a hexahedron one here:
+// the library fills the other with a neutral value (0, 1) that must not read as measured.
 nlohmann::json quality_json(const quality::QualityStats& s) {
+  const bool tets = s.tets > 0;
+  const bool hexes = s.hexes > 0;
+  auto measured = [](bool applies, double value) {
+    return applies ? nlohmann::json(value) : nlohmann::json(nullptr);
+  };
   return {{"label", s.label},
           {"tets", s.tets},
           {"hexes", s.hexes},
@@ -12,10 +19,10 @@ nlohmann::json quality_json(const quality::QualityStats& s) {
           {"volume_mm3", s.volume},
           {"min_cell_volume_mm3", s.min_volume},
           {"max_cell_volume_mm3", s.max_volume},
-          {"min_dihedral_deg", s.min_dihedral_deg},
-          {"max_dihedral_deg", s.max_dihedral_deg},
-          {"min_scaled_jacobian_corner", s.min_scaled_jacobian_corner},
-          {"min_scaled_jacobian_gauss", s.min_scaled_jacobian_gauss},
+          {"min_dihedral_deg", measured(tets, s.min_dihedral_deg)},
+          {"max_dihedral_deg", measured(tets, s.max_dihedral_deg)},
+          {"min_scaled_jacobian_corner", measured(hexes, s.min_scaled_jacobian_corner)},
+          {"min_scaled_jacobian_gauss", measured(hexes, s.min_scaled_jacobian_gauss)},
           {"inverted", s.inverted}};
 }
 
@@ -86,10 +93,23 @@ void print_quality_table(const quality::QualityReport& q) {
     } else {
       std::snprintf(label, sizeof label, "%u", s.label);
     }
-    std::printf("%6s %11lld %11lld %15.6g %12.4g %12.4g %9.2f %9.2f %8.3f %8.3f\n", label,
-                static_cast<long long>(s.tets), static_cast<long long>(s.hexes), s.volume,
-                s.min_volume, s.max_volume, s.min_dihedral_deg, s.max_dihedral_deg,
-                s.min_scaled_jacobian_corner, s.min_scaled_jacobian_gauss);
+    // "-" where the metric does not apply (no tets: dihedral; no hexes: scaled Jacobian).
+    auto cell = [](bool applies, int width, const char* format, double value) {
+      char text[32];
+      if (applies) {
+        std::snprintf(text, sizeof text, format, value);
+      } else {
+        std::snprintf(text, sizeof text, "-");
+      }
+      std::printf(" %*s", width, text);
+    };
+    std::printf("%6s %11lld %11lld %15.6g %12.4g %12.4g", label, static_cast<long long>(s.tets),
+                static_cast<long long>(s.hexes), s.volume, s.min_volume, s.max_volume);
+    cell(s.tets > 0, 9, "%.2f", s.min_dihedral_deg);
+    cell(s.tets > 0, 9, "%.2f", s.max_dihedral_deg);
+    cell(s.hexes > 0, 8, "%.3f", s.min_scaled_jacobian_corner);
+    cell(s.hexes > 0, 8, "%.3f", s.min_scaled_jacobian_gauss);
+    std::printf("\n");
   };
   for (const auto& s : q.per_label) row(s, nullptr);
   row(q.total, "all");
