@@ -38,7 +38,7 @@ std::string hash_hex(const std::string& s) {
 
 // ".<name>.tmp<pid>.<n>" in at most `limit` bytes: when it does not fit, <name> is cut
 // and followed by a hash of the whole name, so two long names sharing a prefix still get
-// different temporaries.
+// different temporaries. Empty when not even the hash and the counter fit.
 std::string temp_name(const std::string& name, std::size_t limit) {
   static std::atomic<unsigned> counter{0};
   const std::string tag =
@@ -47,8 +47,8 @@ std::string temp_name(const std::string& name, std::size_t limit) {
   if (full.size() <= limit) return full;
   const std::string hash = "~" + hash_hex(name);
   const std::size_t fixed = 1 + hash.size() + tag.size();
-  const std::size_t keep = limit > fixed ? limit - fixed : 0;
-  return "." + name.substr(0, keep) + hash + tag;
+  if (limit < fixed) return {};
+  return "." + name.substr(0, limit - fixed) + hash + tag;
 }
 
 std::string join(const fs::path& dir, const std::string& name) {
@@ -100,15 +100,34 @@ AtomicFile::AtomicFile(std::string path, TempLayout layout)
   }
 }
 
+namespace {
+
+// The longest temporary name that keeps a path of `used` other bytes below PATH_MAX and
+// the name itself within NAME_MAX.
+std::size_t temp_name_limit(std::size_t used) {
+  if (used >= PATH_MAX - 1) return 0;
+  return std::min<std::size_t>(NAME_MAX, PATH_MAX - 1 - used);
+}
+
+Status path_too_long(const std::string& path) {
+  return Status::error(ErrorCode::kIoError,
+                       "cannot write " + path + ": the path leaves no room below PATH_MAX (" +
+                           std::to_string(PATH_MAX) + " bytes) for a temporary name beside it");
+}
+
+}  // namespace
+
 void AtomicFile::prepare_suffix() {
   const fs::path final_path(path_);
   const fs::path dir = final_path.parent_path();
-  // The whole path must stay below PATH_MAX as well as the name below NAME_MAX.
-  const std::size_t room = PATH_MAX - 1 > dir.string().size() + 1
-                               ? PATH_MAX - 1 - dir.string().size() - 1
-                               : std::size_t{32};
-  temp_path_ =
-      join(dir, temp_name(final_path.filename().string(), std::min<std::size_t>(NAME_MAX, room)));
+  const std::string temp =
+      temp_name(final_path.filename().string(), temp_name_limit(dir.string().size() + 1));
+  if (temp.empty()) {
+    if (ready_.is_ok()) ready_ = path_too_long(path_);
+    temp_path_.clear();  // nothing to write to: ready() says why
+    return;
+  }
+  temp_path_ = join(dir, temp);
   registry_slot_ = detail::register_temp(temp_path_, /*directory=*/false);
 }
 
@@ -116,10 +135,15 @@ void AtomicFile::prepare_directory() {
   const fs::path final_path(path_);
   const std::string name = final_path.filename().string();
   const fs::path dir = final_path.parent_path();
-  // "<dir>/<temp dir>/<name>" must fit PATH_MAX.
-  const std::size_t used = dir.string().size() + 2 + name.size();
-  const std::size_t room = PATH_MAX - 1 > used + 32 ? PATH_MAX - 1 - used : std::size_t{32};
-  temp_dir_ = join(dir, temp_name(name, std::min<std::size_t>(NAME_MAX, room)));
+  // "<dir>/<temp dir>/<name>": the file inside keeps the final name, so only the
+  // directory's name can give way.
+  const std::string temp = temp_name(name, temp_name_limit(dir.string().size() + 2 + name.size()));
+  if (temp.empty()) {
+    if (ready_.is_ok()) ready_ = path_too_long(path_);
+    temp_path_.clear();  // nothing to write to: ready() says why
+    return;
+  }
+  temp_dir_ = join(dir, temp);
   // The extension in lower case: ITK picks its writer by a case-sensitive extension test,
   // and "x.NII.GZ" should be written as NIfTI like "x.nii.gz". commit() restores the name.
   std::string temp_file = name;
