@@ -49,6 +49,15 @@ mode_t mode_of(const std::string& path) {
 
 class AtomicFileLayout : public ::testing::TestWithParam<AtomicFile::TempLayout> {};
 
+}  // namespace
+
+// Readable test names in gtest and CTest listings.
+void PrintTo(AtomicFile::TempLayout layout, std::ostream* os) {
+  *os << (layout == AtomicFile::TempLayout::kSuffix ? "kSuffix" : "kDirectory");
+}
+
+namespace {
+
 std::string layout_name(const ::testing::TestParamInfo<AtomicFile::TempLayout>& info) {
   return info.param == AtomicFile::TempLayout::kSuffix ? "Suffix" : "Directory";
 }
@@ -70,6 +79,45 @@ TEST_P(AtomicFileLayout, TemporaryNamesFitNameMaxForA254CharacterName) {
   }
   EXPECT_EQ(slurp(path), "data");
   EXPECT_EQ(dir.listing(), std::vector<std::string>{name});
+}
+
+// A final path a few bytes below PATH_MAX: the temporary is cut to fit, or, where the
+// final name itself leaves no room (kDirectory keeps it inside its directory), ready()
+// refuses with a message instead of a failed open later.
+TEST_P(AtomicFileLayout, PathsNearPathMaxGetTemporariesThatFitOrAClearRefusal) {
+  TempDir dir;
+  // A directory exactly 250 bytes below PATH_MAX, in components of at most 200 bytes.
+  std::string deep = dir.path();
+  const std::size_t deep_size = PATH_MAX - 250;
+  while (deep.size() + 201 + 20 < deep_size) deep += "/" + std::string(200, 'd');
+  deep += "/" + std::string(deep_size - deep.size() - 1, 'e');
+  ASSERT_EQ(deep.size(), deep_size);
+  ASSERT_TRUE(fs::create_directories(deep));
+  const std::string name = std::string(184, 'n') + ".vtu";
+  const std::string path = deep + "/" + name;  // 60 bytes below PATH_MAX
+  ASSERT_EQ(path.size(), static_cast<std::size_t>(PATH_MAX - 61));
+  {
+    AtomicFile file(path, GetParam());
+    ASSERT_TRUE(file.ready().is_ok()) << file.ready().message();
+    EXPECT_LT(file.temp_path().size(), static_cast<std::size_t>(PATH_MAX));
+    spit(file.temp_path(), "deep");
+    ASSERT_TRUE(file.commit().is_ok());
+    EXPECT_EQ(slurp(path), "deep");
+  }
+  // The final name so long that "<dir>/<temp dir>/<name>" cannot fit.
+  const std::string longest(240, 'x');  // 9 bytes below PATH_MAX
+  AtomicFile file(deep + "/" + longest, GetParam());
+  if (GetParam() == AtomicFile::TempLayout::kDirectory) {
+    ASSERT_FALSE(file.ready().is_ok());
+    EXPECT_NE(file.ready().message().find("PATH_MAX"), std::string::npos);
+    EXPECT_FALSE(file.commit().is_ok());
+  } else {
+    ASSERT_TRUE(file.ready().is_ok()) << file.ready().message();
+    EXPECT_LT(file.temp_path().size(), static_cast<std::size_t>(PATH_MAX));
+    spit(file.temp_path(), "x");
+    EXPECT_TRUE(file.commit().is_ok());
+    EXPECT_EQ(slurp(deep + "/" + longest), "x");
+  }
 }
 
 TEST_P(AtomicFileLayout, LongNamesSharingAPrefixGetDistinctTemporaries) {
