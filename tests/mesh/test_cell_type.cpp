@@ -149,3 +149,46 @@ TEST(CellTables, FeOrderIsAPermutation) {
 
 }  // namespace
 }  // namespace voxmesh::mesh
+
+namespace voxmesh::mesh {
+namespace {
+
+// The Abaqus manual's face definitions (1-based, in Abaqus node order) against the
+// table's local faces mapped through fe_order: each local face names the Abaqus face with
+// the same nodes, every Abaqus face once.
+TEST(CellTables, AbaqusFaceIdsMatchTheManualsFaceNodes) {
+  struct Manual {
+    CellType type;
+    std::vector<std::set<int>> faces;  // S1, S2, ...
+  };
+  const std::vector<Manual> manual = {
+      {CellType::kTetrahedron, {{1, 2, 3}, {1, 4, 2}, {2, 4, 3}, {3, 4, 1}}},
+      {CellType::kHexahedron,
+       {{1, 2, 3, 4}, {5, 8, 7, 6}, {1, 5, 6, 2}, {2, 6, 7, 3}, {3, 7, 8, 4}, {4, 8, 5, 1}}},
+      {CellType::kWedge, {{1, 2, 3}, {4, 6, 5}, {1, 4, 5, 2}, {2, 5, 6, 3}, {3, 6, 4, 1}}},
+      {CellType::kPyramid, {{1, 2, 3, 4}, {1, 5, 2}, {2, 5, 3}, {3, 5, 4}, {4, 5, 1}}},
+  };
+  for (const Manual& m : manual) {
+    const CellTypeInfo& info = cell_info(m.type);
+    ASSERT_EQ(info.num_faces, static_cast<int>(m.faces.size())) << info.name;
+    // Abaqus node (1-based) of each VTK local node.
+    int abaqus_node[kMaxCellNodes] = {};
+    for (int j = 0; j < info.num_nodes; ++j) abaqus_node[info.fe_order[j]] = j + 1;
+    std::set<int> used;
+    for (int f = 0; f < info.num_faces; ++f) {
+      std::set<int> nodes;
+      for (int i = 0; i < info.faces[f].size; ++i)
+        nodes.insert(abaqus_node[info.faces[f].nodes[i]]);
+      const int id = info.abaqus_faces[f];
+      ASSERT_GE(id, 1) << info.name << " face " << f;
+      ASSERT_LE(id, info.num_faces);
+      EXPECT_EQ(nodes, m.faces[static_cast<std::size_t>(id - 1)]) << info.name << " face " << f;
+      used.insert(id);
+    }
+    EXPECT_EQ(static_cast<int>(used.size()), info.num_faces) << info.name;
+  }
+  EXPECT_EQ(cell_info(CellType::kTriangle).abaqus_faces[0], 0);
+}
+
+}  // namespace
+}  // namespace voxmesh::mesh

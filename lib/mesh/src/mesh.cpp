@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <set>
 #include <string>
+#include <utility>
 
 namespace voxmesh::mesh {
 
@@ -78,7 +79,59 @@ Status check_attributes(const AttributeSet& set, std::int64_t count, const char*
   return Status::ok();
 }
 
+Status check_sets(const Mesh& m) {
+  for (const auto& [label, name] : m.label_names) {
+    if (auto s = validate_label_name(name); !s) {
+      return invalid("name of label " + std::to_string(label) + ": " + s.message());
+    }
+  }
+  std::set<std::string> names;
+  for (const NodeSet& set : m.node_sets) {
+    if (set.name.empty() || !names.insert(set.name).second) {
+      return invalid("node set name '" + set.name + "' is empty or appears twice");
+    }
+    for (std::size_t i = 0; i < set.nodes.size(); ++i) {
+      if (set.nodes[i] < 0 || set.nodes[i] >= m.num_points() ||
+          (i > 0 && set.nodes[i] <= set.nodes[i - 1])) {
+        return invalid("node set '" + set.name + "' holds node ids out of range or out of order");
+      }
+    }
+  }
+  names.clear();
+  for (const FaceSet& set : m.face_sets) {
+    if (set.name.empty() || !names.insert(set.name).second) {
+      return invalid("face set name '" + set.name + "' is empty or appears twice");
+    }
+    for (std::size_t i = 0; i < set.faces.size(); ++i) {
+      const CellFace& f = set.faces[i];
+      const bool in_range = f.cell >= 0 && f.cell < m.num_cells() && f.local >= 0 &&
+                            f.local < cell_info(m.cell_type(f.cell)).num_faces;
+      const bool ascending =
+          i == 0 || std::make_pair(set.faces[i - 1].cell, set.faces[i - 1].local) <
+                        std::make_pair(f.cell, f.local);
+      if (!in_range || !ascending) {
+        return invalid("face set '" + set.name +
+                       "' holds faces out of range, of 2-D cells or out of order");
+      }
+    }
+  }
+  return Status::ok();
+}
+
 }  // namespace
+
+Status validate_label_name(const std::string& name) {
+  if (name.empty() || name.size() > 64) {
+    return invalid("a tissue name takes 1 to 64 characters, got '" + name + "'");
+  }
+  for (char c : name) {
+    if (c < 0x20 || c > 0x7e || c == '"') {
+      return invalid("tissue name '" + name +
+                     "' holds a character other than printable ASCII (or a double quote)");
+    }
+  }
+  return Status::ok();
+}
 
 Status Mesh::check_invariants() const {
   const std::int64_t n = num_cells();
@@ -122,6 +175,7 @@ Status Mesh::check_invariants() const {
   }
   VOXMESH_RETURN_IF_ERROR(check_attributes(point_data, num_points(), "point"));
   VOXMESH_RETURN_IF_ERROR(check_attributes(cell_data, n, "cell"));
+  VOXMESH_RETURN_IF_ERROR(check_sets(*this));
   return Status::ok();
 }
 

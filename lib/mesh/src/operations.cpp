@@ -43,6 +43,34 @@ Attribute gather(const Attribute& a, std::int64_t count, From from) {
   return out;
 }
 
+// Node sets through a map old id -> new id (-1: dropped), kept ascending.
+void remap_node_sets(std::vector<NodeSet>& sets, const std::vector<Index>& new_id) {
+  for (NodeSet& set : sets) {
+    std::vector<Index> nodes;
+    nodes.reserve(set.nodes.size());
+    for (Index p : set.nodes) {
+      if (new_id[p] >= 0) nodes.push_back(new_id[p]);
+    }
+    std::sort(nodes.begin(), nodes.end());
+    set.nodes = std::move(nodes);
+  }
+}
+
+// Face sets through a map old cell -> new cell (-1: dropped), kept ascending.
+void remap_face_sets(std::vector<FaceSet>& sets, const std::vector<std::int64_t>& new_cell) {
+  for (FaceSet& set : sets) {
+    std::vector<CellFace> faces;
+    faces.reserve(set.faces.size());
+    for (const CellFace& f : set.faces) {
+      if (new_cell[f.cell] >= 0) faces.push_back({static_cast<Index>(new_cell[f.cell]), f.local});
+    }
+    std::sort(faces.begin(), faces.end(), [](const CellFace& a, const CellFace& b) {
+      return a.cell != b.cell ? a.cell < b.cell : a.local < b.local;
+    });
+    set.faces = std::move(faces);
+  }
+}
+
 }  // namespace
 
 Status permute_nodes(Mesh& mesh, const std::vector<Index>& new_of_old) {
@@ -63,6 +91,7 @@ Status permute_nodes(Mesh& mesh, const std::vector<Index>& new_of_old) {
   for (Attribute& a : mesh.point_data.items()) {
     a = gather(a, n, [&](std::int64_t i) { return old_of_new[i]; });
   }
+  remap_node_sets(mesh.node_sets, new_of_old);
   return Status::ok();
 }
 
@@ -100,6 +129,9 @@ Status permute_cells(Mesh& mesh, const std::vector<std::int64_t>& old_of_new) {
   for (Attribute& a : mesh.cell_data.items()) {
     a = gather(a, n, [&](std::int64_t i) { return old_of_new[i]; });
   }
+  std::vector<std::int64_t> new_of_old(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) new_of_old[old_of_new[i]] = i;
+  remap_face_sets(mesh.face_sets, new_of_old);
   return Status::ok();
 }
 
@@ -144,6 +176,13 @@ Result<Extracted> extract_cells(const Mesh& mesh, const std::vector<char>& keep)
   for (const Attribute& a : mesh.cell_data) {
     m.cell_data.set(gather(a, kept, [&](std::int64_t i) { return out.old_cell[i]; }));
   }
+  m.label_names = mesh.label_names;
+  m.node_sets = mesh.node_sets;
+  remap_node_sets(m.node_sets, new_id);
+  std::vector<std::int64_t> new_cell(static_cast<std::size_t>(nc), -1);
+  for (std::int64_t i = 0; i < kept; ++i) new_cell[out.old_cell[i]] = i;
+  m.face_sets = mesh.face_sets;
+  remap_face_sets(m.face_sets, new_cell);
   return out;
 }
 

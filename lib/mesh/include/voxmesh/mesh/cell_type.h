@@ -73,6 +73,14 @@ struct CellTypeInfo {
   int vtk_id;
   int gmsh_id;
   const char* abaqus_name;  // CalculiX reads all but C3D5
+  // Abaqus face id (the n of S<n> in *SURFACE, TYPE=ELEMENT) of each local face above.
+  // Abaqus numbers faces by its own node order (1-based):
+  //   C3D4  S1 1-2-3, S2 1-4-2, S3 2-4-3, S4 3-4-1
+  //   C3D8  S1 1-2-3-4, S2 5-8-7-6, S3 1-5-6-2, S4 2-6-7-3, S5 3-7-8-4, S6 4-8-5-1
+  //   C3D6  S1 1-2-3, S2 4-6-5, S3 1-4-5-2, S4 2-5-6-3, S5 3-6-4-1
+  //   C3D5  S1 1-2-3-4, S2 1-5-2, S3 2-5-3, S4 3-5-4, S5 4-5-1
+  // (wedges: through fe_order, so VTK's face 2 (0 3 4 1) is Abaqus' S5). 2-D cells: none.
+  int abaqus_faces[kMaxCellFaces];
   const char* medit_section;
   // Node order in Gmsh, Abaqus and MEDIT files as positions into the VTK cell: the
   // same as VTK's except for the wedge, whose first triangle those formats wind towards
@@ -97,6 +105,7 @@ inline constexpr CellTypeInfo kCellTypes[] = {
      /*vtk_id=*/5,
      /*gmsh_id=*/2,
      /*abaqus_name=*/"S3",
+     /*abaqus_faces=*/{},
      /*medit_section=*/"Triangles",
      /*fe_order=*/{0, 1, 2}},
     {/*type=*/CellType::kQuad,
@@ -115,6 +124,7 @@ inline constexpr CellTypeInfo kCellTypes[] = {
      /*vtk_id=*/9,
      /*gmsh_id=*/3,
      /*abaqus_name=*/"S4",
+     /*abaqus_faces=*/{},
      /*medit_section=*/"Quadrilaterals",
      /*fe_order=*/{0, 1, 2, 3}},
     {/*type=*/CellType::kTetrahedron,
@@ -133,6 +143,7 @@ inline constexpr CellTypeInfo kCellTypes[] = {
      /*vtk_id=*/10,
      /*gmsh_id=*/4,
      /*abaqus_name=*/"C3D4",
+     /*abaqus_faces=*/{1, 2, 3, 4},
      /*medit_section=*/"Tetrahedra",
      /*fe_order=*/{0, 1, 2, 3}},
     {/*type=*/CellType::kHexahedron,
@@ -177,6 +188,7 @@ inline constexpr CellTypeInfo kCellTypes[] = {
      /*vtk_id=*/12,
      /*gmsh_id=*/5,
      /*abaqus_name=*/"C3D8",
+     /*abaqus_faces=*/{1, 2, 3, 4, 5, 6},
      /*medit_section=*/"Hexahedra",
      /*fe_order=*/{0, 1, 2, 3, 4, 5, 6, 7}},
     // VTK wedge: the normal of (0, 1, 2) by the right-hand rule points away from (3, 4, 5).
@@ -202,6 +214,7 @@ inline constexpr CellTypeInfo kCellTypes[] = {
      /*vtk_id=*/13,
      /*gmsh_id=*/6,
      /*abaqus_name=*/"C3D6",
+     /*abaqus_faces=*/{1, 2, 5, 4, 3},
      /*medit_section=*/"Prisms",
      /*fe_order=*/{0, 2, 1, 3, 5, 4}},
     {/*type=*/CellType::kPyramid,
@@ -225,6 +238,7 @@ inline constexpr CellTypeInfo kCellTypes[] = {
      /*vtk_id=*/14,
      /*gmsh_id=*/7,
      /*abaqus_name=*/"C3D5",
+     /*abaqus_faces=*/{1, 2, 3, 4, 5},
      /*medit_section=*/"Pyramids",
      /*fe_order=*/{0, 1, 2, 3, 4}},
 };

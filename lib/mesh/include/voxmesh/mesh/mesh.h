@@ -13,6 +13,7 @@
 #include "voxmesh/core/types.h"
 #include "voxmesh/mesh/attribute.h"
 #include "voxmesh/mesh/cell_type.h"
+#include "voxmesh/mesh/sets.h"
 
 namespace voxmesh::mesh {
 
@@ -34,6 +35,12 @@ class Mesh {
   // Per-node (count #points) and per-cell (count #cells) arrays.
   AttributeSet point_data;
   AttributeSet cell_data;
+
+  // Tissue names by label (labels without cells are allowed and ignored by writers).
+  LabelNames label_names;
+  // Named node sets and element-face sets (sets.h); names unique within each list.
+  std::vector<NodeSet> node_sets;
+  std::vector<FaceSet> face_sets;
 
   std::int64_t num_points() const { return static_cast<std::int64_t>(points.size() / 3); }
   std::int64_t num_cells() const { return static_cast<std::int64_t>(labels.size()); }
@@ -61,7 +68,9 @@ class Mesh {
   // offsets, or mixed storage with #cells types and #cells+1 increasing offsets that
   // match each type's node count and end at the connectivity size; node ids in
   // [0, #points); every attribute with a unique non-empty name, components >= 1 and
-  // exactly #points (#cells) entities. kInvalidArgument naming the first violation.
+  // exactly #points (#cells) entities; valid label names; node and face sets with unique
+  // non-empty names, ascending unique members, node ids in range, faces of 3-D cells in
+  // range with a local face the cell type has. kInvalidArgument naming the first violation.
   Status check_invariants() const;
 };
 

@@ -1,5 +1,6 @@
-// Reordering and sub-meshes. Every operation carries labels, cell types and all
-// point and cell attributes along.
+// Reordering and sub-meshes. Every operation carries labels, cell types, all point and
+// cell attributes, label names, node sets and face sets along (sets keep only the nodes
+// and faces of kept cells, renumbered, ascending).
 #pragma once
 
 #include <cstdint>
