@@ -9,7 +9,9 @@
 #include "voxmesh/core/timer.h"
 #include "voxmesh/image/label_ops.h"
 #include "voxmesh/io/image_io.h"
+#include "voxmesh/io/label_names.h"
 #include "voxmesh/io/mesh_io.h"
+#include "voxmesh/mesh/surface.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
 #include "voxmesh/validate/conformity.h"
 
@@ -35,6 +37,11 @@ struct MeshArgs {
   double target_min_dihedral = 0;
   double target_min_sj = 0;
   std::string json;
+  // Solver sets: tissue names, separated parts, surface triangles in .msh.
+  std::string names;
+  std::vector<std::string> separate;
+  bool separate_all = false;
+  bool msh_surfaces = false;
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -87,6 +94,35 @@ Result<image::LabelSelection> make_selection(const MeshArgs& a) {
   return sel;
 }
 
+// --names, --separate, --separate-all into the pipeline's options.
+Status parse_solver_options(const MeshArgs& a, pipeline::VoxelMeshOptions& options) {
+  if (!a.names.empty()) {
+    auto names = io::label_names_from_argument(a.names);
+    if (!names) {
+      return Status::error(ErrorCode::kInvalidArgument, names.status().message());
+    }
+    options.label_names = std::move(*names);
+  }
+  options.separate.all = a.separate_all;
+  for (const auto& pair : a.separate) {
+    int first = -1, second = -1;
+    char colon = 0, extra = 0;
+    std::istringstream is(pair);
+    if (!(is >> first >> colon >> second) || colon != ':' || (is >> extra)) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "--separate expects pairs A:B, got '" + pair + "'");
+    }
+    auto x = parse_label(first, "--separate");
+    if (!x) return x.status();
+    auto y = parse_label(second, "--separate");
+    if (!y) return y.status();
+    options.separate.pairs.emplace_back(*x, *y);
+  }
+  if (auto s = options.separate.validate(); !s) return option_error("--separate", s);
+  options.solver_sets = io::file_extension(a.output) == ".inp";
+  return Status::ok();
+}
+
 int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   PhaseTimer timer;
   // Options first: a typo must not cost a long image read.
@@ -103,6 +139,10 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   options.renumbering = *renumbering;
   options.targets.min_dihedral_deg = a.target_min_dihedral;
   options.targets.min_scaled_jacobian = a.target_min_sj;
+  if (auto s = parse_solver_options(a, options); !s) return report_error(s);
+  if (a.msh_surfaces && io::file_extension(a.output) != ".msh") {
+    std::fprintf(stderr, "voxmesh: warning: --msh-surfaces applies to .msh output only; ignored\n");
+  }
   if (auto s = options.validate(); !s) return report_error(s);
   auto selection = make_selection(a);
   if (!selection) return report_error(selection.status());
@@ -126,7 +166,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   auto result = pipeline::mesh_label_image(*image, options, make_progress(global));
   if (!result) return report_error(result.status());
   timer.lap("mesh");
-  const auto& mesh = result->mesh;
+  auto& mesh = result->mesh;
   const auto& rep = result->report;
   const auto& fin = rep.finish;
 
@@ -134,6 +174,12 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   if (a.check) {
     conformity = validate::check_conformity(mesh);
     timer.lap("check");
+  }
+  std::int64_t surface_faces = 0;
+  if (a.msh_surfaces && io::file_extension(a.output) == ".msh") {
+    auto added = mesh::append_surface_cells(mesh, 1000);
+    if (!added) return report_error(added.status());
+    surface_faces = *added;
   }
   if (auto s = io::write_mesh(mesh, a.output, write_options); !s) return report_error(s);
   timer.lap("write");
@@ -161,6 +207,18 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     std::printf(", %lld put back for validity, %lld to flatten hex faces\n",
                 static_cast<long long>(fin.nodes_repaired),
                 static_cast<long long>(rep.flatten.nodes_put_back));
+  }
+  if (options.separate.enabled()) {
+    std::printf(
+        "separated parts: %lld interface faces, %lld nodes copied, %lld nodes kept joined "
+        "(a third label glues both sides)\n",
+        static_cast<long long>(rep.separate.interface_faces),
+        static_cast<long long>(rep.separate.nodes_added),
+        static_cast<long long>(rep.separate.nodes_kept_joined));
+  }
+  if (surface_faces > 0) {
+    std::printf("surface faces in .msh: %lld (tag 1000 + label)\n",
+                static_cast<long long>(surface_faces));
   }
   print_quality_table(fin.quality);
   std::printf(
@@ -237,6 +295,18 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--target-min-sj", a->target_min_sj,
                   "Quality target: smallest hex scaled Jacobian (exit 4 if missed)");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
+  app->add_option("--names", a->names,
+                  "Tissue names: LABEL=NAME,... or a label table (ITK-SNAP .txt or JSON "
+                  "{\"1\": \"scalp\"}); element sets / physical groups take them");
+  auto* separate_all =
+      app->add_flag("--separate-all", a->separate_all,
+                    "Duplicate the nodes on every interface: each label its own part (contact)");
+  app->add_option("--separate", a->separate,
+                  "Duplicate the nodes between these label pairs (A:B, comma separated)")
+      ->delimiter(',')
+      ->excludes(separate_all);
+  app->add_flag("--msh-surfaces", a->msh_surfaces,
+                ".msh: also write boundary and interface faces, tag 1000 + label (SimNIBS)");
   return {app, [a, &global] { return run_mesh(*a, global); }};
 }
 

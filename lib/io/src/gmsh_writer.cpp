@@ -1,11 +1,11 @@
 // Gmsh MSH 2.2 and 4.1, ASCII and binary (Gmsh reference manual, "MSH file format").
 //
 // Labels become physical tags AND elementary (entity) tags, with a $PhysicalNames entry
-// "label_<n>" each, so Gmsh, meshio, deal.II and DUNE all see the tissue of every cell.
-// Physical groups and entities are per (dimension, label): volume cells of label n belong
-// to volume n, triangles and quads of label n to surface n (Gmsh keeps one tag space per
-// dimension), so a surface mesh, or a volume mesh with labelled boundary faces, is read
-// with the right dimension.
+// each: the label's tissue name (Mesh::label_names, as given), else "label_<n>", so Gmsh, meshio,
+// deal.II and DUNE all see the tissue of every cell. Physical groups and entities are per
+// (dimension, label): volume cells of label n belong to volume n, triangles and quads of label n to
+// surface n (Gmsh keeps one tag space per dimension), so a surface mesh, or a volume mesh with
+// labelled boundary faces, is read with the right dimension.
 //
 // Element tags: 2.2 writes cells in mesh order, tag = cell index + 1. 4.1 writes them
 // grouped in entity blocks (label, then type) and numbers them 1..N in that file order:
@@ -74,7 +74,8 @@ std::vector<Entity> mesh_entities(const mesh::Mesh& m) {
   return out;
 }
 
-void write_physical_names(OutputFile& out, const std::vector<Entity>& entities) {
+void write_physical_names(OutputFile& out, const std::vector<Entity>& entities,
+                          const mesh::LabelNames& names) {
   out.text("$PhysicalNames\n");
   out.integer(static_cast<std::int64_t>(entities.size()));
   out.ch('\n');
@@ -82,9 +83,16 @@ void write_physical_names(OutputFile& out, const std::vector<Entity>& entities) 
     out.integer(e.dimension);
     out.ch(' ');
     out.integer(e.label);
-    out.text(" \"label_");
-    out.integer(e.label);
-    out.text("\"\n");
+    const auto it = names.find(e.label);
+    if (it != names.end()) {
+      out.text(" \"");
+      out.text(it->second);  // validated: printable, no quote
+      out.text("\"\n");
+    } else {
+      out.text(" \"label_");
+      out.integer(e.label);
+      out.text("\"\n");
+    }
   }
   out.text("$EndPhysicalNames\n");
 }
@@ -166,7 +174,7 @@ void write_msh22(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
   const std::int64_t num_points = m.num_points();
   const std::int64_t num_cells = m.num_cells();
   write_header(out, "2.2", binary);
-  write_physical_names(out, entities);
+  write_physical_names(out, entities, m.label_names);
 
   out.text("$Nodes\n");
   out.integer(num_points);
@@ -333,7 +341,7 @@ void write_msh41(const mesh::Mesh& m, const FramePoints& pts, const std::vector<
   Fields f(out, binary);
 
   write_header(out, "4.1", binary);
-  write_physical_names(out, entities);
+  write_physical_names(out, entities, m.label_names);
 
   const std::vector<Box> boxes = entity_boxes(m, pts, entities);
   std::int64_t per_dimension[4] = {0, 0, 0, 0};

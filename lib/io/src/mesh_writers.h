@@ -37,6 +37,10 @@ Status write_stl_mesh(const mesh::Mesh& mesh, const std::string& path,
 Status write_obj_mesh(const mesh::Mesh& mesh, const std::string& path,
                       const MeshWriteOptions& options);
 
+// `name` as an Abaqus label (upper case, A-Z 0-9 _ only, starting with a letter, at most 80
+// characters): how .inp names element sets, node sets and surfaces.
+std::string abaqus_label(const std::string& name);
+
 // Readers (VTK only here; Vista in vista_mesh.h; the other formats are write-only). The
 // mesh comes back with the file's coordinates as they are; `recorded_frame` receives the
 // file's "voxmesh_frame" record (nullopt: none). read_mesh converts to LPS.

@@ -5,7 +5,10 @@
 // per attribute (Float64 as Float64, Int32 as Int32, any component count), and the field
 // data array "voxmesh_frame": 3 chars spelling LPS or RAS. A char array rather than a
 // string array because meshio (and so the referee) reads char arrays in both VTK formats
-// but fails on string arrays.
+// but fails on string arrays. Tissue names (Mesh::label_names), when there are any, go to
+// the field data char array "voxmesh_label_names": one "<label>=<name>" line per label,
+// lines joined by '\n' (ParaView shows field data in its Information panel; the reader
+// takes them back).
 //
 // Speed: the grid is built around the Mesh's own arrays (SetArray with save = 1, so VTK
 // never frees them) and one vtkCellArray::SetData call; inserting 16 M cells one by one
@@ -78,6 +81,7 @@ void watch(vtkObject* object, MessageCapture* capture) {
 }
 
 constexpr const char* kFrameArray = "voxmesh_frame";
+constexpr const char* kLabelNamesArray = "voxmesh_label_names";
 constexpr const char* kLabelArray = "label";
 
 // A VTK array around an attribute's values (no copy).
@@ -171,6 +175,16 @@ vtkSmartPointer<vtkUnstructuredGrid> wrap_mesh(const mesh::Mesh& m, const FrameP
   const std::string record = frame_record(framed.frame());
   for (char c : record) frame->InsertNextValue(c);
   grid->GetFieldData()->AddArray(frame);
+  if (!m.label_names.empty()) {
+    vtkNew<vtkCharArray> names;
+    names->SetName(kLabelNamesArray);
+    std::string text;
+    for (const auto& [label, name] : m.label_names) {
+      text += (text.empty() ? "" : "\n") + std::to_string(label) + "=" + name;
+    }
+    for (char c : text) names->InsertNextValue(c);
+    grid->GetFieldData()->AddArray(names);
+  }
   return grid;
 }
 
@@ -239,6 +253,35 @@ Result<std::optional<image::Convention>> read_frame_record(vtkUnstructuredGrid* 
                                                       text + "'; expected LPS or RAS");
   }
   return std::optional<image::Convention>(frame);
+}
+
+// The field data "voxmesh_label_names" back into `names` (lines that do not parse, or
+// names a mesh may not hold, are skipped: the names are informative, the labels are not).
+void read_label_names(vtkUnstructuredGrid* grid, mesh::LabelNames& names) {
+  vtkFieldData* fd = grid->GetFieldData();
+  auto* array =
+      fd != nullptr ? vtkDataArray::SafeDownCast(fd->GetAbstractArray(kLabelNamesArray)) : nullptr;
+  if (array == nullptr || array->GetNumberOfComponents() != 1) return;
+  std::string text;
+  for (vtkIdType i = 0; i < array->GetNumberOfTuples(); ++i) {
+    text += static_cast<char>(array->GetComponent(i, 0));
+  }
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    std::size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    const std::string line = text.substr(begin, end - begin);
+    const std::size_t eq = line.find('=');
+    if (eq != std::string::npos && eq > 0 && eq <= 5 &&
+        line.find_first_not_of("0123456789") == eq) {
+      const long label = std::stol(line.substr(0, eq));
+      const std::string name = line.substr(eq + 1);
+      if (label <= kMaxLabel && mesh::validate_label_name(name).is_ok()) {
+        names[static_cast<Label>(label)] = name;
+      }
+    }
+    begin = end + 1;
+  }
 }
 
 bool is_floating(int vtk_data_type) {
@@ -493,7 +536,9 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
   auto frame = read_frame_record(grid, path);
   if (!frame) return frame.status();
   if (recorded_frame != nullptr) *recorded_frame = *frame;
-  return grid_to_mesh(grid, path);
+  auto mesh = grid_to_mesh(grid, path);
+  if (mesh) read_label_names(grid, mesh->label_names);
+  return mesh;
 }
 
 }  // namespace voxmesh::io

@@ -77,6 +77,52 @@ Result<Mesh> extract_surface(const Mesh& volume, const SurfaceOptions& options) 
   return out;
 }
 
+Result<std::int64_t> append_surface_cells(Mesh& mesh, Label tag_offset) {
+  SurfaceOptions options;
+  options.interfaces = true;
+  auto surface = extract_surface(mesh, options);
+  if (!surface) return surface.status();
+  std::vector<char> volume_label(static_cast<std::size_t>(kMaxLabel) + 1, 0);
+  Label highest = 0;
+  for (Label l : mesh.labels) {
+    volume_label[l] = 1;
+    highest = std::max(highest, l);
+  }
+  if (std::int64_t{highest} + tag_offset > kMaxLabel) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "surface tag " + std::to_string(std::int64_t{highest} + tag_offset) +
+                             " (label " + std::to_string(highest) + " + " +
+                             std::to_string(tag_offset) + ") exceeds 65535");
+  }
+  const Mesh& s = *surface;
+  const std::vector<std::int32_t>& volume_node = s.point_data.find(kVolumeNodeAttribute)->integer;
+  const std::int64_t before = mesh.num_cells();
+  for (std::int64_t c = 0; c < s.num_cells(); ++c) {
+    Index v[4];
+    const Index* src = s.cell_nodes(c);
+    for (int i = 0; i < s.cell_size(c); ++i) v[i] = volume_node[src[i]];
+    mesh.add_cell(s.cell_type(c), v, static_cast<Label>(s.labels[c] + tag_offset));
+  }
+  const std::int64_t added = mesh.num_cells() - before;
+  for (Attribute& a : mesh.cell_data.items()) {
+    const std::size_t n = static_cast<std::size_t>(mesh.num_cells() * a.components);
+    if (a.type == AttributeType::kFloat64) {
+      a.real.resize(n, 0.0);
+    } else {
+      a.integer.resize(n, 0);
+    }
+  }
+  LabelNames names = mesh.label_names;
+  for (const auto& [label, name] : names) {
+    const Label tag = static_cast<Label>(label + tag_offset);
+    if (label + tag_offset <= kMaxLabel && !volume_label[tag]) {
+      std::string surface_name = name.substr(0, 56) + "_surface";
+      mesh.label_names.emplace(tag, surface_name);
+    }
+  }
+  return added;
+}
+
 namespace {
 
 using P = std::array<double, 3>;

@@ -1,6 +1,10 @@
 #include "voxmesh/pipeline/voxel_mesher.h"
 
+#include <vector>
+
 #include "voxmesh/boundary/shift_validity.h"
+#include "voxmesh/core/timer.h"
+#include "voxmesh/pipeline/solver_sets.h"
 
 namespace voxmesh::pipeline {
 
@@ -8,6 +12,10 @@ Status VoxelMeshOptions::validate() const {
   VOXMESH_RETURN_IF_ERROR(bricks.validate());
   VOXMESH_RETURN_IF_ERROR(shift.validate());
   VOXMESH_RETURN_IF_ERROR(targets.validate());
+  VOXMESH_RETURN_IF_ERROR(separate.validate());
+  for (const auto& [label, name] : label_names) {
+    if (auto s = mesh::validate_label_name(name); !s) return s;
+  }
   return Status::ok();
 }
 
@@ -29,6 +37,25 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
   rep.shift = product->shift;
   rep.flatten = product->flatten;
   rep.phase_seconds = product->phase_seconds;
+
+  if (!options.label_names.empty()) {
+    std::vector<char> present(static_cast<std::size_t>(kMaxLabel) + 1, 0);
+    for (Label l : out.mesh.labels) present[l] = 1;
+    for (const auto& [label, name] : options.label_names) {
+      if (present[label]) out.mesh.label_names.emplace(label, name);
+    }
+  }
+  if (options.solver_sets || options.separate.enabled()) {
+    PhaseTimer sets_timer;
+    if (options.solver_sets) mesh::add_outer_face_sets(out.mesh);
+    auto separated = mesh::separate_labels(out.mesh, options.separate);
+    if (!separated) return separated.status();
+    rep.separate = *separated;
+    if (options.solver_sets) add_box_node_sets(out.mesh, image.geometry());
+    mesh::add_face_set_node_sets(out.mesh);
+    sets_timer.lap("sets");
+    for (const auto& phase : sets_timer.phases()) rep.phase_seconds.push_back(phase);
+  }
 
   report_progress(progress, "finish", 0.8);
   FinishOptions finish;

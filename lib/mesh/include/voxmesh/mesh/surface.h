@@ -39,6 +39,18 @@ Result<Mesh> extract_surface(const Mesh& volume, const SurfaceOptions& options =
 // hexahedra, so the result equals the label's mesh volume. `interfaces`: the surface
 // was extracted with SurfaceOptions::interfaces, so a face also bounds its
 // kOtherLabelAttribute label, seen from the other side.
+// Adds the boundary and interface faces of the volume cells to `mesh` as triangles / quads
+// on the same nodes (what SimNIBS and DUNEuro read from a .msh beside the tetrahedra), each
+// face once, labelled `tag_offset` + a label: an interface face between labels a and b
+// takes the smaller of a and b, an outer face its own label (nested tissues labelled from
+// the inside out, as SimNIBS does, so each tissue's outer surface carries its tag).
+// Oriented outward from the label it is tagged with. A hex mesh gets quads (its faces),
+// a tet mesh triangles. Named labels give their surface tag the name "<name>_surface"
+// unless that tag is a volume label itself. Cell attributes are extended with zeros.
+// Returns the number of faces added. kInvalidArgument without volume cells or when a tag
+// would exceed 65535.
+Result<std::int64_t> append_surface_cells(Mesh& mesh, Label tag_offset = 1000);
+
 struct LabelSurface {
   Label label = 0;
   std::int64_t faces = 0;

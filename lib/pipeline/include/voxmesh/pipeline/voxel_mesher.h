@@ -1,5 +1,7 @@
-// The generic voxel path, composed: the brick producer (brick_producer.h), then the
-// finishing stage (finish.h) with node shifting's repair strategy.
+// The generic voxel path, composed: the brick producer (brick_producer.h), the solver
+// sets and separation of parts (solver_sets.h, mesh/separate.h), then the finishing stage
+// (finish.h) with node shifting's repair strategy, so renumbering and checks see the
+// final mesh.
 #pragma once
 
 #include <cstdint>
@@ -11,6 +13,7 @@
 #include "voxmesh/core/status.h"
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/mesh/mesh.h"
+#include "voxmesh/mesh/separate.h"
 #include "voxmesh/pipeline/brick_producer.h"
 #include "voxmesh/pipeline/finish.h"
 
@@ -22,6 +25,15 @@ struct VoxelMeshOptions {
   boundary::NodeShiftOptions shift;
   QualityTargets targets;
   Renumbering renumbering = Renumbering::kKeep;
+  // Tissue names, copied to Mesh::label_names (names of labels not meshed are ignored).
+  mesh::LabelNames label_names;
+  // Interfaces whose nodes are duplicated (each label its own body); adds the face sets
+  // S_<A>_<B> / S_<B>_<A> and node sets N_<A>_<B> / N_<B>_<A> of each separated interface.
+  mesh::SeparateOptions separate;
+  // Also the face sets S_<A>_OUTER, node sets N_<A>_OUTER (faces of each label on the mesh
+  // boundary, before separation) and the image-box node sets XMIN ... ZMAX. Costs a
+  // boundary-face pass (about 5 s on 16 M tets); only formats that write sets need it.
+  bool solver_sets = false;
   Status validate() const;
 };
 
@@ -31,6 +43,7 @@ struct VoxelMeshReport {
   std::int64_t cells = 0;
   boundary::NodeShiftReport shift;
   boundary::FlattenReport flatten;  // nodes put back to flatten conflicting hex faces
+  mesh::SeparateReport separate;    // nodes copied for separated parts
   FinishReport finish;              // outcome, repair, quality, bandwidth
   std::vector<std::pair<std::string, double>> phase_seconds;
 };
