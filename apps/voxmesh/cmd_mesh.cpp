@@ -1,4 +1,5 @@
 // voxmesh mesh IMAGE -o OUT: the generic voxel path.
+#include <algorithm>
 #include <cstdio>
 #include <optional>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include "voxmesh/io/image_io.h"
 #include "voxmesh/io/label_names.h"
 #include "voxmesh/io/mesh_io.h"
+#include "voxmesh/mesh/operations.h"
 #include "voxmesh/mesh/surface.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
 #include "voxmesh/validate/conformity.h"
@@ -123,6 +125,30 @@ Status parse_solver_options(const MeshArgs& a, pipeline::VoxelMeshOptions& optio
   return Status::ok();
 }
 
+// Separated parts share positions but not nodes across their interfaces, which the whole-
+// mesh check calls duplicates and faces inside the mesh: check each label on its own.
+validate::ConformityReport check_each_label(const mesh::Mesh& m) {
+  validate::ConformityReport total;
+  std::vector<Label> labels(m.labels);
+  std::sort(labels.begin(), labels.end());
+  labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+  for (Label l : labels) {
+    auto part = mesh::extract_labels(m, {l});
+    if (!part) continue;  // only a mask size mismatch fails, impossible here
+    const validate::ConformityReport r = validate::check_conformity(part->mesh);
+    total.faces += r.faces;
+    total.boundary_faces += r.boundary_faces;
+    total.invalid_node_ids += r.invalid_node_ids;
+    total.degenerate_cells += r.degenerate_cells;
+    total.overshared_faces += r.overshared_faces;
+    total.misoriented_faces += r.misoriented_faces;
+    total.boundary_faces_inside += r.boundary_faces_inside;
+    total.unused_nodes += r.unused_nodes;
+    total.duplicate_nodes += r.duplicate_nodes;
+  }
+  return total;
+}
+
 int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   PhaseTimer timer;
   // Options first: a typo must not cost a long image read.
@@ -140,6 +166,11 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   options.targets.min_dihedral_deg = a.target_min_dihedral;
   options.targets.min_scaled_jacobian = a.target_min_sj;
   if (auto s = parse_solver_options(a, options); !s) return report_error(s);
+  if (!a.names.empty() &&
+      (io::file_extension(a.output) == ".mesh" || io::file_extension(a.output) == ".v")) {
+    std::fprintf(stderr, "voxmesh: warning: --names: %s files cannot hold tissue names; ignored\n",
+                 io::file_extension(a.output).c_str());
+  }
   if (a.msh_surfaces && io::file_extension(a.output) != ".msh") {
     std::fprintf(stderr, "voxmesh: warning: --msh-surfaces applies to .msh output only; ignored\n");
   }
@@ -172,7 +203,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 
   validate::ConformityReport conformity;
   if (a.check) {
-    conformity = validate::check_conformity(mesh);
+    conformity =
+        options.separate.enabled() ? check_each_label(mesh) : validate::check_conformity(mesh);
     timer.lap("check");
   }
   std::int64_t surface_faces = 0;
@@ -246,6 +278,12 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                      options, timer.phases(), peak};
     nlohmann::json j = mesh_report_json(info, rep);
     if (a.check) j["conformity"] = conformity_json(conformity);
+    if (options.separate.enabled()) {
+      j["separate"] = {{"interface_faces", rep.separate.interface_faces},
+                       {"nodes_copied", rep.separate.nodes_added},
+                       {"nodes_kept_joined", rep.separate.nodes_kept_joined}};
+    }
+    if (surface_faces > 0) j["msh_surface_faces"] = surface_faces;
     if (auto s = write_json(j, a.json); !s) return report_error(s);
   }
   if (a.check && !conformity.ok()) return kExitQuality;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 
@@ -107,7 +108,8 @@ Deck parse_deck(const std::string& path) {
 // u = 0.08 mm. Poisson's ratio 0, so the exact solution is linear (every element type
 // reproduces it) and the total force on ZMAX is u A / (L1 / E1 + L2 / E2) = 0.08 * 16 /
 // (4 / 1000 + 4 / 500) = 106.667 N.
-std::string master_deck(const std::string& include, const std::string& interaction) {
+std::string master_deck(const std::string& include, const std::string& interaction,
+                        double displacement = 0.08) {
   return "*INCLUDE, INPUT=" + include +
          "\n"
          "*MATERIAL, NAME=STIFF\n*ELASTIC\n1000., 0.\n"
@@ -116,7 +118,9 @@ std::string master_deck(const std::string& include, const std::string& interacti
          "*SOLID SECTION, ELSET=CARTILAGE, MATERIAL=SOFT\n" +
          interaction +
          "*BOUNDARY\nZMIN, 3, 3, 0.\nXMIN, 1, 1, 0.\nYMIN, 2, 2, 0.\n"
-         "*STEP\n*STATIC\n*BOUNDARY\nZMAX, 3, 3, 0.08\n"
+         "*STEP\n*STATIC\n*BOUNDARY\nZMAX, 3, 3, " +
+         std::to_string(displacement) +
+         "\n"
          "*NODE PRINT, NSET=ZMAX, TOTALS=ONLY\nRF\n*END STEP\n";
 }
 
@@ -152,7 +156,7 @@ TEST_P(CalculixTie, TiedSeparatedPartsCarryTheExactLoadUntiedOnesNone) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
   };
   mesh("glued.inp", {});
-  mesh("parts.inp", {"--separate", "2:1"});
+  mesh("parts.inp", {"--separate", "2:1", "--renumber", "rcm"});  // sets follow renumbering
 
   const Deck parts = parse_deck(t.file("parts.inp"));
   ASSERT_TRUE(parts.surfaces.count("S_BONE_CARTILAGE") && parts.surfaces.count("S_CARTILAGE_BONE"));
@@ -174,6 +178,25 @@ TEST_P(CalculixTie, TiedSeparatedPartsCarryTheExactLoadUntiedOnesNone) {
   EXPECT_NEAR(tied, glued, 1e-6 * kExactForce);
   // Untied, the upper part only follows ZMAX: no force goes through the interface.
   EXPECT_LT(std::abs(loose), 1e-6 * kExactForce);
+}
+
+// The same parts in hard-ish contact (linear penalty, surface to surface): pressed
+// together they carry the exact force (within the penalty's give), pulled apart nothing.
+TEST_P(CalculixTie, ContactPairTransmitsCompressionOnly) {
+  if (!testutil::program_available("ccx")) GTEST_SKIP() << "ccx (calculix-ccx) not installed";
+  TempDir t;
+  const std::string bar = write_bar(t);
+  auto r = voxmesh({"mesh", bar, "-o", t.file("parts.inp"), "--element", GetParam(), "--names",
+                    "1=bone,2=cartilage", "--separate-all"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string contact =
+      "*SURFACE INTERACTION, NAME=TOUCH\n*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n1.e7\n"
+      "*CONTACT PAIR, INTERACTION=TOUCH, TYPE=SURFACE TO SURFACE\n"
+      "S_CARTILAGE_BONE, S_BONE_CARTILAGE\n";
+  write_text(t.file("press.inp"), master_deck("parts.inp", contact, -0.08));
+  write_text(t.file("pull.inp"), master_deck("parts.inp", contact, 0.08));
+  EXPECT_NEAR(run_ccx(t, "press"), -kExactForce, 1e-3 * kExactForce);
+  EXPECT_LT(std::abs(run_ccx(t, "pull")), 1e-6 * kExactForce);
 }
 
 INSTANTIATE_TEST_SUITE_P(Elements, CalculixTie, testing::Values("hex", "tet5", "tet6"));
@@ -369,8 +392,13 @@ TEST(SeparatedParts, RefereeSeesOnlyTheExpectedDuplicatesAndVolumesAreKept) {
   const std::string bar = write_bar(t);
   for (const std::string element : {"hex", "tet5"}) {
     const std::string out = t.file(element + ".vtu");
-    auto r = voxmesh({"mesh", bar, "-o", out, "--element", element, "--separate-all"});
-    ASSERT_EQ(r.exit_code, 0) << r.err;
+    // --check checks each separated label on its own: ok.
+    auto r = voxmesh({"mesh", bar, "-o", out, "--element", element, "--separate-all", "--check",
+                      "--json", t.file("r.json")});
+    ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+    EXPECT_EQ(nlohmann::json::parse(read_text(t.file("r.json")))["separate"]["nodes_copied"], 25);
+    EXPECT_NE(r.out.find("conformity: ok"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("separated parts: "), std::string::npos) << r.out;
     auto m = io::read_mesh(out);
     ASSERT_TRUE(m.is_ok());
     // Each label of the separated mesh alone passes the referee: closed, conforming.
