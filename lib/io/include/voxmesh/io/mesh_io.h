@@ -2,7 +2,8 @@
 //   .vtu  VTK XML unstructured grid, appended raw binary (via VTK), cell array "label"
 //   .vtk  VTK legacy unstructured grid (via VTK), cell array "label"
 //   .msh  Gmsh 2.2 (ASCII or binary) or 4.1; labels as physical AND elementary tags
-//   .inp  Abaqus input, one element set ELSET=LABEL_<n> per label
+//   .inp  Abaqus input, one element set per label (ELSET=<NAME>, else LABEL_<n>), node sets
+//         (*NSET) and element-face surfaces (*SURFACE, TYPE=ELEMENT) of the mesh
 //   .mesh MEDIT, references = labels
 //   .v    Vista FE mesh (SimBio/FieldTrip layout, see shared/docs/vista-format.md)
 //   .stl  binary STL, triangles only (quads split), surface meshes only, no labels
@@ -22,6 +23,13 @@
 //   .msh       one $NodeData / $ElementData view per attribute, named by its string tag;
 //              values as doubles (Int32 attributes are exact there)
 //   .inp .mesh .v .stl .obj  none: dropped without error
+// Names and sets (Mesh::label_names, node_sets, face_sets):
+//   .inp       names as element-set names (Abaqus labels: upper case, A-Z 0-9 _), a comment
+//              "** voxmesh label <n> <NAME>" before each label's elements, *NSET per node
+//              set, *SURFACE per face set; kInvalidArgument when two names become one label
+//   .msh       names in $PhysicalNames (as given; label_<n> unnamed), no sets
+//   .vtu .vtk  names as field data "voxmesh_label_names" ("<n>=<name>" lines), read back
+//   .mesh .v .stl .obj  neither
 // Surface cells (triangle, quad): .vtu .vtk .msh .inp (S3, S4) .mesh .stl .obj; .v refuses
 // them. .stl and .obj refuse volume cells.
 #pragma once
