@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <map>
 #include <set>
+#include <tuple>
 
 #include "grid.h"
 #include "voxmesh/mesh/operations.h"
@@ -80,6 +81,12 @@ TEST_P(SeparateAll, EveryLabelIsAClosedConformingBodyWithItsVolume) {
   EXPECT_GT(rep->nodes_added, 0);
   EXPECT_EQ(rep->nodes_kept_joined, 0);
   for (const auto& labels : node_labels(m)) EXPECT_LE(labels.size(), 1u);
+  // Copies sit right after their originals: the slice order (z, y, x) is kept.
+  for (Index p = 1; p < m.num_points(); ++p) {
+    const double* a = m.point(p - 1);
+    const double* b = m.point(p);
+    EXPECT_LE(std::make_tuple(a[2], a[1], a[0]), std::make_tuple(b[2], b[1], b[0])) << p;
+  }
   const auto after = volumes(m);
   for (const auto& [label, v] : before) EXPECT_DOUBLE_EQ(after.at(label), v) << label;
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <map>
 
+#include "voxmesh/mesh/operations.h"
 #include "voxmesh/mesh/topology.h"
 
 namespace voxmesh::mesh {
@@ -150,6 +151,7 @@ Result<SeparateReport> separate_labels(Mesh& mesh, const SeparateOptions& option
   std::vector<std::vector<Index>> added_to_set(mesh.node_sets.size());
 
   const Index num_original = static_cast<Index>(mesh.num_points());
+  std::vector<Index> copy_origin;  // original of each appended copy
   std::vector<Label> labels;
   std::vector<int> group;  // union-find over positions in `labels`
   std::vector<Index> node_of_group;
@@ -184,7 +186,12 @@ Result<SeparateReport> separate_labels(Mesh& mesh, const SeparateOptions& option
     for (std::size_t i = 0; i < n; ++i) {
       const int r = find(static_cast<int>(i));
       if (node_of_group[r] >= 0) continue;
-      node_of_group[r] = groups++ == 0 ? p : copy_node(mesh, p);
+      if (groups++ == 0) {
+        node_of_group[r] = p;
+      } else {
+        node_of_group[r] = copy_node(mesh, p);
+        copy_origin.push_back(p);
+      }
       if (groups > 1 && !sets_holding.empty()) {
         for (int s : sets_holding[p]) added_to_set[s].push_back(node_of_group[r]);
       }
@@ -210,6 +217,22 @@ Result<SeparateReport> separate_labels(Mesh& mesh, const SeparateOptions& option
     std::sort(nodes.begin(), nodes.end());
   }
   report.nodes_added = mesh.num_points() - num_original;
+  // Copies were appended; put each right after its original, so the producer's numbering
+  // (and its bandwidth: slice order stays slice order) survives the separation.
+  if (report.nodes_added > 0) {
+    std::vector<Index> copies_before(static_cast<std::size_t>(num_original) + 1, 0);
+    for (Index origin : copy_origin) ++copies_before[static_cast<std::size_t>(origin) + 1];
+    for (Index p = 0; p < num_original; ++p) copies_before[p + 1] += copies_before[p];
+    std::vector<Index> new_of_old(static_cast<std::size_t>(mesh.num_points()));
+    std::vector<Index> placed(static_cast<std::size_t>(num_original), 0);
+    for (Index p = 0; p < num_original; ++p) new_of_old[p] = p + copies_before[p];
+    for (std::size_t i = 0; i < copy_origin.size(); ++i) {
+      const Index origin = copy_origin[i];
+      new_of_old[static_cast<std::size_t>(num_original) + i] =
+          origin + copies_before[origin] + 1 + placed[origin]++;
+    }
+    VOXMESH_RETURN_IF_ERROR(permute_nodes(mesh, new_of_old));
+  }
   return report;
 }
 

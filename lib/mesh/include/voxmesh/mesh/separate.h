@@ -47,8 +47,9 @@ std::string label_set_name(const Mesh& mesh, Label label);
 // Duplicates the nodes on separated interfaces. At each node, the labels of its cells are
 // grouped: two labels stay in one group unless they are separated, and groups join
 // through any label they share (transitively). Each group gets its own copy of the node
-// (the group with the smallest label keeps the id; copies are appended, in node order,
-// with the point and its point attributes), so every label's own cells keep exactly
+// (the group with the smallest label is the first; each copy, with the point and its
+// point attributes, is numbered right after its original and the following nodes move
+// up, so slice order and bandwidth survive), so every label's own cells keep exactly
 // their connectivity: each label is closed and conforming on its own, volumes unchanged.
 // Before duplicating, adds the face sets S_<A>_<B> and S_<B>_<A> of every separated
 // pair that touches (the face on both sides); node sets with a node get its copies too.
