@@ -31,9 +31,26 @@ find_package(nlohmann_json 3 REQUIRED CONFIG)
 find_package(CLI11 REQUIRED CONFIG)
 # No include(${ITK_USE_FILE}): it would put ITK on every target. lib/itk hands ITK on to
 # the modules that link voxmesh::itk only.
-find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONIFTI ITKIONRRD ITKIOMeta)
-find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
 find_package(ZLIB REQUIRED)
+# No ITKIONIFTI: NIfTI is read and written by Debian's nifticlib (NIFTI::nifti2), and
+# ITK's bundled niftiio exports the same unprefixed symbols with another struct layout, so
+# the two must never be linked into one program (the no_itk_niftiio test guards it).
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta)
+# Debian 12's NIFTIConfig.cmake (libnifti2-dev 3.0.1) points at /usr/lib/libznz.so.3.0.0,
+# which the package installs under the multiarch directory: find_package(NIFTI CONFIG)
+# stops the configuration with a fatal error (even QUIET). The library is imported here
+# under the name that config file would give it.
+if(NOT TARGET NIFTI::nifti2)
+  find_path(NIFTI2_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+  find_library(NIFTI2_LIBRARY nifti2 REQUIRED)
+  find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+  add_library(NIFTI::nifti2 UNKNOWN IMPORTED)
+  set_target_properties(NIFTI::nifti2 PROPERTIES
+    IMPORTED_LOCATION ${NIFTI2_LIBRARY}
+    INTERFACE_INCLUDE_DIRECTORIES ${NIFTI2_INCLUDE_DIR}
+    INTERFACE_LINK_LIBRARIES "${NIFTI_ZNZ_LIBRARY};ZLIB::ZLIB;m")
+endif()
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(VISTAIO REQUIRED IMPORTED_TARGET libvistaio)
 

@@ -78,3 +78,14 @@ if(CLANG_FORMAT_EXE)
        ${CMAKE_SOURCE_DIR}/bench/*.cpp)
   add_test(NAME format_check COMMAND ${CLANG_FORMAT_EXE} --dry-run --Werror ${VOXMESH_FORMATTED_SOURCES})
 endif()
+
+# ITK's bundled niftiio and Debian's nifticlib export the same symbols (nifti_image_read,
+# ...) with different struct layouts: no program voxmesh builds may load ITK's NIfTI
+# libraries. ldd lists what each binary loads, transitively.
+find_program(LDD_EXE ldd)
+if(LDD_EXE)
+  add_test(NAME no_itk_niftiio
+           COMMAND sh -c "out=$(${LDD_EXE} \"$@\") || exit 1; if echo \"$out\" | grep -i 'ITKniftiio\\|ITKIONIFTI'; then exit 1; fi; echo \"$out\" | grep -q libnifti2"
+                   sh $<TARGET_FILE:voxmesh> $<TARGET_FILE:test_io> $<TARGET_FILE:test_itk>
+                      $<TARGET_FILE:test_cli>)
+endif()

@@ -59,4 +59,25 @@ Status write_json(const nlohmann::json& json, const std::string& path) {
   return file.commit();
 }
 
+void add_frame_option(CLI::App* app, std::string* frame) {
+  app->add_option("--frame", *frame,
+                  "NIfTI only: place the image by its sform or its qform (default: the sform "
+                  "when sform_code > 0, else the qform, else pixdim, as nibabel and FSL)")
+      ->check(CLI::IsMember({"sform", "qform"}));
+}
+
+Result<image::LabelImage> read_label_image_cli(const std::string& path, const std::string& frame,
+                                               io::ImageReadReport* report) {
+  io::ReadImageOptions options;
+  if (frame == "sform") options.frame = io::NiftiFrame::kSform;
+  if (frame == "qform") options.frame = io::NiftiFrame::kQform;
+  io::ImageReadReport local;
+  io::ImageReadReport* r = report != nullptr ? report : &local;
+  auto image = io::read_label_image(path, options, r);
+  if (image) {
+    for (const auto& w : r->warnings) std::fprintf(stderr, "voxmesh: warning: %s\n", w.c_str());
+  }
+  return image;
+}
+
 }  // namespace voxmesh::cli

@@ -9,6 +9,8 @@
 
 #include "voxmesh/core/progress.h"
 #include "voxmesh/core/status.h"
+#include "voxmesh/image/label_image.h"
+#include "voxmesh/io/image_io.h"
 
 namespace voxmesh::cli {
 
@@ -35,6 +37,15 @@ ProgressCallback make_progress(const GlobalOptions& global);
 
 // Writes JSON atomically (temp + rename); a Status on failure.
 Status write_json(const nlohmann::json& json, const std::string& path);
+
+// --frame sform|qform for every subcommand that reads a label image: which NIfTI transform
+// places it (default: the NIfTI standard's precedence, see io::NiftiFrame). `frame` holds
+// "" (auto), "sform" or "qform" after parsing.
+void add_frame_option(CLI::App* app, std::string* frame);
+// read_label_image with the --frame choice; each reader warning goes to stderr as one
+// "voxmesh: warning: ..." line. `report` (may be null) receives what placed the image.
+Result<image::LabelImage> read_label_image_cli(const std::string& path, const std::string& frame,
+                                               io::ImageReadReport* report = nullptr);
 
 // A registered subcommand: its CLI11 app and what to run when it was chosen.
 struct Command {

@@ -22,6 +22,7 @@ struct CheckArgs {
   double volume_tol = 1e-6;
   std::vector<double> sphere_radii;
   std::string json;
+  std::string frame;  // --frame for --image: "", "sform" or "qform"
 };
 
 int run_check(const CheckArgs& a) {
@@ -57,8 +58,12 @@ int run_check(const CheckArgs& a) {
                       {"quality", quality_json(quality.total)}};
 
   if (!a.image.empty()) {
-    auto image = io::read_label_image(a.image);
+    io::ImageReadReport read_report;
+    auto image = read_label_image_cli(a.image, a.frame, &read_report);
     if (!image) return report_error(image.status());
+    std::printf("image %s placed by its %s\n", a.image.c_str(),
+                io::frame_source_name(read_report.frame));
+    j["image_placed_by"] = io::frame_source_name(read_report.frame);
     nlohmann::json vols = nlohmann::json::array();
     std::printf("%6s %16s %16s %12s\n", "label", "mesh mm^3", "image mm^3", "rel. error");
     for (const auto& [label, v] : validate::compare_label_volumes(*mesh, *image)) {
@@ -110,6 +115,7 @@ Command add_check_command(CLI::App& root, const GlobalOptions&) {
       "Check a mesh: positive volumes/Jacobians, conformity, unused/duplicate nodes, volumes");
   app->add_option("mesh", a->mesh, "Mesh file (.vtu .vtk .v)")->required();
   app->add_option("--image", a->image, "Label image: compare per-label volumes");
+  add_frame_option(app, &a->frame);
   app->add_flag(
       "--centroids", a->centroids,
       "With --image: every element centroid must lie in a voxel of its label (e_min 1, unshifted)");

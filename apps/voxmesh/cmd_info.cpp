@@ -11,17 +11,21 @@ namespace {
 struct InfoArgs {
   std::string image;
   std::string json;
+  std::string frame;  // --frame: "", "sform" or "qform"
 };
 
 int run_info(const InfoArgs& args) {
-  auto image = io::read_label_image(args.image);
+  io::ImageReadReport read_report;
+  auto image = read_label_image_cli(args.image, args.frame, &read_report);
   if (!image) return report_error(image.status());
+  const char* placed_by = io::frame_source_name(read_report.frame);
   const auto& g = image->geometry();
   const auto counts = image::label_counts(*image);
   std::printf("image      %s\n", args.image.c_str());
   std::printf("size       %lld x %lld x %lld voxels\n", static_cast<long long>(g.size()[0]),
               static_cast<long long>(g.size()[1]), static_cast<long long>(g.size()[2]));
   std::printf("spacing    %.6g %.6g %.6g mm\n", g.spacing()[0], g.spacing()[1], g.spacing()[2]);
+  std::printf("placed by  %s\n", placed_by);
   std::printf("origin     %.6g %.6g %.6g mm (LPS, centre of voxel 0)\n", g.origin()[0] + 0.0,
               g.origin()[1] + 0.0, g.origin()[2] + 0.0);
   for (int r = 0; r < 3; ++r) {
@@ -47,6 +51,7 @@ int run_info(const InfoArgs& args) {
                           {g.direction()(1, 0), g.direction()(1, 1), g.direction()(1, 2)},
                           {g.direction()(2, 0), g.direction()(2, 1), g.direction()(2, 2)}}},
                         {"convention", "LPS"},
+                        {"placed_by", placed_by},
                         {"labels", labels}};
     if (auto s = write_json(j, args.json); !s) return report_error(s);
   }
@@ -62,6 +67,7 @@ Command add_info_command(CLI::App& root, const GlobalOptions&) {
   app->add_option("image", args->image, "Label image (.nii .nii.gz .nrrd .nhdr .mha .mhd .hdr .v)")
       ->required();
   app->add_option("--json", args->json, "Also write the report as JSON to this file");
+  add_frame_option(app, &args->frame);
   return {app, [args] { return run_info(*args); }};
 }
 

@@ -35,6 +35,7 @@ struct MeshArgs {
   double target_min_dihedral = 0;
   double target_min_sj = 0;
   std::string json;
+  std::string frame;  // --frame: "", "sform" or "qform"
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -116,7 +117,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, s.message()));
   }
 
-  auto image = io::read_label_image(a.image);
+  io::ImageReadReport read_report;
+  auto image = read_label_image_cli(a.image, a.frame, &read_report);
   if (!image) return report_error(image.status());
   if (auto s = image::apply_label_selection(*selection, *image); !s) return report_error(s);
   for (int d = 0; d < 3; ++d)
@@ -140,6 +142,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 
   // Summary.
   std::printf("voxmesh mesh %s -> %s\n", a.image.c_str(), a.output.c_str());
+  std::printf("image placed by its %s\n", io::frame_source_name(read_report.frame));
   std::printf("element %s, e_min %d, %s coordinates (mm)\n",
               voxel::element_type_name(options.element), a.e_min,
               image::convention_name(write_options.frame));
@@ -187,6 +190,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     MeshRunInfo info{a.image, a.output,       a.e_min, write_options.frame,
                      options, timer.phases(), peak};
     nlohmann::json j = mesh_report_json(info, rep);
+    j["image_placed_by"] = io::frame_source_name(read_report.frame);
     if (a.check) j["conformity"] = conformity_json(conformity);
     if (auto s = write_json(j, a.json); !s) return report_error(s);
   }
@@ -237,6 +241,7 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--target-min-sj", a->target_min_sj,
                   "Quality target: smallest hex scaled Jacobian (exit 4 if missed)");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
+  add_frame_option(app, &a->frame);
   return {app, [a, &global] { return run_mesh(*a, global); }};
 }
 

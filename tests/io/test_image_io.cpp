@@ -477,10 +477,13 @@ TEST_F(ImageIoTest, AbsurdDimensionsAreTooLargeBeforeAllocating) {
   write_bytes(path("overflow.mhd"),
               "ObjectType = Image\nNDims = 3\nDimSize = 4294967295 4294967295 4294967295\n"
               "ElementType = MET_USHORT\nElementDataFile = overflow.raw\n");
-  // Within the voxel limit but beyond any machine's memory.
+  // Within the voxel limit but beyond any machine's memory, with all its data present (a
+  // sparse file: nothing is written), so that it is not refused as truncated.
   write_bytes(path("memory.mhd"),
               "ObjectType = Image\nNDims = 3\nDimSize = 4096 4096 1000\n"
               "ElementType = MET_DOUBLE\nElementDataFile = memory.raw\n");
+  write_bytes(path("memory.raw"), "");
+  std::filesystem::resize_file(path("memory.raw"), std::uintmax_t{4096} * 4096 * 1000 * 8);
   for (const char* name : {"huge.mhd", "overflow.mhd", "memory.mhd"}) {
     const auto start = std::chrono::steady_clock::now();
     auto im = read_label_image(path(name));

@@ -339,15 +339,25 @@ TEST(Bridge, RefusesANegativeSpacing) {
 // ---- IO factories and file headers -------------------------------------------------
 
 // voxmesh::itk hands on ITK's generated factory registration: ImageFileReader/Writer find
-// the NIfTI, NRRD and MetaImage IOs by extension without being told.
+// the NRRD and MetaImage IOs by extension without being told.
 TEST(BridgeFactories, ImageIosAreRegistered) {
-  const std::vector<std::pair<std::string, std::string>> expected = {
-      {"a.nii.gz", "NiftiImageIO"}, {"a.nii", "NiftiImageIO"}, {"a.nrrd", "NrrdImageIO"},
-      {"a.nhdr", "NrrdImageIO"},    {"a.mha", "MetaImageIO"},  {"a.mhd", "MetaImageIO"}};
+  const std::vector<std::pair<std::string, std::string>> expected = {{"a.nrrd", "NrrdImageIO"},
+                                                                     {"a.nhdr", "NrrdImageIO"},
+                                                                     {"a.mha", "MetaImageIO"},
+                                                                     {"a.mhd", "MetaImageIO"}};
   for (const auto& [name, io_class] : expected) {
     auto io = itk::ImageIOFactory::CreateImageIO(name.c_str(), itk::IOFileModeEnum::WriteMode);
     ASSERT_TRUE(io) << name;
     EXPECT_EQ(io->GetNameOfClass(), io_class) << name;
+  }
+}
+
+// ITK's NIfTI IO is not built in: its bundled niftiio would clash with nifticlib, which
+// reads and writes NIfTI for voxmesh (the no_itk_niftiio test checks the binaries).
+TEST(BridgeFactories, ItkNiftiIoIsNotRegistered) {
+  for (const char* name : {"a.nii", "a.nii.gz", "a.hdr"}) {
+    auto io = itk::ImageIOFactory::CreateImageIO(name, itk::IOFileModeEnum::WriteMode);
+    EXPECT_FALSE(io) << name << ": " << (io ? io->GetNameOfClass() : "");
   }
 }
 
@@ -377,7 +387,7 @@ TEST_P(BridgeFiles, LabelImageRoundTripThroughItkFiles) {
   EXPECT_EQ(back->labels(), im.labels());
 }
 
-INSTANTIATE_TEST_SUITE_P(Formats, BridgeFiles, ::testing::Values(".nii.gz", ".nrrd", ".mha"),
+INSTANTIATE_TEST_SUITE_P(Formats, BridgeFiles, ::testing::Values(".nrrd", ".mha"),
                          [](const auto& info) { return info.param.substr(1, 3); });
 
 TEST(BridgeHeader, GeometryOfAHeaderIsThatOfTheImage) {

@@ -1,6 +1,8 @@
 #include "voxmesh/image/geometry.h"
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -28,8 +30,8 @@ Result<ImageGeometry> ImageGeometry::create(const std::array<std::int64_t, 3>& s
   if (!direction.allFinite()) {
     return Status::error(ErrorCode::kInvalidGeometry, "direction matrix is not finite");
   }
-  // Columns should be unit vectors; we only refuse (near) singular matrices, scaled
-  // by column norms so tiny-but-valid frames are not refused.
+  // Columns are normalised first (the tests below are scale-free, and the stored
+  // direction has unit columns as ITK's does).
   Eigen::Matrix3d normalized = direction;
   for (int c = 0; c < 3; ++c) {
     double n = direction.col(c).norm();
@@ -40,12 +42,45 @@ Result<ImageGeometry> ImageGeometry::create(const std::array<std::int64_t, 3>& s
   if (std::abs(normalized.determinant()) < 1e-6) {
     return Status::error(ErrorCode::kInvalidGeometry, "direction matrix is singular");
   }
+  // Sheared grids are refused (decided once for every format): volumes are spacing
+  // products and meshes are built on orthogonal bricks, which a shear would make wrong.
+  const double deviation =
+      (normalized.transpose() * normalized - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (deviation > kMaxAxisDeviation) {
+    int worst_a = 0, worst_b = 1;
+    double worst_cos = 0;
+    for (int a = 0; a < 3; ++a) {
+      for (int b = a + 1; b < 3; ++b) {
+        const double c = std::abs(normalized.col(a).dot(normalized.col(b)));
+        if (c > worst_cos) {
+          worst_cos = c;
+          worst_a = a;
+          worst_b = b;
+        }
+      }
+    }
+    const double angle =
+        std::acos(std::clamp(normalized.col(worst_a).dot(normalized.col(worst_b)), -1.0, 1.0)) *
+        180 / M_PI;
+    std::ostringstream os;
+    os.precision(6);
+    os << "direction matrix is sheared: image axes " << worst_a << " and " << worst_b << " are "
+       << angle << " degrees apart, not 90 (voxmesh needs orthogonal axes; resample the image "
+       << "onto an orthogonal grid)";
+    return Status::error(ErrorCode::kInvalidGeometry, os.str());
+  }
+  // What is left is rounding (float32 headers): the nearest rotation (polar factor U V^T
+  // of the SVD) makes the axes exactly orthonormal, so voxel volumes are spacing products.
+  if (deviation > 1e-12) {
+    Eigen::JacobiSVD<Eigen::Matrix3d> svd(normalized, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    normalized = svd.matrixU() * svd.matrixV().transpose();
+  }
   ImageGeometry g;
   g.size_ = size;
   g.spacing_ = spacing;
   g.origin_ = origin;
-  g.direction_ = direction;
-  g.index_to_physical_ = direction * spacing.asDiagonal();
+  g.direction_ = normalized;
+  g.index_to_physical_ = normalized * spacing.asDiagonal();
   g.physical_to_index_ = g.index_to_physical_.inverse();
   return g;
 }

@@ -66,53 +66,6 @@ Result<std::int64_t> content_size(const std::string& path) {
   return total;
 }
 
-// Where a NIfTI-1/-2 (or Analyze) header puts the voxels and how wide they are on disk
-// (which is not ITK's component type when scl_slope makes ITK report float).
-struct NiftiLayout {
-  std::int64_t vox_offset = -1;  // -1: header not recognised (ITK accepted it: no check)
-  int bitpix = 0;
-};
-
-NiftiLayout nifti_layout(const std::string& header_path) {
-  NiftiLayout out;
-  gzFile gz = gzopen(header_path.c_str(), "rb");
-  if (gz == nullptr) return out;
-  unsigned char h[544] = {};
-  const int n = gzread(gz, h, sizeof(h));
-  gzclose(gz);
-  if (n < 348) return out;
-  auto u32 = [&](int at, bool swap) {
-    std::uint32_t v;
-    std::memcpy(&v, h + at, 4);
-    return swap ? __builtin_bswap32(v) : v;
-  };
-  auto i16 = [&](int at, bool swap) {
-    std::uint16_t v;
-    std::memcpy(&v, h + at, 2);
-    return static_cast<std::int16_t>(swap ? __builtin_bswap16(v) : v);
-  };
-  for (bool swap : {false, true}) {
-    const std::uint32_t sizeof_hdr = u32(0, swap);
-    if (sizeof_hdr == 348) {
-      const std::uint32_t bits = u32(108, swap);
-      float f;
-      std::memcpy(&f, &bits, 4);
-      if (std::isfinite(f) && f >= 0) out.vox_offset = static_cast<std::int64_t>(f);
-      out.bitpix = i16(72, swap);
-      return out;
-    }
-    if (sizeof_hdr == 540 && n >= 176) {
-      std::uint64_t v;
-      std::memcpy(&v, h + 168, 8);
-      if (swap) v = __builtin_bswap64(v);
-      out.vox_offset = static_cast<std::int64_t>(v);
-      out.bitpix = i16(14, swap);
-      return out;
-    }
-  }
-  return out;
-}
-
 std::string with_extension(const std::string& path, const std::string& ext_lower,
                            const std::string& replacement) {
   return path.substr(0, path.size() - ext_lower.size()) + replacement;
@@ -153,13 +106,12 @@ Result<std::int64_t> inflated_size(const std::string& path, std::int64_t start) 
 
 }  // namespace
 
-Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t component_size) {
+Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t vox_offset,
+                        std::int64_t bytes_per_voxel) {
   const std::string ext = lower_extension(path);
-  std::string header = path;
   std::string data = path;
   if (ext == ".hdr" || ext == ".img" || ext == ".img.gz") {
     // Analyze / NIfTI pair: header in .hdr, voxels in .img (maybe gzipped).
-    header = with_extension(path, ext, ".hdr");
     if (ext == ".hdr") {
       data = with_extension(path, ext, ".img");
       if (!fs::exists(data) && fs::exists(data + ".gz")) data += ".gz";
@@ -169,14 +121,14 @@ Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t
                            "the voxel data file " + data + " of " + path + " is missing");
     }
   }
-  const NiftiLayout layout = nifti_layout(header);
-  if (layout.vox_offset < 0) return Status::ok();
-  const std::int64_t offset = layout.vox_offset;
-  const std::int64_t data_bytes =
-      layout.bitpix >= 8 ? nvox * (layout.bitpix / 8) : nvox * component_size;
+  std::int64_t data_bytes = 0;
+  if (__builtin_mul_overflow(nvox, bytes_per_voxel, &data_bytes))
+    data_bytes = INT64_MAX - vox_offset;
   auto have = content_size(data);
   if (!have) return have.status();
-  if (*have < offset + data_bytes) return truncated(path, offset + data_bytes, *have - offset);
+  if (*have - vox_offset < data_bytes) {
+    return truncated(path, data_bytes, std::max<std::int64_t>(0, *have - vox_offset));
+  }
   return Status::ok();
 }
 

@@ -22,15 +22,17 @@ Status check_image_size(const std::array<std::int64_t, 3>& size,
 // Bytes of memory available to this process, or -1 when unknown.
 std::int64_t available_memory_bytes();
 
-// NIfTI (niftilib) fills missing voxel data with zeros and MetaImage (MetaIO) prints a
-// message and keeps the partial buffer: neither tells ITK, so a truncated file would read
-// "successfully". Before reading we therefore count the voxel bytes the file really holds
-// and compare with what the header needs. NRRD (teem) detects short data itself.
-// kCorruptFile when the data (or a companion data file) is short, damaged or missing.
+// nifticlib and MetaImage (MetaIO) do not reliably refuse short voxel data, and every
+// reader would first try to allocate what the header claims: a header claiming far more
+// data than the file holds must be reported as truncated, not as out of memory. Before
+// reading we therefore count the voxel bytes the file really holds (decompressing .gz and
+// zlib streams) and compare with what the header needs. kCorruptFile ("truncated") when
+// the data (or a companion data file) is short, damaged or missing.
 
-// `nvox` voxels of `component_size` bytes as ITK reports them; the on-disk width comes
-// from the header (bitpix) when it differs (scl_slope makes ITK report float).
-Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t component_size);
+// `nvox` voxels of `bytes_per_voxel` at `vox_offset` of the .nii (or of the .img beside a
+// .hdr).
+Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t vox_offset,
+                        std::int64_t bytes_per_voxel);
 // `data_bytes` of voxel data, inline (LOCAL) or in the named data file, maybe compressed.
 Status check_meta_data(const std::string& path, std::int64_t data_bytes);
 

@@ -1,5 +1,6 @@
 // read_label_image/write_label_image: the format is chosen by extension (image_format.h)
-// and the file handed to the ITK (itk_image_io.h) or Vista (vista_image.h) codec.
+// and the file handed to the nifticlib (nifti_image_io.h), ITK (itk_image_io.h) or Vista
+// (vista_image.h) codec.
 
 #include "voxmesh/io/image_io.h"
 
@@ -11,6 +12,7 @@
 
 #include "image_format.h"
 #include "itk_image_io.h"
+#include "nifti_image_io.h"
 #include "vista_image.h"
 
 namespace voxmesh::io {
@@ -28,7 +30,22 @@ Status unknown_extension(const std::string& path) {
 
 }  // namespace
 
-Result<image::LabelImage> read_label_image(const std::string& path) {
+const char* frame_source_name(FrameSource source) {
+  switch (source) {
+    case FrameSource::kSform:
+      return "sform";
+    case FrameSource::kQform:
+      return "qform";
+    case FrameSource::kPixdim:
+      return "pixdim";
+    case FrameSource::kHeader:
+      break;
+  }
+  return "header";
+}
+
+Result<image::LabelImage> read_label_image(const std::string& path, const ReadImageOptions& options,
+                                           ImageReadReport* report) {
   const ImageFormat format = format_of(lower_extension(path));
   if (format == ImageFormat::kUnknown) return unknown_extension(path);
   std::error_code ec;
@@ -46,8 +63,18 @@ Result<image::LabelImage> read_label_image(const std::string& path) {
                            "cannot open " + path + ": " + std::strerror(errno));
     }
   }
-  if (format == ImageFormat::kVista) return read_vista_image(path);
-  return read_itk_image(path, format);
+  if (format == ImageFormat::kNifti) return read_nifti_image(path, options, report);
+  auto image =
+      format == ImageFormat::kVista ? read_vista_image(path) : read_itk_image(path, format);
+  if (image && report != nullptr) {
+    report->frame = FrameSource::kHeader;
+    report->warnings.clear();
+    if (options.frame != NiftiFrame::kAuto) {
+      report->warnings.push_back(path + ": --frame applies to NIfTI files only; the " +
+                                 format_name(format) + " header places the image");
+    }
+  }
+  return image;
 }
 
 Status write_label_image(const image::LabelImage& image, const std::string& path) {
@@ -61,10 +88,11 @@ Status write_label_image(const image::LabelImage& image, const std::string& path
                              std::to_string(image.geometry().num_voxels()) + " voxels");
   }
   if (format == ImageFormat::kVista) return write_vista_image(image, path);
-  // NIfTI compresses by its .gz extension alone; NRRD and MetaImage have a compressed and
+  if (format == ImageFormat::kNifti) return write_nifti_image(image, path);
+  // NRRD and MetaImage have a compressed and
   // a raw flavour, and the detached-header forms (.nhdr, .mhd) stay raw so that their
   // data file is usable by tools that only read raw.
-  const bool compress = ext == ".nii.gz" || ext == ".nrrd" || ext == ".mha";
+  const bool compress = ext == ".nrrd" || ext == ".mha";
   return write_itk_image(image, path, format, compress);
 }
 

@@ -1,3 +1,5 @@
+// NRRD and MetaImage. (NIfTI goes through nifticlib: nifti_image_io.h.)
+//
 // Reading works on itk::ImageIOBase directly instead of itk::ImageFileReader: the header
 // is read first (ReadImageInformation) and every property that makes the file unusable
 // as a label image (dimension, components, voxel type, geometry, size) is refused before
@@ -14,17 +16,18 @@
 #include <itkImageFileWriter.h>
 #include <itkImageIOBase.h>
 #include <itkMetaImageIO.h>
-#include <itkNiftiImageIO.h>
 #include <itkNrrdImageIO.h>
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include "image_checks.h"
 #include "label_conversion.h"
+#include "text_header_checks.h"
 #include "voxmesh/io/atomic_file.h"
 #include "voxmesh/itk/bridge.h"
 #include "voxmesh/itk/exception.h"
@@ -35,8 +38,6 @@ namespace {
 
 itk::ImageIOBase::Pointer make_itk_io(ImageFormat f) {
   switch (f) {
-    case ImageFormat::kNifti:
-      return itk::NiftiImageIO::New().GetPointer();
     case ImageFormat::kNrrd:
       return itk::NrrdImageIO::New().GetPointer();
     case ImageFormat::kMeta:
@@ -122,6 +123,12 @@ Status write_itk_typed(const image::LabelImage& image, const std::string& path, 
 Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat format) {
   itk::ImageIOBase::Pointer io = make_itk_io(format);
   const std::string kind = format_name(format);
+  if (io == nullptr) {
+    return Status::error(ErrorCode::kUnsupportedFormat, path + ": not a NRRD or MetaImage file");
+  }
+  // Non-finite geometry numbers never reach ITK or VNL.
+  VOXMESH_RETURN_IF_ERROR(format == ImageFormat::kNrrd ? detail::check_nrrd_header_numbers(path)
+                                                       : detail::check_meta_header_numbers(path));
   try {
     if (!io->CanReadFile(path.c_str())) {
       return Status::error(ErrorCode::kCorruptFile,
@@ -171,20 +178,27 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
   if (!geometry) {
     return Status::error(geometry.status().code(), path + ": " + geometry.status().message());
   }
+  // Truncation before memory: a header claiming far more data than the file holds is a
+  // damaged file, not a big one. (Counts that overflow or exceed the voxel limit are left
+  // to check_image_size.)
+  std::int64_t nvox = 0, data_bytes = 0;
+  const auto& size = geometry->size();
+  const bool countable = !__builtin_mul_overflow(size[0], size[1], &nvox) &&
+                         !__builtin_mul_overflow(nvox, size[2], &nvox) &&
+                         nvox <= detail::kMaxVoxels;
+  if (countable) {
+    data_bytes = nvox * static_cast<std::int64_t>(component_size);
+    if (format == ImageFormat::kMeta) {
+      VOXMESH_RETURN_IF_ERROR(detail::check_meta_data(path, data_bytes));
+    } else {
+      VOXMESH_RETURN_IF_ERROR(detail::check_nrrd_data(path, data_bytes));
+    }
+  }
   VOXMESH_RETURN_IF_ERROR(
       detail::check_image_size(geometry->size(), static_cast<std::int64_t>(component_size), path));
-  const std::int64_t nvox = geometry->num_voxels();
-  const std::int64_t data_bytes = nvox * static_cast<std::int64_t>(component_size);
-  if (format == ImageFormat::kNifti) {
-    VOXMESH_RETURN_IF_ERROR(
-        detail::check_nifti_data(path, nvox, static_cast<std::int64_t>(component_size)));
-  }
-  if (format == ImageFormat::kMeta)
-    VOXMESH_RETURN_IF_ERROR(detail::check_meta_data(path, data_bytes));
 
   // The raw buffer in the file's own component type. Undecodable data (and short NRRD
-  // data) make ITK throw, which becomes kCorruptFile; short NIfTI/MetaImage data, which
-  // ITK would not notice, were refused just above.
+  // data) make ITK throw, which becomes kCorruptFile; short raw data was refused above.
   std::vector<unsigned char> buffer;
   try {
     buffer.resize(static_cast<std::size_t>(nvox) * component_size);

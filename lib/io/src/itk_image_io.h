@@ -1,4 +1,4 @@
-// Label images through ITK: NIfTI/Analyze, NRRD and MetaImage. Private to the io module;
+// Label images through ITK: NRRD and MetaImage. Private to the io module;
 // read_label_image/write_label_image (image_io.h) dispatch here by extension.
 #pragma once
 
@@ -10,7 +10,7 @@
 
 namespace voxmesh::io {
 
-// `format` is kNifti, kNrrd or kMeta; `path` exists and is a readable regular file.
+// `format` is kNrrd or kMeta; `path` exists and is a readable regular file.
 // Errors as read_label_image.
 Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat format);
 

@@ -26,11 +26,33 @@ inline std::string value_text(T v) {
 }
 
 // Converts `n` values of type T at `data` into labels, refusing values a label image
-// cannot hold. Float types pass only when every value is an integer.
+// cannot hold. Float types pass only when every value is an integer; NaN and +/-Inf are
+// refused with the number of each.
 template <class T>
 inline Status convert_to_labels(const void* data, std::int64_t n, const std::string& path,
                                 std::vector<Label>* labels) {
   const T* src = static_cast<const T*>(data);
+  if constexpr (std::is_floating_point_v<T>) {
+    // NaN/Inf voxels are refused with their counts (a float label image that holds them
+    // was damaged or is not a label image): all of them, not only the first.
+    std::int64_t nan = 0, inf = 0, first = -1;
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (std::isnan(src[i])) {
+        ++nan;
+      } else if (std::isinf(src[i])) {
+        ++inf;
+      } else {
+        continue;
+      }
+      if (first < 0) first = i;
+    }
+    if (first >= 0) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": " + std::to_string(nan) + " NaN and " + std::to_string(inf) +
+                               " +/-Inf voxels (the first at voxel " + std::to_string(first) +
+                               "): not a label image");
+    }
+  }
   labels->resize(static_cast<std::size_t>(n));
   Label* dst = labels->data();
   for (std::int64_t i = 0; i < n; ++i) {

@@ -19,8 +19,17 @@ namespace voxmesh::image {
 
 class ImageGeometry {
  public:
-  // Refuses non-positive/non-finite spacing, non-positive size and a singular or
-  // non-finite direction matrix (kInvalidGeometry).
+  // Largest |(D^T D - I)_ij| of the column-normalised direction D that is accepted as
+  // rounding: float32 headers of rotations pass, a shear of more than ~0.006 degrees does
+  // not.
+  static constexpr double kMaxAxisDeviation = 1e-4;
+
+  // Refuses non-positive/non-finite spacing, non-positive size, and a singular,
+  // non-finite or sheared (columns not orthogonal within kMaxAxisDeviation; the message
+  // gives the angle between the axes) direction matrix (kInvalidGeometry). The direction
+  // kept has its columns normalised and, when they deviate from orthonormal by rounding
+  // only, replaced by the nearest rotation (polar decomposition), so voxel_volume() is
+  // exact.
   static Result<ImageGeometry> create(const std::array<std::int64_t, 3>& size,
                                       const Eigen::Vector3d& spacing, const Eigen::Vector3d& origin,
                                       const Eigen::Matrix3d& direction);
@@ -33,7 +42,7 @@ class ImageGeometry {
   std::int64_t num_voxels() const { return size_[0] * size_[1] * size_[2]; }
   const Eigen::Vector3d& spacing() const { return spacing_; }
   const Eigen::Vector3d& origin() const { return origin_; }
-  // Columns are the physical directions of the index axes.
+  // Columns are the unit physical directions of the index axes (orthonormal).
   const Eigen::Matrix3d& direction() const { return direction_; }
   // D * diag(spacing): continuous index -> physical offset.
   const Eigen::Matrix3d& index_to_physical_matrix() const { return index_to_physical_; }
