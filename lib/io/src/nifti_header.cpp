@@ -14,9 +14,9 @@ namespace voxmesh::io::detail {
 
 namespace {
 
-std::string num(double v) {
+std::string num(double v, int digits = 9) {
   std::ostringstream os;
-  os.precision(9);
+  os.precision(digits);
   os << v;
   return os.str();
 }
@@ -349,12 +349,13 @@ Result<NiftiPlacement> nifti_placement(const NiftiHeader& h, NiftiFrame frame,
       disagreement(used, *other, h.dim, &mm, &degrees);
       // float32 headers round rotations and offsets at about 1e-7 relative.
       if (mm > 1e-3 || degrees > 1e-3) {
-        out.warnings.push_back(
-            path + ": the sform (code " + std::to_string(h.sform_code) + ") and the qform (code " +
-            std::to_string(h.qform_code) + ") disagree by up to " + num(mm) + " mm and " +
-            num(degrees) + " degrees; the image is placed by the " + frame_source_name(out.frame) +
-            (use_s ? " (NIfTI standard, as nibabel/FSL/SimNIBS)" : "") + ", --frame " + unused +
-            " uses the " + unused);
+        out.warnings.push_back(path + ": the sform (code " + std::to_string(h.sform_code) +
+                               ") and the qform (code " + std::to_string(h.qform_code) +
+                               ") disagree by up to " + num(mm, 4) + " mm and " + num(degrees, 4) +
+                               " degrees; the image is placed by the " +
+                               frame_source_name(out.frame) +
+                               (use_s ? " (NIfTI standard, as nibabel/FSL/SimNIBS)" : "") +
+                               ", --frame " + unused + " uses the " + unused);
       }
     }
   }

@@ -1,14 +1,16 @@
 // Reading: the raw header is read and validated first (nifti_header.h), the geometry is
 // computed from it by the standard's precedence, the data size is compared with the file
-// (truncated files are named so, before any memory check), and only then does nifticlib
-// load the voxels (byte order fixed, .gz and .hdr/.img handled).
+// (truncated files are named so, before any memory check), and only then are the voxels
+// read (by zlib, see read_nifti_voxels for why not by nifticlib).
 
 #include "nifti_image_io.h"
 
 #include <nifti2_io.h>
+#include <zlib.h>
 
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <mutex>
@@ -117,6 +119,73 @@ Status scale_nifti_data(int datatype, const void* data, std::int64_t n, double s
   return Status::ok();
 }
 
+// The voxels are read here, not by nifti_image_read: nifticlib's nifti_read_buffer
+// silently replaces NaN and Inf float voxels by 0 (deleting tissue), and they must be
+// counted and refused instead. zlib's gz* functions read .gz and plain files alike.
+Result<std::vector<unsigned char>> read_nifti_voxels(const std::string& path,
+                                                     const detail::NiftiHeader& h,
+                                                     std::int64_t nbytes) {
+  std::string header_file = path, data_file = path;
+  if (h.two_file) {
+    char* hdr = nifti_findhdrname(path.c_str());
+    char* img = nifti_findimgname(path.c_str(),
+                                  h.version == 2 ? NIFTI_FTYPE_NIFTI2_2 : NIFTI_FTYPE_NIFTI1_2);
+    if (hdr != nullptr) header_file = hdr;
+    if (img != nullptr) data_file = img;
+    std::free(hdr);
+    std::free(img);
+    if (img == nullptr) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           "the voxel data file (.img) of " + path + " is missing");
+    }
+  }
+  // Byte order: sizeof_hdr reads 348 (540) in the file's own order.
+  bool swap = false;
+  {
+    gzFile gz = gzopen(header_file.c_str(), "rb");
+    std::int32_t sizeof_hdr = 0;
+    if (gz == nullptr || gzread(gz, &sizeof_hdr, 4) != 4) {
+      if (gz != nullptr) gzclose(gz);
+      return Status::error(ErrorCode::kCorruptFile, "cannot read the header of " + path);
+    }
+    gzclose(gz);
+    swap = sizeof_hdr != 348 && sizeof_hdr != 540;
+  }
+  std::vector<unsigned char> out;
+  try {
+    out.resize(static_cast<std::size_t>(nbytes));
+  } catch (const std::bad_alloc&) {
+    return Status::error(ErrorCode::kTooLarge, "not enough memory to read " + path + " (" +
+                                                   std::to_string(nbytes) + " bytes)");
+  }
+  gzFile gz = gzopen(data_file.c_str(), "rb");
+  if (gz == nullptr) return Status::error(ErrorCode::kCorruptFile, "cannot open " + data_file);
+  gzbuffer(gz, 1 << 20);
+  const auto offset = static_cast<z_off_t>(h.vox_offset);
+  bool ok = gzseek(gz, offset, SEEK_SET) == offset;
+  std::int64_t done = 0;
+  while (ok && done < nbytes) {
+    const unsigned chunk = static_cast<unsigned>(std::min<std::int64_t>(nbytes - done, 1 << 30));
+    const int n = gzread(gz, out.data() + done, chunk);
+    if (n <= 0) ok = false;
+    done += std::max(n, 0);
+  }
+  gzclose(gz);
+  if (!ok) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         path + " is truncated or damaged: its voxel data needs " +
+                             std::to_string(nbytes) + " bytes, " + std::to_string(done) +
+                             " could be read");
+  }
+  const int width = detail::nifti_bytes_per_voxel(h.datatype);
+  if (swap && width > 1) {
+    for (std::int64_t i = 0; i + width <= nbytes; i += width) {
+      std::reverse(out.begin() + i, out.begin() + i + width);
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 Result<image::LabelImage> read_nifti_image(const std::string& path, const ReadImageOptions& options,
@@ -161,33 +230,18 @@ Result<image::LabelImage> read_nifti_image(const std::string& path, const ReadIm
   const bool scaled = h.scl_slope != 0 && (h.scl_slope != 1 || h.scl_inter != 0);
   VOXMESH_RETURN_IF_ERROR(detail::check_image_size(g.size(), bytes + (scaled ? 8 : 0), path));
 
-  NimPtr nim;
-  try {
-    nim.reset(nifti_image_read(path.c_str(), 1));
-  } catch (const std::bad_alloc&) {
-    return Status::error(ErrorCode::kTooLarge, "not enough memory to read " + path);
-  }
-  if (!nim || nim->data == nullptr) {
-    return Status::error(ErrorCode::kCorruptFile,
-                         "cannot read the voxel data of " + path + " (nifticlib refused it)");
-  }
-  if (nim->nvox != nvox || nim->datatype != h.datatype) {
-    return Status::error(ErrorCode::kCorruptFile,
-                         path + ": nifticlib read " + std::to_string(nim->nvox) +
-                             " voxels of type " + std::to_string(nim->datatype) +
-                             ", the header says " + std::to_string(nvox) + " of type " +
-                             std::to_string(h.datatype));
-  }
-
+  auto voxels = read_nifti_voxels(path, h, nvox * bytes);
+  if (!voxels) return voxels.status();
   std::vector<Label> labels;
   if (scaled) {
     std::vector<double> values;
     VOXMESH_RETURN_IF_ERROR(
-        scale_nifti_data(h.datatype, nim->data, nvox, h.scl_slope, h.scl_inter, &values));
-    nim.reset();
+        scale_nifti_data(h.datatype, voxels->data(), nvox, h.scl_slope, h.scl_inter, &values));
+    voxels->clear();
+    voxels->shrink_to_fit();
     VOXMESH_RETURN_IF_ERROR(convert_to_labels<double>(values.data(), nvox, path, &labels));
   } else {
-    VOXMESH_RETURN_IF_ERROR(convert_nifti_data(h.datatype, nim->data, nvox, path, &labels));
+    VOXMESH_RETURN_IF_ERROR(convert_nifti_data(h.datatype, voxels->data(), nvox, path, &labels));
   }
   if (report != nullptr) {
     report->frame = placement->frame;

@@ -152,10 +152,24 @@ Status check_image_object(const ReadContext& c, VistaIOBundle b, std::int64_t le
                           " x " + std::to_string(nbands) + " is invalid");
   }
   const std::array<std::int64_t, 3> size{ncolumns, nrows, nbands};
+  std::int64_t npixels = 0;
+  const bool countable = !__builtin_mul_overflow(ncolumns, nrows, &npixels) &&
+                         !__builtin_mul_overflow(npixels, nbands, &npixels) &&
+                         npixels <= detail::kMaxVoxels;
+  const std::int64_t expected = !countable  ? 0
+                                : bits == 1 ? (npixels + 7) / 8
+                                            : npixels * (bits / 8);
+  // The data block was checked against the file size by the caller: a size the block does
+  // not match is a damaged header ("truncated" when it claims more), before any memory
+  // check would call it too large. (Beyond the voxel limit it is too large either way.)
+  if (countable && expected > length) {
+    return corrupt(c, "truncated: the image of " + std::to_string(ncolumns) + " x " +
+                          std::to_string(nrows) + " x " + std::to_string(nbands) + " " + repn +
+                          " needs " + std::to_string(expected) +
+                          " bytes of data but its block holds " + std::to_string(length));
+  }
   // libvistaio holds the packed block and the decoded image, we the labels.
   VOXMESH_RETURN_IF_ERROR(detail::check_image_size(size, 2 * ((bits + 7) / 8), c.path));
-  const std::int64_t npixels = ncolumns * nrows * nbands;  // no overflow: checked above
-  const std::int64_t expected = bits == 1 ? (npixels + 7) / 8 : npixels * (bits / 8);
   // libvistaio 1.2 counts pixels and bytes in int.
   if (expected > INT_MAX) {
     return Status::error(ErrorCode::kTooLarge,
