@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -50,9 +51,27 @@ struct Nifti1 {
     f32(108, 352);  // vox_offset
     std::memcpy(&h[344], "n+1\0", 4);
   }
-  void i16(int at, std::int16_t v) { std::memcpy(&h[at], &v, 2); }
-  void i32(int at, std::int32_t v) { std::memcpy(&h[at], &v, 4); }
-  void f32(int at, float v) { std::memcpy(&h[at], &v, 4); }
+  bool big_endian = false;  // set before the other fields: they are stored in this order
+
+  void put(int at, const void* v, int n) {
+    std::memcpy(&h[at], v, n);
+    if (big_endian) std::reverse(h.begin() + at, h.begin() + at + n);
+  }
+  void i16(int at, std::int16_t v) { put(at, &v, 2); }
+  void i32(int at, std::int32_t v) { put(at, &v, 4); }
+  void f32(int at, float v) { put(at, &v, 4); }
+  // The defaults again, in big-endian byte order.
+  void make_big_endian() {
+    const std::string magic = h.substr(344, 4);
+    *this = Nifti1();
+    big_endian = true;
+    i32(0, 348);
+    dims({4, 4, 4});
+    datatype(2, 8);
+    for (int i = 0; i <= 3; ++i) pixdim(i, 1);
+    f32(108, 352);
+    std::memcpy(&h[344], magic.data(), 4);
+  }
   void dims(const std::vector<int>& d) {
     i16(40, static_cast<std::int16_t>(d.size()));
     for (std::size_t i = 0; i < d.size(); ++i) i16(42 + 2 * static_cast<int>(i), d[i]);
@@ -259,6 +278,50 @@ TEST_F(ImageHeaders, WrittenNiftiCarriesAgreeingSformAndQform) {
                     .maxCoeff(),
                 1e-6);
     }
+  }
+}
+
+// Big-endian files (header and voxels) and Analyze 7.5 pairs (no magic, .hdr + .img,
+// placed by pixdim) read like little-endian NIfTI.
+TEST_F(ImageHeaders, BigEndianNiftiAndAnalyzePairsAreRead) {
+  std::vector<std::uint16_t> values(64);
+  for (std::size_t i = 0; i < values.size(); ++i) values[i] = static_cast<std::uint16_t>(i * 1000);
+  std::string be;
+  for (std::uint16_t v : values) {
+    be += static_cast<char>(v >> 8);
+    be += static_cast<char>(v & 0xff);
+  }
+  Nifti1 n;
+  n.make_big_endian();
+  n.datatype(512, 16);  // uint16
+  n.pixdim(2, 0.5);
+  n.qform(1, 0, 0, 1, 3, 4, 5);  // 180 degrees about z: a = 0
+  ImageReadReport report;
+  auto im = read_label_image(write_nifti("be.nii", n, be), {}, &report);
+  ASSERT_TRUE(im.is_ok()) << im.status().message();
+  EXPECT_EQ(report.frame, FrameSource::kQform);
+  EXPECT_EQ(std::vector<std::uint16_t>(im->labels().begin(), im->labels().end()), values);
+  EXPECT_EQ(im->geometry().spacing(), Eigen::Vector3d(1, 0.5, 1));
+  // RAS rotation diag(-1,-1,1), then LPS negates x and y: identity; origin (-3,-4,5).
+  EXPECT_LT((im->geometry().direction() - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_EQ(im->geometry().origin(), Eigen::Vector3d(-3, -4, 5));
+
+  Nifti1 analyze;
+  std::memset(&analyze.h[344], 0, 4);  // no magic: Analyze 7.5
+  analyze.vox_offset(0);
+  analyze.pixdim(3, 2);
+  analyze.qform(1, 0.5f, 0.5f, 0.5f, 9, 9, 9);  // ignored: Analyze has no transform codes
+  write_bytes(path("a.hdr"), analyze.h.substr(0, 348));
+  std::string voxels(64, '\0');
+  voxels[5] = 7;
+  write_bytes(path("a.img"), voxels);
+  for (const char* name : {"a.hdr", "a.img"}) {
+    auto a = read_label_image(path(name), {}, &report);
+    ASSERT_TRUE(a.is_ok()) << name << ": " << a.status().message();
+    EXPECT_EQ(report.frame, FrameSource::kPixdim);
+    EXPECT_EQ(a->labels()[5], 7);
+    EXPECT_EQ(a->geometry().spacing(), Eigen::Vector3d(1, 1, 2));
+    EXPECT_EQ(a->geometry().origin(), Eigen::Vector3d::Zero());
   }
 }
 

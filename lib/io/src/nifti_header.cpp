@@ -1,6 +1,7 @@
 #include "nifti_header.h"
 
 #include <nifti2_io.h>
+#include <zlib.h>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -205,13 +206,36 @@ void disagreement(const Affine& p, const Affine& q, const std::array<std::int64_
 }  // namespace
 
 Result<NiftiHeader> read_nifti_header(const std::string& path) {
-  int version = -1;
-  void* raw = nifti_read_header(path.c_str(), &version, 0);
-  if (raw == nullptr) {
-    return Status::error(ErrorCode::kCorruptFile,
-                         path + " is not a readable NIfTI/Analyze file (bad or missing header)");
-  }
+  const Status unreadable =
+      Status::error(ErrorCode::kCorruptFile,
+                    path + " is not a readable NIfTI/Analyze file (bad or missing header)");
+  // sizeof_hdr tells the version (348: NIfTI-1/Analyze, 540: NIfTI-2) and, read in the
+  // wrong order, the byte order. nifti_read_header does not swap; nifti_read_n1_hdr and
+  // nifti_read_n2_hdr do.
+  char* found = nifti_findhdrname(path.c_str());
+  if (found == nullptr) return unreadable;
+  const std::string header_file = found;
+  std::free(found);
+  std::int32_t sizeof_hdr = 0;
+  gzFile gz = gzopen(header_file.c_str(), "rb");
+  if (gz == nullptr) return unreadable;
+  const int got = gzread(gz, &sizeof_hdr, 4);
+  gzclose(gz);
+  if (got != 4) return unreadable;
+  const std::int32_t swapped_size =
+      static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
+  int version = 0;
+  if (sizeof_hdr == 348 || swapped_size == 348) version = 1;
+  if (sizeof_hdr == 540 || swapped_size == 540) version = 2;
+  if (version == 0) return unreadable;
+  int swapped = 0;
+  void* raw = version == 2
+                  ? static_cast<void*>(nifti_read_n2_hdr(header_file.c_str(), &swapped, 0))
+                  : static_cast<void*>(nifti_read_n1_hdr(header_file.c_str(), &swapped, 0));
+  if (raw == nullptr) return unreadable;
   NiftiHeader h;
+  h.swapped = swapped != 0;
+  h.header_file = header_file;
   if (version == 2) {
     const auto* n2 = static_cast<const nifti_2_header*>(raw);
     copy_common(*n2, &h);

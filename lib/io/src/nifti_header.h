@@ -18,6 +18,8 @@ namespace voxmesh::io::detail {
 struct NiftiHeader {
   int version = 1;                      // 0: Analyze 7.5 (no magic), 1: NIfTI-1, 2: NIfTI-2
   bool two_file = false;                // .hdr + .img (magic "ni1"/"ni2", or Analyze)
+  bool swapped = false;                 // stored in the other byte order (fields here: native)
+  std::string header_file;              // the file holding the header (the .hdr of a pair)
   std::int64_t header_bytes = 348;      // sizeof_hdr: 348 or 540
   std::array<std::int64_t, 8> dim{};    // dim[0] = number of dimensions, dim[1..] sizes
   std::array<double, 8> pixdim{};       // pixdim[0] = qfac, pixdim[1..3] voxel size (mm)
@@ -32,8 +34,8 @@ struct NiftiHeader {
 };
 
 // Reads the header of `path` (.nii, .nii.gz, .hdr, .img, .img.gz) through nifticlib's
-// nifti_read_header (byte order fixed, no checks, no derived fields). kCorruptFile when
-// it is not a NIfTI-1/-2 or Analyze header.
+// nifti_read_n1_hdr/nifti_read_n2_hdr (byte order fixed, no checks, no derived fields).
+// kCorruptFile when it is not a NIfTI-1/-2 or Analyze header.
 Result<NiftiHeader> read_nifti_header(const std::string& path);
 
 // Every field the reader uses, checked: dim[0] in 1..7 and dim[1..dim[0]] >= 1; datatype

@@ -125,32 +125,18 @@ Status scale_nifti_data(int datatype, const void* data, std::int64_t n, double s
 Result<std::vector<unsigned char>> read_nifti_voxels(const std::string& path,
                                                      const detail::NiftiHeader& h,
                                                      std::int64_t nbytes) {
-  std::string header_file = path, data_file = path;
+  std::string data_file = path;
   if (h.two_file) {
-    char* hdr = nifti_findhdrname(path.c_str());
     char* img = nifti_findimgname(path.c_str(),
                                   h.version == 2 ? NIFTI_FTYPE_NIFTI2_2 : NIFTI_FTYPE_NIFTI1_2);
-    if (hdr != nullptr) header_file = hdr;
-    if (img != nullptr) data_file = img;
-    std::free(hdr);
-    std::free(img);
     if (img == nullptr) {
       return Status::error(ErrorCode::kCorruptFile,
                            "the voxel data file (.img) of " + path + " is missing");
     }
+    data_file = img;
+    std::free(img);
   }
-  // Byte order: sizeof_hdr reads 348 (540) in the file's own order.
-  bool swap = false;
-  {
-    gzFile gz = gzopen(header_file.c_str(), "rb");
-    std::int32_t sizeof_hdr = 0;
-    if (gz == nullptr || gzread(gz, &sizeof_hdr, 4) != 4) {
-      if (gz != nullptr) gzclose(gz);
-      return Status::error(ErrorCode::kCorruptFile, "cannot read the header of " + path);
-    }
-    gzclose(gz);
-    swap = sizeof_hdr != 348 && sizeof_hdr != 540;
-  }
+  const bool swap = h.swapped;
   std::vector<unsigned char> out;
   try {
     out.resize(static_cast<std::size_t>(nbytes));
