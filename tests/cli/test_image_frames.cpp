@@ -50,6 +50,21 @@ open(out + "/sheared.mha", "wb").write(
     b"ObjectType = Image\nNDims = 3\nDimSize = 12 12 12\nElementType = MET_UCHAR\n"
     b"ElementSpacing = 2 2 2\nTransformMatrix = 1 0 0 0.5 0.8660254 0 0 0 1\n"
     b"ElementDataFile = LOCAL\n" + raw)
+# NaN/Inf in header matrices (ITK's NIfTI path used to abort inside VNL on these).
+import struct
+b = bytearray(open(out + "/twin1.nii", "rb").read())
+b[292:296] = struct.pack("<f", float("nan"))  # srow_x[3]
+open(out + "/nan_sform.nii", "wb").write(b)
+b = bytearray(open(out + "/twin1.nii", "rb").read())
+b[256:260] = struct.pack("<f", float("inf"))  # quatern_b
+b[254:256] = struct.pack("<h", 0)  # sform_code 0: the qform places it
+open(out + "/inf_quatern.nii", "wb").write(b)
+open(out + "/nan.nrrd", "wb").write(
+    b"NRRD0004\ntype: uchar\ndimension: 3\nsizes: 12 12 12\nspace: left-posterior-superior\n"
+    b"space directions: (2,0,0) (0,nan,0) (0,0,2)\nencoding: raw\n\n" + raw)
+open(out + "/nan.mha", "wb").write(
+    b"ObjectType = Image\nNDims = 3\nDimSize = 12 12 12\nElementType = MET_UCHAR\n"
+    b"TransformMatrix = 1 0 0 0 1 0 0 0 nan\nElementDataFile = LOCAL\n" + raw)
 )";
 
 // Prints the bounding box of a mesh's points: xmin xmax ymin ymax zmin zmax.
@@ -162,6 +177,26 @@ TEST_F(ImageFrames, ShearedGridsAreRefusedByInfoMeshAndCheck) {
   // The sheared NIfTI's qform is orthogonal: --frame qform meshes it.
   auto r = cli({"mesh", f("sheared.nii.gz"), "-o", f("q.vtu"), "--frame", "qform"});
   EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+TEST_F(ImageFrames, NonFiniteHeaderMatricesGiveOneErrorLine) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"nan_sform.nii", "srow_x[3] is nan"},
+      {"inf_quatern.nii", "quatern_b is inf"},
+      {"nan.nrrd", "\"space directions\" holds nan"},
+      {"nan.mha", "\"TransformMatrix\" holds nan"}};
+  for (const auto& [name, message] : cases) {
+    for (const char* cmd : {"info", "mesh"}) {
+      std::vector<std::string> args = {cmd, f(name)};
+      if (std::string(cmd) == "mesh") args.insert(args.end(), {"-o", f("out.vtu")});
+      auto r = cli(args);
+      EXPECT_EQ(r.exit_code, 3) << name << " " << cmd << ": " << r.err;
+      EXPECT_EQ(r.err.rfind("voxmesh: error: ", 0), 0u) << r.err;
+      EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+      EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "one line: " << r.err;
+    }
+  }
+  EXPECT_FALSE(std::ifstream(f("out.vtu")).good());
 }
 
 }  // namespace
