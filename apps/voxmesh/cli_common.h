@@ -10,6 +10,8 @@
 
 #include "voxmesh/core/progress.h"
 #include "voxmesh/core/status.h"
+#include "voxmesh/image/label_image.h"
+#include "voxmesh/io/image_io.h"
 
 namespace voxmesh::cli {
 
@@ -60,6 +62,15 @@ void warn_unused_write_options(const std::string& output, const WriteOptionsGive
 void set_help_footer(CLI::App* app, const std::string& example);
 // The exit-code table of the --help footers.
 std::string exit_codes_help();
+
+// --frame sform|qform for every subcommand that reads a label image: which NIfTI transform
+// places it (default: the NIfTI standard's precedence, see io::NiftiFrame). `frame` holds
+// "" (auto), "sform" or "qform" after parsing.
+void add_frame_option(CLI::App* app, std::string* frame);
+// read_label_image with the --frame choice; each reader warning goes to stderr as one
+// "voxmesh: warning: ..." line. `report` (may be null) receives what placed the image.
+Result<image::LabelImage> read_label_image_cli(const std::string& path, const std::string& frame,
+                                               io::ImageReadReport* report = nullptr);
 
 // A registered subcommand: its CLI11 app and what to run when it was chosen.
 struct Command {
