@@ -83,8 +83,22 @@ Status rename_over(const std::string& from, const std::string& to) {
 }
 
 void stop_for_test_hook() {
-  if (std::getenv("VOXMESH_TEST_STOP_BEFORE_COMMIT") != nullptr) ::raise(SIGSTOP);
+  if (std::getenv("VOXMESH_TEST_STOP_BEFORE_COMMIT") == nullptr) return;
+  ::raise(SIGSTOP);
+  // A signal sent while stopped may be taken by another thread (a TBB worker) when the
+  // process continues; give its handler the time to start, so that the test sees the
+  // commit refused (nothing left) rather than, by chance, finished (the whole output).
+  ::usleep(200 * 1000);
 }
+
+// begin_commit/end_commit around the renames, however commit() returns.
+class CommitGuard {
+ public:
+  CommitGuard() { detail::begin_commit(); }
+  ~CommitGuard() { detail::end_commit(); }
+  CommitGuard(const CommitGuard&) = delete;
+  CommitGuard& operator=(const CommitGuard&) = delete;
+};
 
 }  // namespace
 
@@ -187,8 +201,11 @@ AtomicFile::~AtomicFile() {
 Status AtomicFile::commit() {
   if (!ready_.is_ok()) return ready_;
   stop_for_test_hook();
+  CommitGuard guard;
   if (layout_ == TempLayout::kSuffix) {
     VOXMESH_RETURN_IF_ERROR(rename_over(temp_path_, path_));
+    detail::unregister_temp(registry_slot_);
+    registry_slot_ = -1;
     committed_ = true;
     return Status::ok();
   }

@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <limits.h>
+#include <pthread.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -25,6 +26,19 @@ struct Slot {
 Slot slots[kMaxTempsInFlight];
 
 constexpr int kSignals[] = {SIGINT, SIGTERM, SIGHUP};
+
+// The commit protocol (begin_commit): each side announces itself, then looks at the
+// other (sequentially consistent), so at least one of them sees the other.
+std::atomic<bool> handler_running{false};
+std::atomic<int> commits_in_progress{0};
+thread_local sigset_t mask_before_commit;
+
+sigset_t fatal_signal_set() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int sig : kSignals) sigaddset(&set, sig);
+  return set;
+}
 
 // getdents64 record layout (linux_dirent64, see getdents(2)); no libc wrapper is
 // guaranteed async-signal-safe, the raw system call is.
@@ -56,6 +70,11 @@ void remove_directory_entries(const char* dir) {
 
 void on_fatal_signal(int sig) {
   const int saved_errno = errno;
+  handler_running.store(true);
+  // A commit on another thread finishes first: its output is complete, and its slots
+  // are free by then.
+  while (commits_in_progress.load() > 0) {
+  }
   for (Slot& slot : slots) {
     const int state = slot.state.load(std::memory_order_acquire);
     if (state == kFile) {
@@ -106,6 +125,22 @@ int register_temp(const std::string& path, bool directory) {
 void unregister_temp(int slot) {
   if (slot < 0 || slot >= kMaxTempsInFlight) return;
   slots[slot].state.store(kFree, std::memory_order_release);
+}
+
+void begin_commit() {
+  const sigset_t set = fatal_signal_set();
+  pthread_sigmask(SIG_BLOCK, &set, &mask_before_commit);
+  commits_in_progress.fetch_add(1);
+  if (handler_running.load()) {
+    // Another thread is removing the temporaries and will kill the process.
+    commits_in_progress.fetch_sub(1);
+    for (;;) ::pause();
+  }
+}
+
+void end_commit() {
+  commits_in_progress.fetch_sub(1);
+  pthread_sigmask(SIG_SETMASK, &mask_before_commit, nullptr);
 }
 
 }  // namespace voxmesh::io::detail

@@ -24,4 +24,14 @@ int register_temp(const std::string& path, bool directory);
 // Forgets a slot (-1 is ignored); call before removing or renaming the temporary.
 void unregister_temp(int slot);
 
+// The renames of a commit, guarded against a fatal signal handled on another thread (a
+// TBB worker may take a process-directed signal while this thread renames): the handler
+// waits for a commit in progress to finish (the output is then complete) and a commit
+// does not start once a handler runs (the temporaries are then removed). The calling
+// thread blocks SIGINT/SIGTERM/SIGHUP between the two calls, so a signal aimed at it is
+// taken when the commit is over. begin_commit() does not return when a handler is
+// already running: the process is about to die of its signal.
+void begin_commit();
+void end_commit();
+
 }  // namespace voxmesh::io::detail
