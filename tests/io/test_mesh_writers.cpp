@@ -829,7 +829,7 @@ TEST(ReadMesh, AcceptsMeshioLabelNames) {
 TEST(ReadMesh, Errors) {
   TempDir dir;
   EXPECT_EQ(read_mesh(dir.file("missing.vtu")).status().code(), ErrorCode::kFileNotFound);
-  EXPECT_EQ(read_mesh(dir.file("m.msh")).status().code(), ErrorCode::kUnsupportedFormat);
+  EXPECT_EQ(read_mesh(dir.file("m.xyz")).status().code(), ErrorCode::kUnsupportedFormat);
   std::ofstream(dir.file("junk.vtu")) << "not xml at all";
   std::ofstream(dir.file("junk.vtk")) << "# vtk DataFile Version 5.1\nnothing\n";
   EXPECT_EQ(read_mesh(dir.file("junk.vtu")).status().code(), ErrorCode::kCorruptFile);

@@ -14,6 +14,7 @@
 #include <string>
 #include <utility>
 
+#include "mesh_reader_support.h"
 #include "mesh_writers.h"
 #include "vista_mesh.h"
 
@@ -34,7 +35,7 @@ constexpr std::array<WritableFormat, 8> kWritable = {{{".vtu", false},
                                                       {".v", false},
                                                       {".stl", true},
                                                       {".obj", true}}};
-constexpr const char* kReadableList = ".vtu .vtk .v";
+constexpr const char* kReadableList = ".vtu .vtk .v .msh .inp .mesh";
 
 std::string writable_list(bool volume_formats_only) {
   std::string out;
@@ -134,7 +135,8 @@ Status write_mesh(const mesh::Mesh& mesh, const std::string& path,
 Result<ReadMeshResult> read_mesh_with_frame(const std::string& path,
                                             const ReadMeshOptions& options) {
   const std::string ext = file_extension(path);
-  if (ext != ".vtu" && ext != ".vtk" && ext != ".v") {
+  if (ext != ".vtu" && ext != ".vtk" && ext != ".v" && ext != ".msh" && ext != ".inp" &&
+      ext != ".mesh") {
     return Status::error(ErrorCode::kUnsupportedFormat, "cannot read meshes with extension '" +
                                                             ext + "' (" + path +
                                                             "); readable: " + kReadableList);
@@ -145,11 +147,20 @@ Result<ReadMeshResult> read_mesh_with_frame(const std::string& path,
   }
   try {
     ReadMeshResult out;
-    Result<mesh::Mesh> m = ext == ".v"
-                               ? read_vista_mesh(path, &out.recorded_frame)
-                               : read_vtk_mesh(path, /*xml=*/ext == ".vtu", &out.recorded_frame);
-    if (!m) return m.status();
-    out.mesh = std::move(*m);
+    if (ext == ".msh") {
+      VOXMESH_RETURN_IF_ERROR(read_gmsh_mesh(path, options, out));
+    } else if (ext == ".inp") {
+      VOXMESH_RETURN_IF_ERROR(read_abaqus_mesh(path, options, out));
+    } else if (ext == ".mesh") {
+      VOXMESH_RETURN_IF_ERROR(read_medit_mesh(path, options, out));
+    } else {
+      Result<mesh::Mesh> m =
+          ext == ".v" ? read_vista_mesh(path, &out.recorded_frame)
+                      : read_vtk_mesh(path, /*xml=*/ext == ".vtu", &out.recorded_frame,
+                                      options.skip_foreign_cells ? &out.skipped_cells : nullptr);
+      if (!m) return m.status();
+      out.mesh = std::move(*m);
+    }
     out.frame = options.frame.value_or(out.recorded_frame.value_or(image::Convention::kLps));
     if (out.frame != image::Convention::kLps) flip_xy(out.mesh.points);
     return out;

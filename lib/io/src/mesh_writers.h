@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -37,11 +38,14 @@ Status write_stl_mesh(const mesh::Mesh& mesh, const std::string& path,
 Status write_obj_mesh(const mesh::Mesh& mesh, const std::string& path,
                       const MeshWriteOptions& options);
 
-// Readers (VTK only here; Vista in vista_mesh.h; the other formats are write-only). The
+// The VTK reader (Vista in vista_mesh.h; .msh .inp .mesh in mesh_reader_support.h). The
 // mesh comes back with the file's coordinates as they are; `recorded_frame` receives the
-// file's "voxmesh_frame" record (nullopt: none). read_mesh converts to LPS.
+// file's "voxmesh_frame" record (nullopt: none). read_mesh converts to LPS. `skipped`
+// non-null: cells of types outside the table are left out and counted there by name
+// instead of refused.
 Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
-                                 std::optional<image::Convention>* recorded_frame);
+                                 std::optional<image::Convention>* recorded_frame,
+                                 std::map<std::string, std::int64_t>* skipped = nullptr);
 
 // The points a writer writes, #points x 3 in the output frame: the mesh's own array for
 // LPS, a converted copy of the points only (x, y negated) for RAS. Cells, labels and

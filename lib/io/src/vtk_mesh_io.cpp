@@ -21,6 +21,7 @@
 #include <vtkErrorCode.h>
 #include <vtkExecutive.h>
 #include <vtkFieldData.h>
+#include <vtkIdList.h>
 #include <vtkNew.h>
 #include <vtkPointData.h>
 #include <vtkPoints.h>
@@ -38,9 +39,11 @@
 
 #include <cmath>
 #include <cstring>
+#include <fstream>
 #include <limits>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "mesh_writers.h"
 
@@ -441,8 +444,107 @@ Status write_vtk_mesh(const mesh::Mesh& m, const std::string& path, const MeshWr
   return atomic.commit();
 }
 
+namespace {
+
+// True when `path` is a legacy file of version 5.1 whose header lines use sized type
+// names VTK 9.1 cannot parse; `out` then holds the file with those names replaced (only
+// where they end a header line: the binary data between lines is left alone). The
+// translated file must stay under 2 GiB (the reader's string length is an int).
+bool legacy_51_with_sized_types(const std::string& path, std::string& out) {
+  static constexpr std::pair<const char*, const char*> kNames[] = {
+      {" vtktypeint8\n", " signed_char\n"}, {" vtktypeuint8\n", " unsigned_char\n"},
+      {" vtktypeint16\n", " short\n"},      {" vtktypeuint16\n", " unsigned_short\n"},
+      {" vtktypeint32\n", " int\n"},        {" vtktypeuint32\n", " unsigned_int\n"},
+      {" vtktypefloat32\n", " float\n"},    {" vtktypefloat64\n", " double\n"}};
+  std::ifstream in(path, std::ios::binary);
+  std::string first;
+  if (!std::getline(in, first) || first.rfind("# vtk DataFile Version 5.1", 0) != 0) return false;
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size <= 0 || size > (std::streamoff{1} << 30)) return false;
+  in.seekg(0);
+  out.assign(static_cast<std::size_t>(size), '\0');
+  if (!in.read(out.data(), size)) return false;
+  bool changed = false;
+  for (const auto& [sized, classic] : kNames) {
+    const std::size_t len = std::strlen(sized);
+    for (std::size_t at = out.find(sized); at != std::string::npos; at = out.find(sized, at)) {
+      out.replace(at, len, classic);
+      at += std::strlen(classic);
+      changed = true;
+    }
+  }
+  if (!changed) out.clear();
+  return changed;
+}
+
+// meshio's names of the VTK cell types outside our table.
+std::string foreign_vtk_type_name(int t) {
+  switch (t) {  // names only: the table knows every type we mesh with
+    case 1:
+      return "vertex";
+    case 2:
+      return "polyvertex";
+    case 3:
+      return "line";
+    case 4:
+      return "polyline";
+    case 6:
+      return "triangle_strip";
+    case 7:
+      return "polygon";
+    case 8:
+      return "pixel";
+    case 11:
+      return "voxel";
+    case 21:
+      return "line3";
+    case 22:
+      return "triangle6";
+    case 23:
+      return "quad8";
+    case 24:
+      return "tetra10";
+    case 25:
+      return "hexahedron20";
+    default:
+      return "VTK type " + std::to_string(t);
+  }
+}
+
+// The grid without its cells of types outside the table (counted into `skipped`); the
+// same grid when it has none. Points and point data are shared, cell data copied along.
+vtkSmartPointer<vtkUnstructuredGrid> without_foreign_cells(
+    vtkUnstructuredGrid* grid, std::map<std::string, std::int64_t>& skipped) {
+  const vtkIdType n = grid->GetNumberOfCells();
+  vtkIdType foreign = 0;
+  for (vtkIdType c = 0; c < n; ++c) foreign += !supported_type(grid->GetCellType(c));
+  if (foreign == 0) return grid;
+  auto kept = vtkSmartPointer<vtkUnstructuredGrid>::New();
+  kept->SetPoints(grid->GetPoints());
+  kept->GetPointData()->ShallowCopy(grid->GetPointData());
+  kept->GetFieldData()->ShallowCopy(grid->GetFieldData());
+  kept->Allocate(n - foreign);
+  kept->GetCellData()->CopyAllocate(grid->GetCellData(), n - foreign);
+  vtkNew<vtkIdList> ids;
+  for (vtkIdType c = 0; c < n; ++c) {
+    const int t = grid->GetCellType(c);
+    if (!supported_type(t)) {
+      ++skipped[foreign_vtk_type_name(t)];
+      continue;
+    }
+    grid->GetCellPoints(c, ids);
+    const vtkIdType k = kept->InsertNextCell(t, ids);
+    kept->GetCellData()->CopyData(grid->GetCellData(), c, k);
+  }
+  return kept;
+}
+
+}  // namespace
+
 Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
-                                 std::optional<image::Convention>* recorded_frame) {
+                                 std::optional<image::Convention>* recorded_frame,
+                                 std::map<std::string, std::int64_t>* skipped) {
   vtkNew<MessageCapture> capture;
   vtkNew<MessageCapture> executive_capture;  // failure detection only, as for writers
   vtkUnstructuredGrid* grid = nullptr;
@@ -468,6 +570,14 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
   } else {
     watch(legacy_reader, capture);
     legacy_reader->SetFileName(path.c_str());
+    // Legacy 5.1 files of meshio 5 name array types by size ("vtktypeint32"), which VTK
+    // 9.1's reader knows only for 64-bit ints: such files are read from memory with those
+    // names translated to the classic ones.
+    std::string translated;
+    if (legacy_51_with_sized_types(path, translated)) {
+      legacy_reader->ReadFromInputStringOn();
+      legacy_reader->SetInputString(translated.data(), static_cast<int>(translated.size()));
+    }
     if (!legacy_reader->IsFileUnstructuredGrid()) {
       return Status::error(ErrorCode::kCorruptFile,
                            path + " is not a VTK legacy unstructured grid file");
@@ -493,6 +603,7 @@ Result<mesh::Mesh> read_vtk_mesh(const std::string& path, bool xml,
   auto frame = read_frame_record(grid, path);
   if (!frame) return frame.status();
   if (recorded_frame != nullptr) *recorded_frame = *frame;
+  if (skipped != nullptr) return grid_to_mesh(without_foreign_cells(grid, *skipped), path);
   return grid_to_mesh(grid, path);
 }
 

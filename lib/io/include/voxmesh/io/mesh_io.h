@@ -26,8 +26,11 @@
 // them. .stl and .obj refuse volume cells.
 #pragma once
 
+#include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "voxmesh/core/status.h"
 #include "voxmesh/image/convention.h"
@@ -68,6 +71,11 @@ struct ReadMeshOptions {
   // Unset: the file's record ("voxmesh_frame", Vista "frame"), and LPS for a file without
   // one (files of other programs, voxmesh files before the record existed).
   std::optional<image::Convention> frame;
+  // Mixed-dimension files (Gmsh exports with vertex and line cells beside the volume):
+  // cells of types outside the cell table (vertex, line, polyline, second-order cells,
+  // ...) are left out of the mesh and counted in ReadMeshResult::skipped_cells instead of
+  // refused (kUnsupportedFormat). Their cell attributes are dropped with them.
+  bool skip_foreign_cells = false;
 };
 
 struct ReadMeshResult {
@@ -77,15 +85,29 @@ struct ReadMeshResult {
   // The frame the coordinates were taken to be in: options.frame, else recorded_frame,
   // else LPS.
   image::Convention frame = image::Convention::kLps;
+  // With skip_foreign_cells: cells left out, by type name (meshio's names: "vertex",
+  // "line", "tetra10", ...; "VTK type <n>" / "gmsh type <n>" for unnamed ones). Empty
+  // otherwise.
+  std::map<std::string, std::int64_t> skipped_cells;
+  // Facts a user should hear about (e.g. Abaqus element sets numbered in order of
+  // appearance); one line each, without a "warning:" prefix.
+  std::vector<std::string> warnings;
 };
 
-// Reads .vtu, .vtk (VTK) and .v (libvistaio) back, with labels, in LPS; used by
-// `voxmesh check`. VTK files: point and cell data arrays come back as attributes
+// Reads every volume format write_mesh writes back, with labels, in LPS; used by
+// `voxmesh check`: .vtu, .vtk (VTK, legacy versions up to 5.1), .v (libvistaio), .msh
+// (Gmsh 2.2 and 4.1, ASCII and binary; label = physical tag), .inp (Abaqus; label from
+// ELSET=LABEL_<n> or a "** voxmesh label <n> <NAME>" line, other sets numbered 1, 2, ...
+// with a warning), .mesh (MEDIT ASCII; label = reference). Node orders are the inverse of
+// the writers', so write -> read gives the same cells; .msh, .inp sort cells by element
+// id, .mesh keeps its sections' order (by type). .msh .inp .mesh carry no frame record
+// and no attributes back. VTK files: point and cell data arrays come back as attributes
 // (floating types as kFloat64; integer types as kInt32 when every value fits, else
 // kFloat64, exact up to 2^53; other array kinds are skipped), except the cell array that
 // held the labels and the frame record. kUnsupportedFormat for other extensions or cell
-// types outside the table, kFileNotFound, kCorruptFile (unreadable, inconsistent, a frame
-// record other than LPS/RAS).
+// types outside the table (unless skip_foreign_cells), kFileNotFound, kCorruptFile
+// (unreadable, truncated, inconsistent, a frame record other than LPS/RAS; text formats
+// name the line).
 Result<ReadMeshResult> read_mesh_with_frame(const std::string& path,
                                             const ReadMeshOptions& options = {});
 // The same, mesh only.
