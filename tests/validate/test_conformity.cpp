@@ -170,5 +170,64 @@ TEST(SpherePhantom, BadOptions) {
   EXPECT_EQ(validate::make_sphere_phantom(o).status().code(), ErrorCode::kTooLarge);
 }
 
+// Non-finite coordinates fail the check, with the nodes named; the geometric checks
+// (which NaN would make meaningless or undefined) are not run.
+TEST(Conformity, NonFiniteCoordinatesAreCaught) {
+  for (const double bad : {std::nan(""), double(INFINITY), -double(INFINITY)}) {
+    Mesh m = grid_points(2, 1, 1);
+    add_hex(m, 0, 0, 0, 2, 1);
+    add_hex(m, 1, 0, 0, 2, 1);
+    m.points[3 * 4 + 1] = bad;  // node 4, y
+    m.points[3 * 9 + 2] = bad;  // node 9, z
+    const auto r = validate::check_conformity(m);
+    EXPECT_FALSE(r.ok());
+    EXPECT_EQ(r.nonfinite_nodes, 2);
+    EXPECT_EQ(r.duplicate_nodes, 0);
+    ASSERT_EQ(r.findings.size(), 1u);
+    EXPECT_EQ(r.findings[0].key, "nonfinite_nodes");
+    EXPECT_FALSE(r.findings[0].cells);
+    ASSERT_EQ(r.findings[0].first.size(), 2u);
+    EXPECT_EQ(r.findings[0].first[0].id, 4);
+    EXPECT_EQ(r.findings[0].first[1].id, 9);
+    EXPECT_EQ(r.problems().back(), "2 nodes have a NaN or infinite coordinate");
+  }
+}
+
+// Findings list at most kMaxOffenders offenders, lowest ids first, with their positions,
+// while the count is complete.
+TEST(Conformity, FindingsNameTheFirstOffenders) {
+  Mesh m = grid_points(3, 3, 3);  // 64 nodes
+  add_hex(m, 1, 1, 1, 3, 3);      // uses 8 of them
+  const auto r = validate::check_conformity(m);
+  EXPECT_EQ(r.unused_nodes, 56);
+  ASSERT_EQ(r.findings.size(), 1u);
+  const validate::Finding& f = r.findings[0];
+  EXPECT_EQ(f.count, 56);
+  EXPECT_EQ(f.description, "56 nodes are used by no cell");
+  ASSERT_EQ(f.first.size(), static_cast<std::size_t>(validate::kMaxOffenders));
+  for (int i = 0; i < validate::kMaxOffenders; ++i) {
+    EXPECT_EQ(f.first[i].id, i);
+    EXPECT_EQ(f.first[i].position[0], double(i % 4));
+  }
+  // Misoriented and overshared faces name the cells that hold them.
+  Mesh t;
+  t.points = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 1, 1, 1};
+  const Index a[4] = {0, 1, 2, 3}, b[4] = {0, 2, 1, 4}, c[4] = {0, 1, 2, 5};
+  t.add_cell(CellType::kTetrahedron, a, 1);
+  t.add_cell(CellType::kTetrahedron, b, 1);
+  t.add_cell(CellType::kTetrahedron, c, 1);
+  const auto o = validate::check_conformity(t);
+  EXPECT_EQ(o.overshared_faces, 1);
+  bool found = false;
+  for (const validate::Finding& g : o.findings) {
+    if (g.key != "overshared_faces") continue;
+    found = true;
+    ASSERT_EQ(g.first.size(), 3u);
+    EXPECT_EQ(g.first[2].id, 2);
+    EXPECT_DOUBLE_EQ(g.first[2].position[2], 0.25);  // centroid of cell 2
+  }
+  EXPECT_TRUE(found);
+}
+
 }  // namespace
 }  // namespace voxmesh

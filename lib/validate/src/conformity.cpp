@@ -88,13 +88,73 @@ std::vector<std::string> ConformityReport::problems() const {
       "boundary faces lie inside the mesh (hanging node or mismatched split)");
   add(unused_nodes, "nodes are used by no cell");
   add(duplicate_nodes, "nodes duplicate another node's coordinates");
+  add(nonfinite_nodes, "nodes have a NaN or infinite coordinate");
   return p;
 }
 
+namespace {
+
+// The cells holding a face shared by 3+ cells, and those holding a face two cells give the
+// same orientation. Only run when the face table counted such faces, so a plain sort of
+// every face record is fine.
+void face_problem_cells(const mesh::Mesh& mesh, std::vector<std::int64_t>& overshared,
+                        std::vector<std::int64_t>& misoriented) {
+  struct Record {
+    std::array<Index, 4> key;  // sorted nodes, -1 padded
+    bool forward;              // the outward winding runs from the smallest node to the
+                               // smaller of its two neighbours
+    Index cell;
+  };
+  std::vector<Record> recs;
+  for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
+    const mesh::CellTypeInfo& info = mesh::cell_info(mesh.cell_type(c));
+    const Index* v = mesh.cell_nodes(c);
+    for (int f = 0; f < info.num_faces; ++f) {
+      const mesh::LocalFace& lf = info.faces[f];
+      std::array<Index, 4> nodes{-1, -1, -1, -1};
+      for (int i = 0; i < lf.size; ++i) nodes[i] = v[lf.nodes[i]];
+      int lo = 0;
+      for (int i = 1; i < lf.size; ++i) lo = nodes[i] < nodes[lo] ? i : lo;
+      const bool forward = nodes[(lo + 1) % lf.size] < nodes[(lo + lf.size - 1) % lf.size];
+      std::array<Index, 4> key = nodes;
+      // Insertion sort of 3 or 4 ids (std::sort on a 4-array trips GCC 12's bounds check).
+      for (int i = 1; i < lf.size; ++i) {
+        for (int j = i; j > 0 && key[j] < key[j - 1]; --j) std::swap(key[j], key[j - 1]);
+      }
+      recs.push_back({key, forward, static_cast<Index>(c)});
+    }
+  }
+  std::sort(recs.begin(), recs.end(),
+            [](const Record& a, const Record& b) { return a.key < b.key; });
+  for (std::size_t i = 0; i < recs.size();) {
+    std::size_t j = i + 1;
+    while (j < recs.size() && recs[j].key == recs[i].key) ++j;
+    if (j - i > 2) {
+      for (std::size_t k = i; k < j; ++k) overshared.push_back(recs[k].cell);
+    } else if (j - i == 2 && recs[i].forward == recs[i + 1].forward) {
+      misoriented.push_back(recs[i].cell);
+      misoriented.push_back(recs[i + 1].cell);
+    }
+    i = j;
+  }
+}
+
+void add_finding(ConformityReport& r, const mesh::Mesh& mesh, const char* key, std::int64_t count,
+                 const char* what, bool cells, std::vector<std::int64_t> ids) {
+  if (count == 0) return;
+  r.findings.push_back({key, std::to_string(count) + " " + what, count, cells,
+                        first_offenders(mesh, std::move(ids), cells)});
+}
+
+}  // namespace
+
 ConformityReport check_conformity(const mesh::Mesh& mesh) {
+  constexpr std::size_t kMaxFirst = kMaxOffenders;
   ConformityReport r;
   const std::int64_t np = mesh.num_points();
   std::vector<char> used(static_cast<std::size_t>(np), 0);
+  std::vector<std::int64_t> invalid_cells, degenerate_cells, unused, nonfinite, duplicates;
+  std::vector<std::int64_t> overshared_cells, misoriented_cells, inside_cells;
   for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
     const Index* v = mesh.cell_nodes(c);
     const int n = mesh.cell_size(c);
@@ -107,17 +167,52 @@ ConformityReport check_conformity(const mesh::Mesh& mesh) {
         used[v[i]] = 1;
       }
     }
+    if (bad && invalid_cells.size() < kMaxFirst) invalid_cells.push_back(c);
     for (int i = 0; i < n && !bad; ++i)
       for (int j = i + 1; j < n; ++j)
         if (v[i] == v[j]) {
           ++r.degenerate_cells;
+          if (degenerate_cells.size() < kMaxFirst) degenerate_cells.push_back(c);
           i = n;
           break;
         }
   }
+  // Every finding so far, in problems() order; the geometric ones are added below.
+  auto finish = [&]() -> ConformityReport& {
+    add_finding(r, mesh, "invalid_node_ids", r.invalid_node_ids,
+                "connectivity entries refer to no node", true, invalid_cells);
+    add_finding(r, mesh, "degenerate_cells", r.degenerate_cells, "cells repeat a node", true,
+                degenerate_cells);
+    add_finding(r, mesh, "overshared_faces", r.overshared_faces,
+                "faces are shared by more than two cells", true, overshared_cells);
+    add_finding(r, mesh, "misoriented_faces", r.misoriented_faces,
+                "shared faces have the same orientation in both cells", true, misoriented_cells);
+    add_finding(r, mesh, "boundary_faces_inside", r.boundary_faces_inside,
+                "boundary faces lie inside the mesh (hanging node or mismatched split)", true,
+                inside_cells);
+    add_finding(r, mesh, "unused_nodes", r.unused_nodes, "nodes are used by no cell", false,
+                unused);
+    add_finding(r, mesh, "duplicate_nodes", r.duplicate_nodes,
+                "nodes duplicate another node's coordinates", false, duplicates);
+    add_finding(r, mesh, "nonfinite_nodes", r.nonfinite_nodes,
+                "nodes have a NaN or infinite coordinate", false, nonfinite);
+    return r;
+  };
   // Invalid ids make faces and geometry meaningless: stop here.
-  if (r.invalid_node_ids) return r;
-  for (char u : used) r.unused_nodes += !u;
+  if (r.invalid_node_ids) return finish();
+  for (std::int64_t p = 0; p < np; ++p) {
+    if (!used[p]) {
+      ++r.unused_nodes;
+      if (unused.size() < kMaxFirst) unused.push_back(p);
+    }
+    const double* x = mesh.point(p);
+    if (!std::isfinite(x[0]) || !std::isfinite(x[1]) || !std::isfinite(x[2])) {
+      ++r.nonfinite_nodes;
+      if (nonfinite.size() < kMaxFirst) nonfinite.push_back(p);
+    }
+  }
+  // NaN breaks the ordering the duplicate search sorts by, and every face test.
+  if (r.nonfinite_nodes) return finish();
 
   // Duplicate coordinates: sort node ids by position.
   std::vector<Index> order(static_cast<std::size_t>(np));
@@ -129,7 +224,11 @@ ConformityReport check_conformity(const mesh::Mesh& mesh) {
   tbb::parallel_sort(order.begin(), order.end(), lexless);
   for (std::size_t i = 1; i < order.size(); ++i) {
     const double *pa = mesh.point(order[i - 1]), *pb = mesh.point(order[i]);
-    r.duplicate_nodes += pa[0] == pb[0] && pa[1] == pb[1] && pa[2] == pb[2];
+    if (pa[0] == pb[0] && pa[1] == pb[1] && pa[2] == pb[2]) {
+      ++r.duplicate_nodes;
+      duplicates.push_back(order[i - 1]);
+      duplicates.push_back(order[i]);
+    }
   }
   order = {};
 
@@ -139,6 +238,9 @@ ConformityReport check_conformity(const mesh::Mesh& mesh) {
   r.misoriented_faces = table.misoriented;
   r.overshared_faces = table.overshared;
   r.boundary_faces = table.num_boundary;
+  if (r.misoriented_faces || r.overshared_faces) {
+    face_problem_cells(mesh, overshared_cells, misoriented_cells);
+  }
 
   // A boundary face with mesh just outside it is not a real boundary.
   const std::vector<mesh::Face>& boundary = table.faces;
@@ -159,8 +261,12 @@ ConformityReport check_conformity(const mesh::Mesh& mesh) {
                         }
                       }
                     });
-  for (char i : inside) r.boundary_faces_inside += i;
-  return r;
+  for (std::size_t b = 0; b < boundary.size(); ++b) {
+    if (!inside[b]) continue;
+    ++r.boundary_faces_inside;
+    inside_cells.push_back(boundary[b].cell[0]);
+  }
+  return finish();
 }
 
 }  // namespace voxmesh::validate

@@ -3,15 +3,30 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_reduce.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "voxmesh/mesh/topology.h"
 #include "voxmesh/quality/report.h"
 
 namespace voxmesh::validate {
 
+namespace {
+
+// Keeps the kMaxOffenders lowest ids of two ascending lists.
+void merge_first(std::vector<std::int64_t>& a, const std::vector<std::int64_t>& b) {
+  std::vector<std::int64_t> out(a.size() + b.size());
+  std::merge(a.begin(), a.end(), b.begin(), b.end(), out.begin());
+  if (out.size() > static_cast<std::size_t>(kMaxOffenders)) out.resize(kMaxOffenders);
+  a = std::move(out);
+}
+
+}  // namespace
+
 CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image) {
   const auto& g = image.geometry();
+  constexpr std::size_t kMaxFirst = kMaxOffenders;
   auto check_range = [&](const tbb::blocked_range<std::int64_t>& r, CentroidAgreement a) {
     for (std::int64_t c = r.begin(); c != r.end(); ++c) {
       const Index* v = mesh.cell_nodes(c);
@@ -22,16 +37,21 @@ CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::Lab
       const Eigen::Vector3d idx = g.physical_to_index(centroid);
       ++a.cells;
       std::int64_t ijk[3];
-      bool inside = true;
-      for (int d = 0; d < 3; ++d) {
-        ijk[d] = static_cast<std::int64_t>(std::floor(idx[d] + 0.5));
-        inside &= ijk[d] >= 0 && ijk[d] < g.size()[d];
+      bool inside = idx.allFinite();
+      for (int d = 0; d < 3 && inside; ++d) {
+        const double rounded = std::floor(idx[d] + 0.5);
+        inside = rounded >= 0 && rounded < static_cast<double>(g.size()[d]);
+        ijk[d] = inside ? static_cast<std::int64_t>(rounded) : 0;
       }
       if (!inside) {
         ++a.outside_image;
+        if (a.first_outside.size() < kMaxFirst) a.first_outside.push_back(c);
         continue;
       }
-      a.wrong_label += image.at(ijk[0], ijk[1], ijk[2]) != mesh.labels[c];
+      if (image.at(ijk[0], ijk[1], ijk[2]) != mesh.labels[c]) {
+        ++a.wrong_label;
+        if (a.first_wrong_label.size() < kMaxFirst) a.first_wrong_label.push_back(c);
+      }
     }
     return a;
   };
@@ -41,6 +61,8 @@ CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::Lab
                                 a.cells += b.cells;
                                 a.outside_image += b.outside_image;
                                 a.wrong_label += b.wrong_label;
+                                merge_first(a.first_outside, b.first_outside);
+                                merge_first(a.first_wrong_label, b.first_wrong_label);
                                 return a;
                               });
 }

@@ -7,6 +7,7 @@
 
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/mesh/mesh.h"
+#include "voxmesh/validate/offenders.h"
 
 namespace voxmesh::validate {
 
@@ -14,11 +15,14 @@ struct CentroidAgreement {
   std::int64_t cells = 0;
   std::int64_t outside_image = 0;  // centroid maps outside the voxel grid
   std::int64_t wrong_label = 0;    // centroid's voxel has another label
+  // The lowest ids (at most kMaxOffenders each) of cells outside / in a wrong voxel.
+  std::vector<std::int64_t> first_outside, first_wrong_label;
   bool ok() const { return outside_image == 0 && wrong_label == 0; }
 };
 
 // Maps every cell centroid (LPS, as every Mesh) back through the inverse image geometry
-// and compares the voxel's label with the cell's. Holds exactly for e_min = 1 brick
+// and compares the voxel's label with the cell's (a non-finite centroid counts as
+// outside). Holds exactly for e_min = 1 brick
 // meshes without node shifting.
 CentroidAgreement check_centroid_labels(const mesh::Mesh& mesh, const image::LabelImage& image);
 
