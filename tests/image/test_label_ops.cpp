@@ -64,6 +64,13 @@ TEST(LabelSelection, MergesApplyInOrder) {
   EXPECT_EQ(apply(reversed), (std::vector<Label>{0, 2, 3, 3, 4, 4}));
 }
 
+TEST(LabelSelection, SelfMergeAndChainsAreNoCycle) {
+  LabelSelection sel;
+  sel.merge = {{3, 3}, {1, 2}, {2, 4}};
+  EXPECT_TRUE(sel.validate().is_ok());
+  EXPECT_EQ(apply(sel), (std::vector<Label>{0, 4, 4, 3, 4, 4}));
+}
+
 TEST(LabelSelection, MergeIntoBackgroundDrops) {
   LabelSelection sel;
   sel.merge = {{3, 0}};
@@ -131,7 +138,15 @@ INSTANTIATE_TEST_SUITE_P(
                         "keep_and_drop", {{}, {2, 3}, {3}}, "label 3 is both kept and dropped"},
                     InvalidCase{"merge_background",
                                 {{{0, 2}}, {}, {}},
-                                "cannot merge background label 0 into a tissue"}),
+                                "cannot merge background label 0 into a tissue"},
+                    InvalidCase{"merge_cycle",
+                                {{{1, 2}, {2, 1}}, {}, {}},
+                                "label merges form a cycle (1:2:1): which label would be left "
+                                "depends only on their order"},
+                    InvalidCase{"merge_chain_cycle",
+                                {{{4, 3}, {1, 2}, {2, 3}, {3, 1}}, {}, {}},
+                                "label merges form a cycle (1:2:3:1): which label would be left "
+                                "depends only on their order"}),
     [](const testing::TestParamInfo<InvalidCase>& i) { return i.param.name; });
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <numeric>
+#include <string>
 
 namespace voxmesh::image {
 
@@ -22,6 +23,31 @@ Status LabelSelection::validate() const {
                            "cannot merge background label 0 into a tissue");
     }
     (void)to;
+  }
+  // A cycle (1:2 with 2:1, or 1:2, 2:3, 3:1) contradicts itself: which label survives
+  // would depend only on the order of the pairs, so it is refused rather than guessed.
+  // Merging a label into itself is a no-op, not a cycle.
+  for (std::size_t start = 0; start < merge.size(); ++start) {
+    const Label origin = merge[start].first;
+    std::string path = std::to_string(origin);
+    Label at = origin;
+    std::vector<bool> seen(merge.size(), false);
+    for (bool moved = true; moved;) {
+      moved = false;
+      for (std::size_t i = 0; i < merge.size(); ++i) {
+        if (seen[i] || merge[i].first != at || merge[i].first == merge[i].second) continue;
+        seen[i] = true;
+        at = merge[i].second;
+        path += ":" + std::to_string(at);
+        if (at == origin) {
+          return Status::error(ErrorCode::kInvalidArgument,
+                               "label merges form a cycle (" + path +
+                                   "): which label would be left depends only on their order");
+        }
+        moved = true;
+        break;
+      }
+    }
   }
   return Status::ok();
 }

@@ -15,8 +15,9 @@ struct LabelSelection {
   std::vector<Label> keep;                     // if non-empty, every other label -> background
   std::vector<Label> drop;                     // these labels -> background
 
-  // kInvalidArgument for merging into/out of background ambiguities, or a label in
-  // both keep and drop.
+  // kInvalidArgument for merging into/out of background ambiguities, a label in both
+  // keep and drop, or merges that form a cycle (1->2 with 2->1, or a longer chain back
+  // to its start).
   Status validate() const;
 };
 
