@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "cli_common.h"
+#include "cli_label_selection.h"
 #include "report_json.h"
 #include "voxmesh/core/system.h"
 #include "voxmesh/core/timer.h"
@@ -22,8 +23,7 @@ struct MeshArgs {
   std::string output;
   std::string element = "hex";
   int e_min = 1;
-  std::vector<int> keep, drop;
-  std::vector<std::string> merge;
+  LabelSelectionArgs selection;
   double shift = 0;
   std::optional<double> shift_surface, shift_interfaces;  // unset: take --shift
   bool ras = false;
@@ -40,51 +40,6 @@ struct MeshArgs {
 // A library refusal of an option's value, reported under the flag that set it.
 Status option_error(const char* flag, const Status& status) {
   return Status::error(status.code(), std::string(flag) + ": " + status.message());
-}
-
-Result<Label> parse_label(int v, const char* what) {
-  if (v < 0 || v > kMaxLabel) {
-    return Status::error(
-        ErrorCode::kInvalidArgument,
-        std::string(what) + ": label " + std::to_string(v) + " is outside 0..65535");
-  }
-  return static_cast<Label>(v);
-}
-
-Result<image::LabelSelection> make_selection(const MeshArgs& a) {
-  image::LabelSelection sel;
-  for (int v : a.keep) {
-    auto l = parse_label(v, "--labels");
-    if (!l) return l.status();
-    sel.keep.push_back(*l);
-  }
-  for (int v : a.drop) {
-    auto l = parse_label(v, "--drop");
-    if (!l) return l.status();
-    sel.drop.push_back(*l);
-  }
-  for (const auto& m : a.merge) {
-    int from = -1, to = -1;
-    char colon = 0, extra = 0;
-    std::istringstream is(m);
-    if (!(is >> from >> colon >> to) || colon != ':' || (is >> extra)) {
-      return Status::error(ErrorCode::kInvalidArgument, "--merge expects FROM:TO, got '" + m + "'");
-    }
-    auto f = parse_label(from, "--merge");
-    if (!f) return f.status();
-    auto t = parse_label(to, "--merge");
-    if (!t) return t.status();
-    sel.merge.emplace_back(*f, *t);
-  }
-  // Validated piece by piece so that a refusal names the flag it came from.
-  image::LabelSelection keep_only;
-  keep_only.keep = sel.keep;
-  if (auto s = keep_only.validate(); !s) return option_error("--labels", s);
-  image::LabelSelection merge_only;
-  merge_only.merge = sel.merge;
-  if (auto s = merge_only.validate(); !s) return option_error("--merge", s);
-  if (auto s = sel.validate(); !s) return option_error("--labels/--drop", s);
-  return sel;
 }
 
 int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
@@ -104,7 +59,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   options.targets.min_dihedral_deg = a.target_min_dihedral;
   options.targets.min_scaled_jacobian = a.target_min_sj;
   if (auto s = options.validate(); !s) return report_error(s);
-  auto selection = make_selection(a);
+  auto selection = parse_label_selection(a.selection);
   if (!selection) return report_error(selection.status());
   io::MeshWriteOptions write_options;
   write_options.binary = !a.ascii;
@@ -118,6 +73,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 
   auto image = io::read_label_image(a.image);
   if (!image) return report_error(image.status());
+  warn_about_label_selection(*selection, *image);
   if (auto s = image::apply_label_selection(*selection, *image); !s) return report_error(s);
   for (int d = 0; d < 3; ++d)
     write_options.vista_voxel[d] = image->geometry().spacing()[d] * a.e_min;
@@ -207,11 +163,7 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
       ->check(CLI::IsMember({"hex", "tet5", "tet6"}))
       ->capture_default_str();
   app->add_option("--emin", a->e_min, "Brick edge in voxels (>= 1)")->capture_default_str();
-  app->add_option("--labels", a->keep, "Mesh only these labels (comma separated)")->delimiter(',');
-  app->add_option("--drop", a->drop, "Do not mesh these labels (comma separated)")->delimiter(',');
-  app->add_option("--merge", a->merge,
-                  "Merge label FROM into TO before meshing (FROM:TO, repeatable)")
-      ->delimiter(',');
+  add_label_selection_options(app, a->selection, "mesh");
   app->add_option("--shift", a->shift, "Node shift factor S in [0, 0.3] at surface and interfaces")
       ->capture_default_str();
   app->add_option("--shift-surface", a->shift_surface,
