@@ -1,5 +1,6 @@
 #include "report_json.h"
 
+#include <cmath>
 #include <cstdio>
 
 namespace voxmesh::cli {
@@ -20,6 +21,8 @@ nlohmann::json quality_json(const quality::QualityStats& s) {
 }
 
 nlohmann::json conformity_json(const validate::ConformityReport& r) {
+  nlohmann::json findings = nlohmann::json::array();
+  for (const validate::Finding& f : r.findings) findings.push_back(finding_json(f));
   return {{"ok", r.ok()},
           {"faces", r.faces},
           {"boundary_faces", r.boundary_faces},
@@ -30,7 +33,21 @@ nlohmann::json conformity_json(const validate::ConformityReport& r) {
           {"boundary_faces_inside", r.boundary_faces_inside},
           {"unused_nodes", r.unused_nodes},
           {"duplicate_nodes", r.duplicate_nodes},
-          {"problems", r.problems()}};
+          {"nonfinite_nodes", r.nonfinite_nodes},
+          {"problems", r.problems()},
+          {"findings", findings}};
+}
+
+nlohmann::json finding_json(const validate::Finding& f) {
+  nlohmann::json first = nlohmann::json::array();
+  for (const validate::Offender& o : f.first) {
+    // JSON has no NaN: non-finite coordinates are written as null.
+    nlohmann::json position = nlohmann::json::array();
+    for (double x : o.position) position.push_back(std::isfinite(x) ? nlohmann::json(x) : nullptr);
+    first.push_back({{"id", o.id}, {"position", position}});
+  }
+  return {
+      {"key", f.key}, {"count", f.count}, {"kind", f.cells ? "cell" : "node"}, {"first", first}};
 }
 
 nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMeshReport& rep) {

@@ -15,7 +15,11 @@
 namespace voxmesh::cli {
 
 nlohmann::json quality_json(const quality::QualityStats& s);
+// Counts, problems() and "findings": one object per failed invariant (finding_json).
 nlohmann::json conformity_json(const validate::ConformityReport& r);
+// {"key", "count", "kind": "cell"|"node", "first": [{"id", "position": [x, y, z]}]};
+// ids 0-based, positions mm (null for a non-finite coordinate).
+nlohmann::json finding_json(const validate::Finding& f);
 // What `voxmesh mesh` ran, beside the library's report.
 struct MeshRunInfo {
   std::string input, output;
