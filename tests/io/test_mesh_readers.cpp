@@ -316,8 +316,34 @@ TEST(MeshReaders, VtkLegacy51FromVtkAndMeshio) {
   ASSERT_TRUE(v.is_ok()) << v.status().message();
   EXPECT_EQ(v->num_cells(), 2);
   EXPECT_EQ(v->labels, (std::vector<Label>{4, 5}));
-  if (!testing::have_meshio()) GTEST_SKIP() << "python3 with meshio not installed";
   ASSERT_TRUE(write_mesh(m, dir.file("m.vtu")).is_ok());
+  // VTK 9's own legacy writer (its default version is 5.1), through VTK's Python module.
+  if (testing::have_python("vtk")) {
+    const std::string vtk_script =
+        "import sys, vtk\n"
+        "r = vtk.vtkXMLUnstructuredGridReader(); r.SetFileName(sys.argv[1]); r.Update()\n"
+        "w = vtk.vtkUnstructuredGridWriter(); w.SetInputData(r.GetOutput())\n"
+        "w.SetFileName(sys.argv[2])\n"
+        "w.SetFileTypeToBinary() if sys.argv[3] == '1' else w.SetFileTypeToASCII()\n"
+        "w.Write()\n";
+    for (const char* binary : {"0", "1"}) {
+      const std::string out = dir.file(std::string("vtk9_") + binary + ".vtk");
+      testing::run_python(dir, "vtk9.py", vtk_script, {dir.file("m.vtu"), out, binary});
+      EXPECT_EQ(read_bytes(out).rfind("# vtk DataFile Version 5.1", 0), 0u);
+      Result<Mesh> back = read_mesh(out);
+      ASSERT_TRUE(back.is_ok()) << back.status().message();
+      ASSERT_EQ(back->points.size(), m.points.size());
+      for (std::size_t i = 0; i < m.points.size(); ++i) {
+        if (binary[0] == '1') {
+          EXPECT_EQ(back->points[i], m.points[i]);
+        } else {  // VTK's ASCII writer prints fewer digits than a double holds
+          EXPECT_NEAR(back->points[i], m.points[i], 1e-9);
+        }
+      }
+      EXPECT_EQ(cell_list(*back), cell_list(m)) << out;
+    }
+  }
+  if (!testing::have_meshio()) GTEST_SKIP() << "python3 with meshio not installed";
   const std::string script =
       "import sys, meshio\n"
       "m = meshio.read(sys.argv[1])\n"
