@@ -69,34 +69,48 @@ Result<image::LabelSelection> parse_label_selection(const LabelSelectionArgs& ar
   return sel;
 }
 
-int warn_about_label_selection(const image::LabelSelection& selection,
-                               const image::LabelImage& image) {
+std::vector<std::string> label_selection_warnings(const image::LabelSelection& selection,
+                                                  const image::LabelImage& image) {
   const std::map<Label, std::int64_t> counts = image::label_counts(image);
-  int warnings = 0;
+  std::vector<std::string> out;
   auto absent = [&](const char* flag, Label l) {
-    if (counts.count(l)) return;
-    std::fprintf(stderr, "voxmesh: warning: %s: label %u is not in the image\n", flag,
-                 static_cast<unsigned>(l));
-    ++warnings;
+    if (!counts.count(l)) {
+      out.push_back(std::string(flag) + ": label " + std::to_string(l) + " is not in the image");
+    }
   };
   for (Label l : selection.keep) absent("--labels", l);
   for (Label l : selection.drop) absent("--drop", l);
   for (std::size_t i = 0; i < selection.merge.size(); ++i) {
-    absent("--merge", selection.merge[i].first);
+    const auto [from, to] = selection.merge[i];
+    absent("--merge", from);
     for (std::size_t j = 0; j < i; ++j) {
-      const auto [from, to] = selection.merge[i];
-      if (selection.merge[j].first == to && from != to) {
-        std::fprintf(stderr,
-                     "voxmesh: warning: --merge: %u:%u comes after %u:%u; merges apply in order, "
-                     "so the voxels of %u stop at %u (give %u:%u first to merge them on)\n",
-                     from, to, selection.merge[j].first, selection.merge[j].second, from, to,
-                     selection.merge[j].first, selection.merge[j].second);
-        ++warnings;
+      const auto [earlier_from, earlier_to] = selection.merge[j];
+      if (earlier_from == to && from != to) {
+        const std::string pair = std::to_string(from) + ":" + std::to_string(to);
+        const std::string earlier = std::to_string(earlier_from) + ":" + std::to_string(earlier_to);
+        out.push_back("--merge: " + pair + " comes after " + earlier +
+                      "; merges apply in order, so the voxels of " + std::to_string(from) +
+                      " stop at " + std::to_string(to) + " (give " + earlier +
+                      " last to merge them on)");
         break;
       }
     }
   }
-  return warnings;
+  return out;
+}
+
+Status apply_label_selection_with_warnings(const image::LabelSelection& selection,
+                                           image::LabelImage& image) {
+  const std::vector<std::string> warnings = label_selection_warnings(selection, image);
+  Status s = image::apply_label_selection(selection, image);
+  if (s.code() == ErrorCode::kEmptyLabels && !warnings.empty()) {
+    std::string why;
+    for (const std::string& w : warnings) why += (why.empty() ? "" : "; ") + w;
+    return Status::error(s.code(), s.message() + " (" + why + ")");
+  }
+  if (!s.is_ok()) return s;
+  for (const std::string& w : warnings) std::fprintf(stderr, "voxmesh: warning: %s\n", w.c_str());
+  return Status::ok();
 }
 
 }  // namespace voxmesh::cli

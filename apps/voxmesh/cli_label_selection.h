@@ -28,11 +28,17 @@ void add_label_selection_options(CLI::App* app, LabelSelectionArgs& args, const 
 // kept and dropped, or merges forming a cycle.
 Result<image::LabelSelection> parse_label_selection(const LabelSelectionArgs& args);
 
-// One "voxmesh: warning: ..." line on stderr for each label the selection names that
-// `image` (before the selection) does not hold: a --labels or --drop entry, a --merge
-// source; and for a merge whose target an earlier merge already moved away (merges apply
-// in order, so its voxels stop there). Returns the number of warnings.
-int warn_about_label_selection(const image::LabelSelection& selection,
-                               const image::LabelImage& image);
+// What a selection earns against `image` (before the selection), one line each without
+// a prefix: a label of --labels or --drop, or a --merge source, that the image does not
+// hold; a merge whose target an earlier merge already moved away (merges apply in order,
+// so its voxels stop there).
+std::vector<std::string> label_selection_warnings(const image::LabelSelection& selection,
+                                                  const image::LabelImage& image);
+
+// Applies `selection` to `image` and prints its warnings ("voxmesh: warning: ...") on
+// stderr. When nothing is left (kEmptyLabels) nothing is printed: the error names the
+// absent labels instead, so that the failure stays one line.
+Status apply_label_selection_with_warnings(const image::LabelSelection& selection,
+                                           image::LabelImage& image);
 
 }  // namespace voxmesh::cli

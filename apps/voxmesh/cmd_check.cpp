@@ -175,8 +175,9 @@ int run_check(const CheckArgs& a) {
     auto image = io::read_label_image(a.image);
     if (!image) return report_error(image.status());
     if (selects) {
-      warn_about_label_selection(*selection, *image);
-      if (auto s = image::apply_label_selection(*selection, *image); !s) return report_error(s);
+      if (auto s = apply_label_selection_with_warnings(*selection, *image); !s) {
+        return report_error(s);
+      }
     }
     nlohmann::json vols = nlohmann::json::array();
     std::printf("%6s %16s %16s %12s\n", "label", "mesh mm^3", "image mm^3", "rel. error");

@@ -73,8 +73,9 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 
   auto image = io::read_label_image(a.image);
   if (!image) return report_error(image.status());
-  warn_about_label_selection(*selection, *image);
-  if (auto s = image::apply_label_selection(*selection, *image); !s) return report_error(s);
+  if (auto s = apply_label_selection_with_warnings(*selection, *image); !s) {
+    return report_error(s);
+  }
   for (int d = 0; d < 3; ++d)
     write_options.vista_voxel[d] = image->geometry().spacing()[d] * a.e_min;
   timer.lap("read");

@@ -207,7 +207,11 @@ INSTANTIATE_TEST_SUITE_P(
                 "error: --emin: brick edge e_min must be an integer >= 1 (got 0)"},
         BadCase{"shift_too_big", {"mesh", "@IMG", "-o", "@OUT", "--shift", "0.4"}, 2},
         BadCase{"shift_negative", {"mesh", "@IMG", "-o", "@OUT", "--shift-surface", "-0.1"}, 2},
-        BadCase{"no_labels_left", {"mesh", "@IMG", "-o", "@OUT", "--labels", "77"}, 3},
+        BadCase{"no_labels_left",
+                {"mesh", "@IMG", "-o", "@OUT", "--labels", "77"},
+                3,
+                "no non-background voxel left after label selection (--labels: label 77 is "
+                "not in the image)"},
         BadCase{"label_out_of_range", {"mesh", "@IMG", "-o", "@OUT", "--labels", "70000"}, 2},
         BadCase{"bad_merge", {"mesh", "@IMG", "-o", "@OUT", "--merge", "4-3"}, 2},
         BadCase{"keep_and_drop",
