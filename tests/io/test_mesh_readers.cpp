@@ -152,15 +152,16 @@ TEST(MeshReaders, UniformMeshStaysUniform) {
 
 // ---- files as other programs write them ---------------------------------------------------
 
-// Gmsh 4.1 as Gmsh exports a meshed box: points and lines beside the volume, node tags
+// Gmsh 4.1 as Gmsh exports a meshed box: a point and lines beside the volume, node tags
 // not 1..N, a physical group on the volume only (entity 1 -> physical 42), and an entity
 // without a physical group (its tag is the label).
 constexpr const char* kGmsh41Export = R"($MeshFormat
 4.1 0 8
 $EndMeshFormat
 $Entities
-1 0 1 2
+1 1 1 2
 7 0 0 0 0
+3 0 0 0 1 1 1 0 2 7 -7
 5 0 0 0 1 1 1 0 0
 1 0 0 0 1 1 1 1 42 0
 2 0 0 0 1 1 1 0 0
@@ -181,9 +182,12 @@ $Nodes
 1 1 1
 $EndNodes
 $Elements
-4 5 1 5
+5 7 1 7
 0 7 15 1
 1 10
+1 3 1 2
+6 10 20
+7 20 30
 2 5 2 1
 2 10 20 30
 3 1 4 2
@@ -216,8 +220,9 @@ TEST(MeshReaders, GmshExportWithPointsAndLines) {
   const Index* t = m.cell_nodes(1);
   EXPECT_EQ(std::vector<Index>(t, t + 4), (std::vector<Index>{0, 1, 2, 3}));
   EXPECT_EQ(m.point(4)[0], 1.0);
-  ASSERT_EQ(r->skipped_cells.size(), 1u);
+  ASSERT_EQ(r->skipped_cells.size(), 2u);
   EXPECT_EQ(r->skipped_cells.at("vertex"), 1);
+  EXPECT_EQ(r->skipped_cells.at("line"), 2);
 }
 
 TEST(MeshReaders, Gmsh22AsciiWithLinesAndNoTags) {
@@ -248,7 +253,7 @@ TEST(MeshReaders, AbaqusAsOtherProgramsWriteIt) {
               "** voxmesh label 17 SKULL\n"
               "*element, type=c3d4, elset=Skull\n 7, 10, 20,\n 30, 40\n"
               "*Element, Type=C3D4, ELSET=cartilage\n 3, 20, 30, 40, 50\n"
-              "*ELEMENT,TYPE=C3D4,ELSET=LABEL_1\n5, 10, 30, 20, 50\n"
+              "*ELEMENT,TYPE=C3D4H,ELSET=LABEL_1\n5, 10, 30, 20, 50\n"
               "*Nset, nset=fixed\n 10, 20\n*Material, name=bone\n*Elastic\n 1000., 0.3\n");
   Result<ReadMeshResult> r = read_mesh_with_frame(dir.file("a.inp"));
   ASSERT_TRUE(r.is_ok()) << r.status().message();

@@ -9,7 +9,8 @@
 // Keywords and parameter names are case-insensitive; other keywords (*HEADING, *NSET,
 // *ELSET, *SURFACE, *MATERIAL, steps, ...) and their data lines are skipped; *INCLUDE is
 // refused (the deck is not one file). Element types: the table's abaqus_name (C3D4,
-// C3D8, C3D6, C3D5, S3, S4); others are refused, or counted and skipped with
+// C3D8, C3D6, C3D5, S3, S4), also with the formulation suffixes R, H, I (C3D8R, C3D4H,
+// S4R: same nodes); others (C3D10, B31, ...) are refused, or counted and skipped with
 // ReadMeshOptions::skip_foreign_cells.
 //
 // Label of an element: from its ELSET: LABEL_<n> gives n, a name of a "** voxmesh label"
@@ -69,6 +70,18 @@ std::int64_t label_of_default_name(const std::string& upper) {
   return n;
 }
 
+// The table's type of an Abaqus element type name. Suffixes that change the formulation
+// but not the nodes (R reduced integration, H hybrid, I incompatible modes: C3D8R,
+// C3D8RH, C3D4H, S4R) map to the plain type.
+const mesh::CellTypeInfo* element_type(std::string name) {
+  if (const mesh::CellTypeInfo* t = cell_type_by_abaqus_name(name)) return t;
+  while (!name.empty() && (name.back() == 'R' || name.back() == 'H' || name.back() == 'I')) {
+    name.pop_back();
+    if (const mesh::CellTypeInfo* t = cell_type_by_abaqus_name(name)) return t;
+  }
+  return nullptr;
+}
+
 class AbaqusReader {
  public:
   AbaqusReader(const std::string& path, std::string_view data, const ReadMeshOptions& options,
@@ -116,7 +129,7 @@ class AbaqusReader {
           if (t == params.end() || t->second.empty()) {
             return corrupt_at(path_, line_no, "*ELEMENT without TYPE=");
           }
-          type = cell_type_by_abaqus_name(t->second);
+          type = element_type(t->second);
           skipped_type = type == nullptr;
           skipped_name = t->second;
           if (skipped_type && !options_.skip_foreign_cells) {

@@ -185,7 +185,8 @@ class GmshReader {
   }
 
   // Known types go on; foreign ones are counted (skip mode) or refused.
-  Status classify(std::int64_t type, int& nodes, bool& keep) {
+  // `cells`: how many cells of the type follow (counted when skipped).
+  Status classify(std::int64_t type, int& nodes, bool& keep, std::int64_t cells = 1) {
     if (const mesh::CellTypeInfo* info = cell_type_by_gmsh_id(type)) {
       nodes = info->num_nodes;
       keep = true;
@@ -205,7 +206,7 @@ class GmshReader {
     }
     nodes = f ? f->nodes : -1;
     keep = false;
-    ++out_.skipped_cells[f ? f->name : "gmsh type " + std::to_string(type)];
+    if (cells > 0) out_.skipped_cells[f ? f->name : "gmsh type " + std::to_string(type)] += cells;
     return Status::ok();
   }
 
@@ -229,10 +230,10 @@ class GmshReader {
         }
         int k = 0;
         bool keep = false;
-        VOXMESH_RETURN_IF_ERROR(classify(header[0], k, keep));
         if (header[1] <= 0 || header[1] > n - done || header[2] < 0 || header[2] > 64) {
           return truncated("Elements");
         }
+        VOXMESH_RETURN_IF_ERROR(classify(header[0], k, keep, header[1]));
         for (std::int32_t e = 0; e < header[1]; ++e) {
           std::int32_t tag = 0, first_tag = 0;
           if (!in_.pod(tag)) return truncated("Elements");
@@ -392,12 +393,7 @@ class GmshReader {
       if (!label_ok) return label_error(it->second);
       int k = 0;
       bool keep = false;
-      VOXMESH_RETURN_IF_ERROR(classify(type, k, keep));
-      // classify counted one cell; a block skips `count`.
-      if (!keep) {
-        const ForeignType* f = foreign_type(type);
-        out_.skipped_cells[f ? f->name : "gmsh type " + std::to_string(type)] += count - 1;
-      }
+      VOXMESH_RETURN_IF_ERROR(classify(type, k, keep, count));
       for (std::int64_t e = 0; e < count; ++e) {
         std::int64_t tag = 0;
         if (!keep && !binary_) {  // one element per line: step over it whatever its size
