@@ -65,6 +65,15 @@ voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
              LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
 voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
+# The image reader fuzzer (tests/fuzz_support/image_fuzz.h): a smoke run and the
+# regression files in the quick suite, a long run in the `long` label, and
+# fuzz_image_readers for runs of any length.
+add_library(voxmesh_imagefuzz STATIC fuzz_support/image_fuzz.cpp)
+target_include_directories(voxmesh_imagefuzz PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(voxmesh_imagefuzz PUBLIC voxmesh::io PRIVATE ZLIB::ZLIB)
+add_executable(fuzz_image_readers fuzz_support/fuzz_main.cpp)
+target_link_libraries(fuzz_image_readers PRIVATE voxmesh_imagefuzz)
+voxmesh_test(fuzz LONG_TESTS "ImageFuzz.LongRun" DEPS voxmesh_imagefuzz)
 if(TARGET test_cli)
   add_dependencies(test_cli voxmesh)
 endif()
