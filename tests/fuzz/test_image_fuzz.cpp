@@ -72,6 +72,27 @@ TEST(ImageFuzz, SmokeRunGivesOnlyImagesAndStatuses) {
   EXPECT_TRUE(s.findings.empty()) << describe(s.findings);
 }
 
+// Inputs that once crashed, hung or misbehaved (tests/data/fuzz/regressions/, each with
+// its FINDING.txt): each now gives an image or a clean Status, without leaks under ASan.
+TEST(ImageFuzz, RegressionInputsGiveAnImageOrAStatus) {
+  std::vector<std::string> files;
+  const auto findings =
+      replay_directory(std::string(VOXMESH_TEST_DATA) + "/fuzz/regressions", 60, &files);
+  EXPECT_FALSE(files.empty());
+  EXPECT_TRUE(findings.empty()) << describe(findings);
+}
+
+// Findings in the NIfTI reader, left to its rewrite (nifticlib reader with header
+// validation): run with --gtest_also_run_disabled_tests against the new reader, then
+// move the files to regressions/.
+TEST(ImageFuzzOpen, DISABLED_NiftiFindingsGiveAnImageOrAStatus) {
+  std::vector<std::string> files;
+  const auto findings =
+      replay_directory(std::string(VOXMESH_TEST_DATA) + "/fuzz/open-nifti", 60, &files);
+  EXPECT_FALSE(files.empty());
+  EXPECT_TRUE(findings.empty()) << describe(findings);
+}
+
 // Label `long`: VOXMESH_FUZZ_INPUTS inputs (default 200 000) with VOXMESH_FUZZ_SEED.
 TEST(ImageFuzz, LongRun) {
   FuzzOptions options;

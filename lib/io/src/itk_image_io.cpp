@@ -157,9 +157,11 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
                              "): a label image has one value per voxel");
   }
   const itk::IOComponentEnum component = io->GetComponentType();
-  const std::size_t component_size = io->GetComponentSize();
-  if (component == itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE || component_size == 0 ||
-      component_size > 8) {
+  // GetComponentSize throws for an unknown type (a MetaImage header without a valid
+  // ElementType passes ReadImageInformation), so it is asked only for a known one.
+  const std::size_t component_size =
+      component == itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE ? 0 : io->GetComponentSize();
+  if (component_size == 0 || component_size > 8) {
     return Status::error(ErrorCode::kUnsupportedFormat,
                          path + ": voxel type " +
                              itk::ImageIOBase::GetComponentTypeAsString(component) +

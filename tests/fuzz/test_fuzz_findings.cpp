@@ -1,0 +1,55 @@
+// One test per fuzzer finding that was fixed in voxmesh: the stored input
+// (tests/data/fuzz/regressions/<name>/, described in its FINDING.txt) now gives the
+// error a user can act on. The crash-free replay of all of them under the time limit
+// (and, under ASan, the leak check) is ImageFuzz.RegressionInputsGiveAnImageOrAStatus.
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "voxmesh/io/image_io.h"
+
+namespace voxmesh::io {
+namespace {
+
+std::string regression(const std::string& name, const std::string& file) {
+  return std::string(VOXMESH_TEST_DATA) + "/fuzz/regressions/" + name + "/" + file;
+}
+
+struct Expected {
+  const char* name;
+  const char* file;
+  ErrorCode code;
+  const char* message;  // a substring of the one-line message
+};
+
+class FuzzFinding : public ::testing::TestWithParam<Expected> {};
+
+TEST_P(FuzzFinding, GivesItsError) {
+  const Expected& e = GetParam();
+  auto image = read_label_image(regression(e.name, e.file));
+  ASSERT_FALSE(image) << e.name << " was read as an image";
+  EXPECT_EQ(image.status().code(), e.code) << image.status().message();
+  EXPECT_NE(image.status().message().find(e.message), std::string::npos)
+      << image.status().message();
+  for (char c : image.status().message()) {
+    EXPECT_GE(static_cast<unsigned char>(c), 0x20) << "control character in the message";
+  }
+}
+
+const Expected kFindings[] = {
+    // An ElementType MetaIO does not know: ITK's GetComponentSize threw out of the reader.
+    {"meta-unknown-element-type-mhd", "s.mhd", ErrorCode::kUnsupportedFormat, "voxel type"},
+    {"meta-unknown-element-type-mha", "s.mha", ErrorCode::kUnsupportedFormat, "voxel type"},
+};
+
+INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),
+                         [](const ::testing::TestParamInfo<Expected>& info) {
+                           std::string n = info.param.name;
+                           for (char& c : n)
+                             if (c == '-') c = '_';
+                           return n;
+                         });
+
+}  // namespace
+}  // namespace voxmesh::io
