@@ -41,6 +41,13 @@ const Expected kFindings[] = {
     // An ElementType MetaIO does not know: ITK's GetComponentSize threw out of the reader.
     {"meta-unknown-element-type-mhd", "s.mhd", ErrorCode::kUnsupportedFormat, "voxel type"},
     {"meta-unknown-element-type-mha", "s.mha", ErrorCode::kUnsupportedFormat, "voxel type"},
+    // NDims huge, negative or beyond 64 bits: MetaIO looped for minutes.
+    {"meta-ndims-overflow", "s.mha", ErrorCode::kCorruptFile, "NDims"},
+    {"meta-ndims-negative", "s.mhd", ErrorCode::kCorruptFile, "NDims"},
+    {"meta-ndims-huge", "s.mha", ErrorCode::kCorruptFile, "NDims"},
+    // Slice file patterns with step 0 (SIGFPE) or a non-integer step (heap overflow).
+    {"meta-pattern-step-zero", "s.mha", ErrorCode::kCorruptFile, "ElementDataFile"},
+    {"meta-pattern-step-inf", "s.mhd", ErrorCode::kCorruptFile, "ElementDataFile"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

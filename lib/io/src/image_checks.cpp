@@ -3,11 +3,16 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <climits>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <vector>
 
 #include "image_format.h"
@@ -151,7 +156,158 @@ Result<std::int64_t> inflated_size(const std::string& path, std::int64_t start) 
   return total;
 }
 
+std::string trim(const std::string& t) {
+  const std::size_t b = t.find_first_not_of(" \t\r");
+  const std::size_t e = t.find_last_not_of(" \t\r");
+  return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
+}
+
+// Whole-token integer; false for anything else ("1.5", "1e3", "nan", "", overflow).
+bool parse_integer(const std::string& s, std::int64_t* out) {
+  if (s.empty()) return false;
+  errno = 0;
+  char* end = nullptr;
+  const long long v = std::strtoll(s.c_str(), &end, 10);
+  if (errno != 0 || end == s.c_str() || *end != '\0') return false;
+  *out = v;
+  return true;
+}
+
+// The whitespace-separated integers of `s`; empty when any token is not one.
+std::vector<std::int64_t> integers_of(const std::string& s) {
+  std::istringstream is(s);
+  std::vector<std::int64_t> out;
+  std::string token;
+  std::int64_t v = 0;
+  while (is >> token) {
+    if (!parse_integer(token, &v)) return {};
+    out.push_back(v);
+  }
+  return out;
+}
+
+// True when `pattern` holds exactly one printf integer conversion (%d, %03i; width at
+// most 2 digits) and no other '%': MetaIO hands it to sprintf with one int.
+bool is_single_integer_pattern(const std::string& pattern) {
+  int conversions = 0;
+  for (std::size_t i = 0; i < pattern.size(); ++i) {
+    if (pattern[i] != '%') continue;
+    std::size_t j = i + 1;
+    while (j < pattern.size() && j - i <= 2 && std::isdigit(static_cast<unsigned char>(pattern[j])))
+      ++j;
+    if (j >= pattern.size() || (pattern[j] != 'd' && pattern[j] != 'i')) return false;
+    ++conversions;
+    i = j;
+  }
+  return conversions == 1;
+}
+
+// Slice files of a MetaImage: "LIST [nD]" followed by the file names, or
+// "pattern min max step [subdim]". Each file holds the voxels of the first `subdim`
+// axes (default NDims - 1), so there must be exactly prod(DimSize[subdim..]) of them.
+Status check_meta_slices(const std::string& path, const std::string& spec, std::istream& rest,
+                         const std::vector<std::int64_t>& dims, bool compressed,
+                         std::int64_t data_bytes) {
+  auto bad = [&](const std::string& why) {
+    return Status::error(ErrorCode::kCorruptFile,
+                         path + ": ElementDataFile \"" + spec + "\" " + why);
+  };
+  if (dims.empty()) return bad("comes without a valid DimSize");
+  const auto ndims = static_cast<std::int64_t>(dims.size());
+  std::istringstream words(spec);
+  std::vector<std::string> tokens;
+  for (std::string t; words >> t;) tokens.push_back(t);
+  std::int64_t subdim = ndims - 1;
+  std::vector<std::string> files;
+  if (tokens[0] == "LIST") {
+    if (tokens.size() > 2) return bad("has more than a slice dimension after LIST");
+    if (tokens.size() == 2) {
+      std::string d = tokens[1];
+      if (!d.empty() && (d.back() == 'D' || d.back() == 'd')) d.pop_back();
+      if (!parse_integer(d, &subdim)) return bad("has an invalid slice dimension");
+    }
+  } else {
+    std::int64_t first = 0, last = 0, step = 0;
+    if ((tokens.size() != 4 && tokens.size() != 5) || !parse_integer(tokens[1], &first) ||
+        !parse_integer(tokens[2], &last) || !parse_integer(tokens[3], &step) ||
+        (tokens.size() == 5 && !parse_integer(tokens[4], &subdim))) {
+      return bad("is not \"pattern min max step [subdim]\" with integers");
+    }
+    if (!is_single_integer_pattern(tokens[0])) {
+      return bad("is not a file name pattern with one integer conversion (%d)");
+    }
+    // MetaIO counts in int; within int the arithmetic below cannot overflow int64.
+    const auto in_int = [](std::int64_t v) { return v >= INT_MIN && v <= INT_MAX; };
+    if (!in_int(first) || !in_int(last) || !in_int(step) || step == 0 ||
+        (last - first) / step < 0 || (last - first) / step >= (1 << 20)) {
+      return bad("numbers no slice files (step 0 or pointing away from max) or too many");
+    }
+    for (std::int64_t i = first; step > 0 ? i <= last : i >= last; i += step) {
+      // MetaIO formats the names into a fixed buffer of 255 characters.
+      char name[256];
+      const int n = std::snprintf(name, sizeof name, tokens[0].c_str(), static_cast<int>(i));
+      if (n < 0 || n >= static_cast<int>(sizeof name)) return bad("makes too long file names");
+      files.emplace_back(name);
+    }
+  }
+  if (subdim < 1 || subdim >= ndims)
+    return bad("has a slice dimension outside 1.." + std::to_string(ndims - 1));
+  std::int64_t nfiles = 1;
+  for (std::int64_t d = subdim; d < ndims; ++d) {
+    if (dims[d] <= 0 || __builtin_mul_overflow(nfiles, dims[d], &nfiles)) {
+      return bad("comes with an invalid DimSize");
+    }
+  }
+  if (tokens[0] == "LIST") {
+    for (std::string name; static_cast<std::int64_t>(files.size()) < nfiles && rest >> name;) {
+      files.push_back(name);
+    }
+  }
+  if (static_cast<std::int64_t>(files.size()) != nfiles) {
+    return bad("names " + std::to_string(files.size()) + " slice files but the image needs " +
+               std::to_string(nfiles));
+  }
+  const std::int64_t per_file = data_bytes / nfiles;
+  for (const std::string& name : files) {
+    const fs::path p(name);
+    const fs::path file = p.is_absolute() ? p : fs::path(path).parent_path() / p;
+    std::error_code ec;
+    const auto size = fs::file_size(file, ec);
+    if (ec) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           "the slice file " + file.string() + " named by " + path + " is missing");
+    }
+    if (!compressed && static_cast<std::int64_t>(size) < per_file) {
+      return truncated(file.string(), per_file, static_cast<std::int64_t>(size));
+    }
+  }
+  return Status::ok();
+}
+
 }  // namespace
+
+Status check_meta_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  // The header ends with ElementDataFile; a binary file without one ends the scan at
+  // the first NUL-free 64 KiB, enough for any real header.
+  std::int64_t scanned = 0;
+  while (scanned < (1 << 16) && std::getline(in, line)) {
+    scanned += static_cast<std::int64_t>(line.size()) + 1;
+    const std::size_t eq = line.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = trim(line.substr(0, eq));
+    if (key == "ElementDataFile") break;
+    if (key != "NDims") continue;
+    const std::string value = trim(line.substr(eq + 1));
+    std::int64_t n = 0;
+    if (!parse_integer(value, &n) || n < 1 || n > 10) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": NDims = \"" + value + "\" is not a dimension count 1..10");
+    }
+  }
+  return Status::ok();
+}
 
 Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t component_size) {
   const std::string ext = lower_extension(path);
@@ -186,18 +342,15 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
   std::string line, data_file;
   bool compressed = false;
   std::int64_t header_size = 0;
+  std::vector<std::int64_t> dims;
   while (std::getline(in, line)) {
     const std::size_t eq = line.find('=');
     if (eq == std::string::npos) continue;
-    auto trim = [](std::string t) {
-      const std::size_t b = t.find_first_not_of(" \t\r");
-      const std::size_t e = t.find_last_not_of(" \t\r");
-      return b == std::string::npos ? std::string() : t.substr(b, e - b + 1);
-    };
     const std::string key = trim(line.substr(0, eq));
     const std::string value = trim(line.substr(eq + 1));
     if (key == "CompressedData") compressed = to_lower(value) == "true";
     if (key == "HeaderSize") header_size = std::atoll(value.c_str());
+    if (key == "DimSize") dims = integers_of(value);
     if (key == "ElementDataFile") {
       data_file = value;
       break;
@@ -210,11 +363,8 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
     start = static_cast<std::int64_t>(in.tellg());
     if (start < 0) return truncated(path, data_bytes, 0);
   } else {
-    // Lists ("LIST") and printf-style patterns ("slice%03d.raw 1 64 1") of slice files:
-    // left to MetaIO.
-    if (data_file.compare(0, 4, "LIST") == 0 || data_file.find(' ') != std::string::npos ||
-        data_file.find('%') != std::string::npos) {
-      return Status::ok();
+    if (data_file.compare(0, 4, "LIST") == 0 || data_file.find('%') != std::string::npos) {
+      return check_meta_slices(path, data_file, in, dims, compressed, data_bytes);
     }
     const fs::path p(data_file);
     data = (p.is_absolute() ? p : fs::path(path).parent_path() / p).string();

@@ -31,7 +31,15 @@ std::int64_t available_memory_bytes();
 // `nvox` voxels of `component_size` bytes as ITK reports them; the on-disk width comes
 // from the header (bitpix) when it differs (scl_slope makes ITK report float).
 Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t component_size);
-// `data_bytes` of voxel data, inline (LOCAL) or in the named data file, maybe compressed.
+// `data_bytes` of voxel data, inline (LOCAL), in the named data file, or in slice files
+// (a LIST or a printf-style pattern "name%03d.raw min max step [subdim]"), maybe
+// compressed. A slice list or pattern must name exactly the files the dimensions need
+// (pattern: one integer conversion, a non-zero step), each holding its slices: MetaIO
+// divides by the step and writes past its buffer otherwise (found by the fuzzer).
 Status check_meta_data(const std::string& path, std::int64_t data_bytes);
+
+// Before ITK parses a MetaImage header: NDims, when present, must be an integer 1..10
+// (MetaIO loops for minutes over a huge or negative one). kCorruptFile otherwise.
+Status check_meta_header(const std::string& path);
 
 }  // namespace voxmesh::io::detail

@@ -122,6 +122,8 @@ Status write_itk_typed(const image::LabelImage& image, const std::string& path, 
 Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat format) {
   itk::ImageIOBase::Pointer io = make_itk_io(format);
   const std::string kind = format_name(format);
+  // Header flaws that crash or stall the ITK/teem/MetaIO parsers are refused first.
+  if (format == ImageFormat::kMeta) VOXMESH_RETURN_IF_ERROR(detail::check_meta_header(path));
   try {
     if (!io->CanReadFile(path.c_str())) {
       return Status::error(ErrorCode::kCorruptFile,
