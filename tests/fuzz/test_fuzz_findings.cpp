@@ -48,6 +48,11 @@ const Expected kFindings[] = {
     // Slice file patterns with step 0 (SIGFPE) or a non-integer step (heap overflow).
     {"meta-pattern-step-zero", "s.mha", ErrorCode::kCorruptFile, "ElementDataFile"},
     {"meta-pattern-step-inf", "s.mhd", ErrorCode::kCorruptFile, "ElementDataFile"},
+    // Objects of unknown type: NULL dereference inside libvistaio.
+    {"vista-unknown-type", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-unknown-type-percent", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    // Control characters of the file quoted in libvistaio's message.
+    {"vista-control-chars-in-message", "s.v", ErrorCode::kCorruptFile, "attribute"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

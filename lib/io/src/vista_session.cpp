@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <climits>
 #include <csetjmp>
@@ -48,7 +49,12 @@ void append_message(const char* msg) {
     g_messages_length += 2;
   }
   const std::size_t copy = std::min(n, sizeof(g_messages) - 1 - g_messages_length);
-  std::memcpy(g_messages + g_messages_length, text, copy);
+  // The text quotes bytes of the file (an attribute name, say): a control character in
+  // it must not break the one-line error message.
+  for (std::size_t i = 0; i < copy; ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    g_messages[g_messages_length + i] = ch < 0x20 || ch == 0x7f ? '?' : text[i];
+  }
   g_messages_length += copy;
   g_messages[g_messages_length] = '\0';
 }
@@ -304,6 +310,65 @@ static VistaIOBoolean validate_object(VistaIOBundle bundle, VistaIORepnKind repn
 }
 }
 
+// The type names libvistaio can look up. VistaIOLookupType compares the name with each
+// entry of its type table and dereferences a NULL name for one it does not know (found
+// by the fuzzer: an object "image: )mage {" crashes), so read_file refuses unknown type
+// names before libvistaio sees them. Walked in table order, as the lookup does.
+bool is_known_type(const std::string& name) {
+  for (int k = VistaIOUnknownRepn + 1; k < VistaIONRepnKinds; ++k) {
+    const char* known = VistaIORepnName(static_cast<VistaIORepnKind>(k));
+    if (known == nullptr) return false;
+    if (name == known) return true;
+  }
+  return false;
+}
+
+// Scans the text part of a Vista file (up to the form feed that starts the binary part)
+// for object types: "name: type {" (a '{' after a word); "name: {" is a plain attribute
+// list and "V-data 2 {" the file itself. Quoted strings are skipped.
+Status check_object_types(const std::string& path, FILE* f) {
+  std::string word;  // the last word outside quotes
+  bool after_word = false;
+  int braces = 0;
+  bool quoted = false;
+  for (int ch; (ch = std::fgetc(f)) != EOF && ch != '\f';) {
+    if (quoted) {
+      if (ch == '\\') {
+        std::fgetc(f);
+      } else if (ch == '"') {
+        quoted = false;
+      }
+      continue;
+    }
+    if (ch == '"') {
+      quoted = true;
+      word.clear();
+      after_word = false;
+    } else if (ch == '{') {
+      if (braces++ > 0 && !word.empty() && !is_known_type(word)) {
+        std::string shown;
+        for (char c : word.substr(0, 40))
+          shown += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+        return Status::error(ErrorCode::kCorruptFile,
+                             path + ": object of unknown Vista type \"" + shown + "\"");
+      }
+      word.clear();
+      after_word = false;
+    } else if (ch == '}' || ch == ':') {
+      if (ch == '}') --braces;
+      word.clear();
+      after_word = false;
+    } else if (std::isspace(ch)) {
+      after_word = !word.empty();
+    } else {
+      if (after_word) word.clear();
+      after_word = false;
+      word.push_back(static_cast<char>(ch));
+    }
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 // --- Session ------------------------------------------------------------------------
@@ -368,6 +433,11 @@ Result<AttrListPtr> Session::read_file(const std::string& path) {
       return Status::error(ErrorCode::kCorruptFile,
                            path + " is not a Vista file (it does not start with \"V-data\")");
     }
+  }
+  if (Status types = check_object_types(path, c.check); !types) {
+    std::fclose(c.file);
+    std::fclose(c.check);
+    return types;
   }
   take_messages();
   g_read = &c;
