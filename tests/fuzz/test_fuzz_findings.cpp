@@ -53,6 +53,9 @@ const Expected kFindings[] = {
     {"vista-unknown-type-percent", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     // Control characters of the file quoted in libvistaio's message.
     {"vista-control-chars-in-message", "s.v", ErrorCode::kCorruptFile, "attribute"},
+    // Over-long NRRD header lines: stack smashing in teem's error formatting.
+    {"nrrd-long-line-detached", "s.nhdr", ErrorCode::kCorruptFile, "bytes long"},
+    {"nrrd-long-line-attached", "s.nrrd", ErrorCode::kCorruptFile, "bytes long"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

@@ -286,6 +286,26 @@ Status check_meta_slices(const std::string& path, const std::string& spec, std::
 
 }  // namespace
 
+Status check_nrrd_header(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::int64_t number = 0, scanned = 0;
+  while (scanned < (1 << 20) && std::getline(in, line)) {
+    ++number;
+    scanned += static_cast<std::int64_t>(line.size()) + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) break;  // end of an attached header
+    if (line[0] == '#' || line.find(":=") != std::string::npos) continue;
+    if (line.size() > kMaxNrrdLine) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": NRRD header line " + std::to_string(number) + " is " +
+                               std::to_string(line.size()) + " bytes long (at most " +
+                               std::to_string(kMaxNrrdLine) + " are accepted)");
+    }
+  }
+  return Status::ok();
+}
+
 Status check_meta_header(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string line;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -37,6 +38,14 @@ Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t
 // (pattern: one integer conversion, a non-zero step), each holding its slices: MetaIO
 // divides by the step and writes past its buffer otherwise (found by the fuzzer).
 Status check_meta_data(const std::string& path, std::int64_t data_bytes);
+
+// Before ITK parses a NRRD header (attached: up to the blank line; detached: the .nhdr):
+// no field line longer than kMaxNrrdLine bytes. teem formats the offending line into a
+// fixed-size error buffer (biff) and smashes its stack on a longer one (found by the
+// fuzzer). Comments and "key:=value" pairs, which teem stores without complaint, may be
+// longer. kCorruptFile naming the line.
+constexpr std::size_t kMaxNrrdLine = 512;
+Status check_nrrd_header(const std::string& path);
 
 // Before ITK parses a MetaImage header: NDims, when present, must be an integer 1..10
 // (MetaIO loops for minutes over a huge or negative one). kCorruptFile otherwise.

@@ -124,6 +124,7 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
   const std::string kind = format_name(format);
   // Header flaws that crash or stall the ITK/teem/MetaIO parsers are refused first.
   if (format == ImageFormat::kMeta) VOXMESH_RETURN_IF_ERROR(detail::check_meta_header(path));
+  if (format == ImageFormat::kNrrd) VOXMESH_RETURN_IF_ERROR(detail::check_nrrd_header(path));
   try {
     if (!io->CanReadFile(path.c_str())) {
       return Status::error(ErrorCode::kCorruptFile,
