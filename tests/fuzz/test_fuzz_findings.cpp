@@ -56,6 +56,10 @@ const Expected kFindings[] = {
     // Over-long NRRD header lines: stack smashing in teem's error formatting.
     {"nrrd-long-line-detached", "s.nhdr", ErrorCode::kCorruptFile, "bytes long"},
     {"nrrd-long-line-attached", "s.nrrd", ErrorCode::kCorruptFile, "bytes long"},
+    // CompressedDataSize negative or beyond the file: MetaIO allocated it unchecked.
+    {"meta-compressed-size-negative", "s.mha", ErrorCode::kCorruptFile, "CompressedDataSize"},
+    {"meta-compressed-size-huge", "s.mha", ErrorCode::kCorruptFile, "CompressedDataSize"},
+    {"meta-compressed-size-beyond-file", "s.mha", ErrorCode::kCorruptFile, "truncated"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

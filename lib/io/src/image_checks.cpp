@@ -363,6 +363,7 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
   bool compressed = false;
   std::int64_t header_size = 0;
   std::vector<std::int64_t> dims;
+  std::string compressed_size;
   while (std::getline(in, line)) {
     const std::size_t eq = line.find('=');
     if (eq == std::string::npos) continue;
@@ -371,6 +372,7 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
     if (key == "CompressedData") compressed = to_lower(value) == "true";
     if (key == "HeaderSize") header_size = std::atoll(value.c_str());
     if (key == "DimSize") dims = integers_of(value);
+    if (key == "CompressedDataSize") compressed_size = value;
     if (key == "ElementDataFile") {
       data_file = value;
       break;
@@ -394,16 +396,28 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
     }
     if (header_size > 0) start = header_size;
   }
-  if (compressed) {
-    auto have = inflated_size(data, start);
-    if (!have) return have.status();
-    if (*have < data_bytes) return truncated(path, data_bytes, *have);
-    return Status::ok();
-  }
   std::error_code ec;
   const std::int64_t size = static_cast<std::int64_t>(fs::file_size(data, ec));
   if (ec) {
     return Status::error(ErrorCode::kCorruptFile, "cannot open " + data + ": " + ec.message());
+  }
+  if (compressed) {
+    // MetaIO allocates CompressedDataSize bytes before reading them (found by the
+    // fuzzer: -266 and 1e9 asked for 2^64 bytes and 1 GB): it must be a byte count
+    // the file holds.
+    if (!compressed_size.empty()) {
+      std::int64_t n = 0;
+      if (!parse_integer(compressed_size, &n) || n <= 0) {
+        return Status::error(ErrorCode::kCorruptFile, path + ": CompressedDataSize = \"" +
+                                                          compressed_size +
+                                                          "\" is not a positive byte count");
+      }
+      if (n > size - start) return truncated(path, n, std::max<std::int64_t>(0, size - start));
+    }
+    auto have = inflated_size(data, start);
+    if (!have) return have.status();
+    if (*have < data_bytes) return truncated(path, data_bytes, *have);
+    return Status::ok();
   }
   if (size - start < data_bytes) {
     return truncated(path, data_bytes, std::max<std::int64_t>(0, size - start));
