@@ -60,6 +60,9 @@ const Expected kFindings[] = {
     {"meta-compressed-size-negative", "s.mha", ErrorCode::kCorruptFile, "CompressedDataSize"},
     {"meta-compressed-size-huge", "s.mha", ErrorCode::kCorruptFile, "CompressedDataSize"},
     {"meta-compressed-size-beyond-file", "s.mha", ErrorCode::kCorruptFile, "truncated"},
+    // Block length or offset near INT64_MAX: signed overflow in our block check.
+    {"vista-length-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
+    {"vista-data-offset-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

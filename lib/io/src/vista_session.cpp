@@ -280,11 +280,18 @@ Status check_object(ReadContext& c, VistaIOBundle b, VistaIORepnKind repn) {
   }
   const off_t position = ftello(c.file);  // = start of binary part + c.offset
   if (position < 0) return corrupt(c, "cannot tell the read position");
+  // Compared without forming start + length: both come from the file and may be near
+  // INT64_MAX (found by the fuzzer: signed overflow).
+  const auto truncated = [&](const std::string& need) {
+    return corrupt(c, "truncated: the " + std::string(b->type_name) + " data block needs " + need +
+                          " but the file has only " + std::to_string(c.file_size) + " bytes");
+  };
+  if (data - c.offset > c.file_size) {
+    return truncated("to start at offset " + std::to_string(data) + " of the binary part");
+  }
   const std::int64_t start = static_cast<std::int64_t>(position) + (data - c.offset);
-  if (start + length > c.file_size) {
-    return corrupt(c, "truncated: the " + std::string(b->type_name) + " data block needs bytes " +
-                          std::to_string(start) + ".." + std::to_string(start + length) +
-                          " but the file has only " + std::to_string(c.file_size));
+  if (length > c.file_size - start) {
+    return truncated(std::to_string(length) + " bytes from byte " + std::to_string(start));
   }
   if (repn == VistaIOImageRepn) VOXMESH_RETURN_IF_ERROR(check_image_object(c, b, length));
   if (repn == VistaIOGraphRepn) VOXMESH_RETURN_IF_ERROR(check_graph_object(c, b, start, length));
