@@ -56,6 +56,8 @@ const Expected kFindings[] = {
     // Over-long NRRD header lines: stack smashing in teem's error formatting.
     {"nrrd-long-line-detached", "s.nhdr", ErrorCode::kCorruptFile, "bytes long"},
     {"nrrd-long-line-attached", "s.nrrd", ErrorCode::kCorruptFile, "bytes long"},
+    // Text voxels of a string type: heap overflow inside MetaIO.
+    {"meta-string-element-type", "s.mhd", ErrorCode::kUnsupportedFormat, "MET_STRING"},
     // CompressedDataSize negative or beyond the file: MetaIO allocated it unchecked.
     {"meta-compressed-size-negative", "s.mha", ErrorCode::kCorruptFile, "CompressedDataSize"},
     {"meta-compressed-size-huge", "s.mha", ErrorCode::kCorruptFile, "CompressedDataSize"},

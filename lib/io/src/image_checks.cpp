@@ -318,8 +318,14 @@ Status check_meta_header(const std::string& path) {
     if (eq == std::string::npos) continue;
     const std::string key = trim(line.substr(0, eq));
     if (key == "ElementDataFile") break;
-    if (key != "NDims") continue;
     const std::string value = trim(line.substr(eq + 1));
+    if (key == "ElementType" && (value == "MET_STRING" || value == "MET_ASCII_CHAR")) {
+      // MetaIO converts text voxels of these types with sprintf into a buffer sized for
+      // the element (found by the fuzzer: heap overflow); not label types anyway.
+      return Status::error(ErrorCode::kUnsupportedFormat,
+                           path + ": ElementType " + value + " is not a numeric voxel type");
+    }
+    if (key != "NDims") continue;
     std::int64_t n = 0;
     if (!parse_integer(value, &n) || n < 1 || n > 10) {
       return Status::error(ErrorCode::kCorruptFile,

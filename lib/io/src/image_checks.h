@@ -48,7 +48,9 @@ constexpr std::size_t kMaxNrrdLine = 512;
 Status check_nrrd_header(const std::string& path);
 
 // Before ITK parses a MetaImage header: NDims, when present, must be an integer 1..10
-// (MetaIO loops for minutes over a huge or negative one). kCorruptFile otherwise.
+// (MetaIO loops for minutes over a huge or negative one; kCorruptFile), and ElementType
+// must not be MET_STRING or MET_ASCII_CHAR (MetaIO overflows a buffer converting them;
+// kUnsupportedFormat).
 Status check_meta_header(const std::string& path);
 
 }  // namespace voxmesh::io::detail
