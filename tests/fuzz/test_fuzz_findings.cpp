@@ -51,6 +51,7 @@ const Expected kFindings[] = {
     // Objects of unknown type: NULL dereference inside libvistaio.
     {"vista-unknown-type", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-unknown-type-percent", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-quote-in-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     // Control characters of the file quoted in libvistaio's message.
     {"vista-control-chars-in-message", "s.v", ErrorCode::kCorruptFile, "attribute"},
     // Over-long NRRD header lines: stack smashing in teem's error formatting.

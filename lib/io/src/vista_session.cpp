@@ -332,7 +332,8 @@ bool is_known_type(const std::string& name) {
 
 // Scans the text part of a Vista file (up to the form feed that starts the binary part)
 // for object types: "name: type {" (a '{' after a word); "name: {" is a plain attribute
-// list and "V-data 2 {" the file itself. Quoted strings are skipped.
+// list and "V-data 2 {" the file itself. Quoted strings (a '"' at the start of a word)
+// are skipped; a '"' inside a word is part of it ('imag" {', found by the fuzzer).
 Status check_object_types(const std::string& path, FILE* f) {
   std::string word;  // the last word outside quotes
   bool after_word = false;
@@ -347,7 +348,7 @@ Status check_object_types(const std::string& path, FILE* f) {
       }
       continue;
     }
-    if (ch == '"') {
+    if (ch == '"' && word.empty()) {  // mid-word, libvistaio's lexer keeps it in the word
       quoted = true;
       word.clear();
       after_word = false;
