@@ -57,6 +57,9 @@ const Expected kFindings[] = {
     // Over-long NRRD header lines: stack smashing in teem's error formatting.
     {"nrrd-long-line-detached", "s.nhdr", ErrorCode::kCorruptFile, "bytes long"},
     {"nrrd-long-line-attached", "s.nrrd", ErrorCode::kCorruptFile, "bytes long"},
+    // Slice file patterns over a huge range: teem formats every name (hang).
+    {"nrrd-pattern-range-huge", "s.nhdr", ErrorCode::kCorruptFile, "does not number"},
+    {"nrrd-pattern-range-int-max", "s.nhdr", ErrorCode::kCorruptFile, "does not number"},
     // Text voxels of a string type: heap overflow inside MetaIO.
     {"meta-string-element-type", "s.mhd", ErrorCode::kUnsupportedFormat, "MET_STRING"},
     // CompressedDataSize negative or beyond the file: MetaIO allocated it unchecked.

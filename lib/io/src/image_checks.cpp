@@ -286,9 +286,36 @@ Status check_meta_slices(const std::string& path, const std::string& spec, std::
 
 }  // namespace
 
+namespace {
+
+// "data file: <format> <min> <max> <step> [<subdim>]": teem formats one name per number
+// from min to max, so a huge range stalls it (found by the fuzzer: 0..2147483647 ran
+// for minutes). The range must name at least one and at most `voxels` files (each
+// holds a voxel at least; 2^20 while the sizes are unknown).
+Status check_nrrd_pattern(const std::string& path, const std::string& value, std::int64_t voxels) {
+  std::istringstream words(value);
+  std::vector<std::string> tokens;
+  for (std::string t; words >> t;) tokens.push_back(t);
+  if (tokens.size() < 4 || tokens[0].find('%') == std::string::npos) return Status::ok();
+  std::int64_t first = 0, last = 0, step = 0;
+  const auto in_int = [](std::int64_t v) { return v >= INT_MIN && v <= INT_MAX; };
+  const std::int64_t limit = voxels > 0 ? std::min<std::int64_t>(voxels, 1 << 20) : 1 << 20;
+  if (!parse_integer(tokens[1], &first) || !parse_integer(tokens[2], &last) ||
+      !parse_integer(tokens[3], &step) || !in_int(first) || !in_int(last) || !in_int(step) ||
+      step == 0 || (last - first) / step < 0 || (last - first) / step >= limit) {
+    return Status::error(ErrorCode::kCorruptFile, path + ": data file \"" + value +
+                                                      "\" does not number between 1 and " +
+                                                      std::to_string(limit) + " files");
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
 Status check_nrrd_header(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string line;
+  std::int64_t voxels = 0;  // from "sizes", 0 until seen
   std::int64_t number = 0, scanned = 0;
   while (scanned < (1 << 20) && std::getline(in, line)) {
     ++number;
@@ -301,6 +328,21 @@ Status check_nrrd_header(const std::string& path) {
                            path + ": NRRD header line " + std::to_string(number) + " is " +
                                std::to_string(line.size()) + " bytes long (at most " +
                                std::to_string(kMaxNrrdLine) + " are accepted)");
+    }
+    const std::size_t colon = line.find(':');
+    if (colon == std::string::npos) continue;
+    const std::string key = trim(line.substr(0, colon));
+    const std::string value = trim(line.substr(colon + 1));
+    if (key == "sizes") {
+      std::int64_t product = 1;
+      bool valid = true;
+      for (std::int64_t v : integers_of(value)) {
+        valid = valid && v > 0 && !__builtin_mul_overflow(product, v, &product);
+      }
+      if (valid) voxels = product;
+    }
+    if (key == "data file" || key == "datafile") {
+      VOXMESH_RETURN_IF_ERROR(check_nrrd_pattern(path, value, voxels));
     }
   }
   return Status::ok();

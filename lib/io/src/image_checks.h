@@ -43,7 +43,8 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes);
 // no field line longer than kMaxNrrdLine bytes. teem formats the offending line into a
 // fixed-size error buffer (biff) and smashes its stack on a longer one (found by the
 // fuzzer). Comments and "key:=value" pairs, which teem stores without complaint, may be
-// longer. kCorruptFile naming the line.
+// longer. And a "data file:" pattern must number 1..min(voxels, 2^20) files (teem
+// formats every name of a huge range: a hang). kCorruptFile naming the line.
 constexpr std::size_t kMaxNrrdLine = 512;
 Status check_nrrd_header(const std::string& path);
 
