@@ -332,46 +332,52 @@ bool is_known_type(const std::string& name) {
 
 // Scans the text part of a Vista file (up to the form feed that starts the binary part)
 // for object types: "name: type {" (a '{' after a word); "name: {" is a plain attribute
-// list and "V-data 2 {" the file itself. Quoted strings (a '"' at the start of a word)
-// are skipped; a '"' inside a word is part of it ('imag" {', found by the fuzzer).
+// list and "V-data 2 {" the file itself. libvistaio takes a quoted string before '{'
+// for a type name too ('" 1 2"{'), and a '"' inside a word as part of it ('imag" {');
+// both were found by the fuzzer.
 Status check_object_types(const std::string& path, FILE* f) {
-  std::string word;  // the last word outside quotes
-  bool after_word = false;
-  int braces = 0;
+  std::string token;        // the last token: a word, or the content of a quoted string
+  bool has_token = false;   // (a quoted string may be empty and still be a type name)
+  bool token_done = false;  // whitespace or a closing quote ended it
   bool quoted = false;
+  int braces = 0;
+  const auto clear = [&] {
+    token.clear();
+    has_token = token_done = false;
+  };
   for (int ch; (ch = std::fgetc(f)) != EOF && ch != '\f';) {
     if (quoted) {
-      if (ch == '\\') {
-        std::fgetc(f);
-      } else if (ch == '"') {
+      if (ch == '\\') ch = std::fgetc(f);
+      if (ch == EOF) break;
+      if (ch == '"') {
         quoted = false;
+        token_done = true;
+      } else {
+        token.push_back(static_cast<char>(ch));
       }
       continue;
     }
-    if (ch == '"' && word.empty()) {  // mid-word, libvistaio's lexer keeps it in the word
-      quoted = true;
-      word.clear();
-      after_word = false;
+    if (ch == '"' && (!has_token || token_done)) {  // mid-word it is part of the word
+      clear();
+      quoted = has_token = true;
     } else if (ch == '{') {
-      if (braces++ > 0 && !word.empty() && !is_known_type(word)) {
+      if (braces++ > 0 && has_token && !is_known_type(token)) {
         std::string shown;
-        for (char c : word.substr(0, 40))
+        for (char c : token.substr(0, 40))
           shown += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
         return Status::error(ErrorCode::kCorruptFile,
                              path + ": object of unknown Vista type \"" + shown + "\"");
       }
-      word.clear();
-      after_word = false;
+      clear();
     } else if (ch == '}' || ch == ':') {
       if (ch == '}') --braces;
-      word.clear();
-      after_word = false;
+      clear();
     } else if (std::isspace(ch)) {
-      after_word = !word.empty();
+      token_done = has_token;
     } else {
-      if (after_word) word.clear();
-      after_word = false;
-      word.push_back(static_cast<char>(ch));
+      if (token_done) clear();
+      token.push_back(static_cast<char>(ch));
+      has_token = true;
     }
   }
   return Status::ok();
