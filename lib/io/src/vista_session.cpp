@@ -331,19 +331,20 @@ bool is_known_type(const std::string& name) {
 }
 
 // Scans the text part of a Vista file (up to the form feed that starts the binary part)
-// for object types: "name: type {" (a '{' after a word); "name: {" is a plain attribute
-// list and "V-data 2 {" the file itself. libvistaio takes a quoted string before '{'
-// for a type name too ('" 1 2"{'), and a '"' inside a word as part of it ('imag" {');
-// both were found by the fuzzer.
+// for object types: the token before each '{' but the file's first ("V-data 2 {") must
+// be a known type name, or end with ':' ("name: {" is a plain attribute list). Tokens
+// are split at whitespace only, as libvistaio reads a type: the fuzzer found it taking
+// 'imag"', 'i}age' and a quoted string ('" 1 2"{') for type names.
 Status check_object_types(const std::string& path, FILE* f) {
   std::string token;        // the last token: a word, or the content of a quoted string
   bool has_token = false;   // (a quoted string may be empty and still be a type name)
   bool token_done = false;  // whitespace or a closing quote ended it
+  bool token_quoted = false;
   bool quoted = false;
-  int braces = 0;
+  bool first_brace = true;
   const auto clear = [&] {
     token.clear();
-    has_token = token_done = false;
+    has_token = token_done = token_quoted = false;
   };
   for (int ch; (ch = std::fgetc(f)) != EOF && ch != '\f';) {
     if (quoted) {
@@ -359,18 +360,17 @@ Status check_object_types(const std::string& path, FILE* f) {
     }
     if (ch == '"' && (!has_token || token_done)) {  // mid-word it is part of the word
       clear();
-      quoted = has_token = true;
+      quoted = has_token = token_quoted = true;
     } else if (ch == '{') {
-      if (braces++ > 0 && has_token && !is_known_type(token)) {
+      const bool attribute_list = !token_quoted && !token.empty() && token.back() == ':';
+      if (!first_brace && has_token && !attribute_list && !is_known_type(token)) {
         std::string shown;
         for (char c : token.substr(0, 40))
           shown += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
         return Status::error(ErrorCode::kCorruptFile,
                              path + ": object of unknown Vista type \"" + shown + "\"");
       }
-      clear();
-    } else if (ch == '}' || ch == ':') {
-      if (ch == '}') --braces;
+      first_brace = false;
       clear();
     } else if (std::isspace(ch)) {
       token_done = has_token;
