@@ -54,6 +54,7 @@ const Expected kFindings[] = {
     {"vista-quote-in-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-quoted-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-brace-in-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-form-feed-in-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     // Control characters of the file quoted in libvistaio's message.
     {"vista-control-chars-in-message", "s.v", ErrorCode::kCorruptFile, "attribute"},
     // Over-long NRRD header lines: stack smashing in teem's error formatting.

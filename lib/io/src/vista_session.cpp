@@ -330,7 +330,7 @@ bool is_known_type(const std::string& name) {
   return false;
 }
 
-// Scans the text part of a Vista file (up to the form feed that starts the binary part)
+// Scans the text part of a Vista file (up to the "\f\n" that starts the binary part)
 // for object types: the token before each '{' but the file's first ("V-data 2 {") must
 // be a known type name, or end with ':' ("name: {" is a plain attribute list). Tokens
 // are split at whitespace only, as libvistaio reads a type: the fuzzer found it taking
@@ -346,7 +346,14 @@ Status check_object_types(const std::string& path, FILE* f) {
     token.clear();
     has_token = token_done = token_quoted = false;
   };
-  for (int ch; (ch = std::fgetc(f)) != EOF && ch != '\f';) {
+  for (int ch; (ch = std::fgetc(f)) != EOF;) {
+    if (ch == '\f' && !quoted) {
+      // "\f\n" ends the text part; a lone form feed inside it is whitespace to
+      // libvistaio ('imag\f {', found by the fuzzer).
+      const int next = std::fgetc(f);
+      if (next == '\n' || next == EOF) break;
+      std::ungetc(next, f);
+    }
     if (quoted) {
       if (ch == '\\') ch = std::fgetc(f);
       if (ch == EOF) break;
