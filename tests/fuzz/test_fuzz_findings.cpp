@@ -63,6 +63,9 @@ const Expected kFindings[] = {
     // Slice file patterns over a huge range: teem formats every name (hang).
     {"nrrd-pattern-range-huge", "s.nhdr", ErrorCode::kCorruptFile, "does not number"},
     {"nrrd-pattern-range-int-max", "s.nhdr", ErrorCode::kCorruptFile, "does not number"},
+    // Sizes far beyond the data: an 8 GiB buffer was allocated before teem noticed.
+    {"nrrd-huge-sizes-gzip", "s.nrrd", ErrorCode::kCorruptFile, "voxel data needs"},
+    {"nrrd-huge-sizes-raw", "s.nrrd", ErrorCode::kCorruptFile, "voxel data needs"},
     // Text voxels of a string type: heap overflow inside MetaIO.
     {"meta-string-element-type", "s.mhd", ErrorCode::kUnsupportedFormat, "MET_STRING"},
     // CompressedDataSize negative or beyond the file: MetaIO allocated it unchecked.

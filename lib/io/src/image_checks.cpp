@@ -348,6 +348,59 @@ Status check_nrrd_header(const std::string& path) {
   return Status::ok();
 }
 
+Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::int64_t nvox) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, encoding = "raw", data_file;
+  std::int64_t byte_skip = 0;
+  bool attached_end = false;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) {
+      attached_end = true;
+      break;
+    }
+    const std::size_t colon = line.find(':');
+    if (line[0] == '#' || colon == std::string::npos || line.find(":=") != std::string::npos)
+      continue;
+    const std::string key = trim(line.substr(0, colon));
+    const std::string value = trim(line.substr(colon + 1));
+    if (key == "encoding") encoding = to_lower(value);
+    if (key == "byte skip" || key == "byteskip") byte_skip = std::atoll(value.c_str());
+    if (key == "data file" || key == "datafile") data_file = value;
+  }
+  std::error_code ec;
+  std::int64_t available = 0;
+  if (!data_file.empty()) {
+    // Slice lists and patterns: teem checks each file itself; a negative byte skip
+    // counts from the end of the file (its size then says nothing here).
+    if (data_file.find(' ') != std::string::npos || data_file.compare(0, 4, "LIST") == 0 ||
+        byte_skip < 0)
+      return Status::ok();
+    const fs::path p(data_file);
+    const fs::path file = p.is_absolute() ? p : fs::path(path).parent_path() / p;
+    const auto size = fs::file_size(file, ec);
+    if (ec) return Status::ok();  // teem reports the missing file
+    available = static_cast<std::int64_t>(size) - byte_skip;
+  } else {
+    if (!attached_end || byte_skip < 0) return Status::ok();
+    const std::int64_t start = static_cast<std::int64_t>(in.tellg());
+    const auto size = fs::file_size(path, ec);
+    if (ec || start < 0) return Status::ok();
+    available = static_cast<std::int64_t>(size) - start - byte_skip;
+  }
+  available = std::max<std::int64_t>(available, 0);
+  // The fewest bytes that can hold the voxels in each encoding: raw 1:1, hex two
+  // digits a byte, text a digit and a separator a voxel, gzip at most 1032:1 (deflate's
+  // limit). bzip2 has no useful bound and is left to teem.
+  std::int64_t need = -1;
+  if (encoding == "raw") need = data_bytes;
+  if (encoding == "hex") need = 2 * data_bytes;
+  if (encoding == "ascii" || encoding == "text" || encoding == "txt") need = 2 * nvox - 1;
+  if (encoding == "gzip" || encoding == "gz") need = data_bytes / 1032;
+  if (need >= 0 && available < need) return truncated(path, need, available);
+  return Status::ok();
+}
+
 Status check_meta_header(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string line;

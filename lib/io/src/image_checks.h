@@ -48,6 +48,13 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes);
 constexpr std::size_t kMaxNrrdLine = 512;
 Status check_nrrd_header(const std::string& path);
 
+// After the header, before the read buffer is allocated: the data a NRRD file (or its
+// single detached data file) holds must be able to hold `data_bytes` (`nvox` voxels) in
+// its encoding (raw, hex, text; gzip by deflate's 1032:1 limit), so that a tiny file
+// claiming gigabytes is "truncated" instead of an allocation of gigabytes (found by the
+// fuzzer: 8 GiB for a 300-byte file). kCorruptFile.
+Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::int64_t nvox);
+
 // Before ITK parses a MetaImage header: NDims, when present, must be an integer 1..10
 // (MetaIO loops for minutes over a huge or negative one; kCorruptFile), and ElementType
 // must not be MET_STRING or MET_ASCII_CHAR (MetaIO overflows a buffer converting them;

@@ -186,6 +186,8 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
   }
   if (format == ImageFormat::kMeta)
     VOXMESH_RETURN_IF_ERROR(detail::check_meta_data(path, data_bytes));
+  if (format == ImageFormat::kNrrd)
+    VOXMESH_RETURN_IF_ERROR(detail::check_nrrd_data(path, data_bytes, nvox));
 
   // The raw buffer in the file's own component type. Undecodable data (and short NRRD
   // data) make ITK throw, which becomes kCorruptFile; short NIfTI/MetaImage data, which
