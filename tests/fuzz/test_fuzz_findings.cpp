@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <ostream>
 #include <string>
 
 #include "voxmesh/io/image_io.h"
@@ -22,6 +23,9 @@ struct Expected {
   ErrorCode code;
   const char* message;  // a substring of the one-line message
 };
+
+// The name, not the bytes, in test listings.
+void PrintTo(const Expected& e, std::ostream* os) { *os << e.name; }
 
 class FuzzFinding : public ::testing::TestWithParam<Expected> {};
 
