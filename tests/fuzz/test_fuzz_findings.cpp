@@ -70,6 +70,8 @@ const Expected kFindings[] = {
     // Sizes far beyond the data: an 8 GiB buffer was allocated before teem noticed.
     {"nrrd-huge-sizes-gzip", "s.nrrd", ErrorCode::kCorruptFile, "voxel data needs"},
     {"nrrd-huge-sizes-raw", "s.nrrd", ErrorCode::kCorruptFile, "voxel data needs"},
+    // A long garbage value in text data: stack smashing in teem's error formatting.
+    {"nrrd-ascii-garbage-value", "s.nrrd", ErrorCode::kCorruptFile, "64 characters"},
     // Text voxels of a string type: heap overflow inside MetaIO.
     {"meta-string-element-type", "s.mhd", ErrorCode::kUnsupportedFormat, "MET_STRING"},
     // CompressedDataSize negative or beyond the file: MetaIO allocated it unchecked.

@@ -398,6 +398,19 @@ Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::in
   if (encoding == "ascii" || encoding == "text" || encoding == "txt") need = 2 * nvox - 1;
   if (encoding == "gzip" || encoding == "gz") need = data_bytes / 1032;
   if (need >= 0 && available < need) return truncated(path, need, available);
+  if (data_file.empty() && (encoding == "ascii" || encoding == "text" || encoding == "txt")) {
+    // teem quotes an unparsable value into a fixed-size biff buffer: a long run of
+    // garbage where a number belongs smashes its stack (found by the fuzzer). No number
+    // needs more than 64 characters.
+    std::size_t run = 0;
+    for (int ch; (ch = in.get()) != EOF;) {
+      run = std::isspace(ch) || ch == ',' ? 0 : run + 1;
+      if (run > 64) {
+        return Status::error(ErrorCode::kCorruptFile,
+                             path + ": text voxel data holds a value over 64 characters long");
+      }
+    }
+  }
   return Status::ok();
 }
 
