@@ -70,6 +70,9 @@ const Expected kFindings[] = {
     // Sizes far beyond the data: an 8 GiB buffer was allocated before teem noticed.
     {"nrrd-huge-sizes-gzip", "s.nrrd", ErrorCode::kCorruptFile, "voxel data needs"},
     {"nrrd-huge-sizes-raw", "s.nrrd", ErrorCode::kCorruptFile, "voxel data needs"},
+    // Control characters of the file quoted in our own messages.
+    {"vista-cr-in-voxel-message", "s.v", ErrorCode::kCorruptFile, "voxel attribute"},
+    {"meta-cr-in-ndims-message", "s.mha", ErrorCode::kCorruptFile, "NDims"},
     // A long garbage value in text data: stack smashing in teem's error formatting.
     {"nrrd-ascii-garbage-value", "s.nrrd", ErrorCode::kCorruptFile, "64 characters"},
     // Text voxels of a string type: heap overflow inside MetaIO.

@@ -210,7 +210,7 @@ Status check_meta_slices(const std::string& path, const std::string& spec, std::
                          std::int64_t data_bytes) {
   auto bad = [&](const std::string& why) {
     return Status::error(ErrorCode::kCorruptFile,
-                         path + ": ElementDataFile \"" + spec + "\" " + why);
+                         path + ": ElementDataFile \"" + printable(spec) + "\" " + why);
   };
   if (dims.empty()) return bad("comes without a valid DimSize");
   const auto ndims = static_cast<std::int64_t>(dims.size());
@@ -436,8 +436,8 @@ Status check_meta_header(const std::string& path) {
     if (key != "NDims") continue;
     std::int64_t n = 0;
     if (!parse_integer(value, &n) || n < 1 || n > 10) {
-      return Status::error(ErrorCode::kCorruptFile,
-                           path + ": NDims = \"" + value + "\" is not a dimension count 1..10");
+      return Status::error(ErrorCode::kCorruptFile, path + ": NDims = \"" + printable(value) +
+                                                        "\" is not a dimension count 1..10");
     }
   }
   return Status::ok();
@@ -523,7 +523,7 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
       std::int64_t n = 0;
       if (!parse_integer(compressed_size, &n) || n <= 0) {
         return Status::error(ErrorCode::kCorruptFile, path + ": CompressedDataSize = \"" +
-                                                          compressed_size +
+                                                          printable(compressed_size) +
                                                           "\" is not a positive byte count");
       }
       if (n > size - start) return truncated(path, n, std::max<std::int64_t>(0, size - start));

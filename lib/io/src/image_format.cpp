@@ -25,6 +25,14 @@ std::string lower_extension(const std::string& path) {
   return name.substr(dot);
 }
 
+std::string printable(const std::string& text) {
+  std::string out = text;
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) c = '?';
+  }
+  return out;
+}
+
 ImageFormat format_of(const std::string& ext) {
   if (ext == ".nii" || ext == ".nii.gz" || ext == ".hdr" || ext == ".img" || ext == ".img.gz") {
     return ImageFormat::kNifti;

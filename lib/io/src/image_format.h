@@ -15,6 +15,10 @@ std::string to_lower(std::string s);
 // Lower-case extension with ".gz" kept together with the one before it (".nii.gz").
 std::string lower_extension(const std::string& path);
 
+// `text` quoted from a file, with control characters shown as '?', so that an error
+// message quoting it stays one line (found by the fuzzer: CR inside header values).
+std::string printable(const std::string& text);
+
 // The format of a lower-case extension as lower_extension returns it.
 ImageFormat format_of(const std::string& ext);
 

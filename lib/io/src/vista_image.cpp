@@ -10,6 +10,7 @@
 #include <cstring>
 #include <vector>
 
+#include "image_format.h"
 #include "label_conversion.h"
 #include "vista_attributes.h"
 #include "vista_session.h"
@@ -68,8 +69,9 @@ Result<image::LabelImage> read_vista_image(const std::string& path) {
   if (const char* voxel = vista::get_string_attr(attrs, "voxel")) {
     double v[3];
     if (!parse_doubles(voxel, 3, v)) {
-      return Status::error(ErrorCode::kCorruptFile,
-                           path + ": voxel attribute \"" + voxel + "\" is not three numbers");
+      return Status::error(
+          ErrorCode::kCorruptFile,
+          path + ": voxel attribute \"" + printable(voxel) + "\" is not three numbers");
     }
     spacing = Eigen::Vector3d(v[0], v[1], v[2]);
   }
