@@ -5,6 +5,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -33,7 +34,33 @@ std::int64_t available_memory_bytes();
 // .hdr).
 Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t vox_offset,
                         std::int64_t bytes_per_voxel);
-// `data_bytes` of voxel data, inline (LOCAL) or in the named data file, maybe compressed.
+// `data_bytes` of voxel data, inline (LOCAL), in the named data file, or in slice files
+// (a LIST or a printf-style pattern "name%03d.raw min max step [subdim]"), maybe
+// compressed. A slice list or pattern must name exactly the files the dimensions need
+// (pattern: one integer conversion, a non-zero step), each holding its slices: MetaIO
+// divides by the step and writes past its buffer otherwise (found by the fuzzer).
 Status check_meta_data(const std::string& path, std::int64_t data_bytes);
+
+// Before ITK parses a NRRD header (attached: up to the blank line; detached: the .nhdr):
+// no field line longer than kMaxNrrdLine bytes. teem formats the offending line into a
+// fixed-size error buffer (biff) and smashes its stack on a longer one (found by the
+// fuzzer). Comments and "key:=value" pairs, which teem stores without complaint, may be
+// longer. And a "data file:" pattern must number 1..min(voxels, 2^20) files (teem
+// formats every name of a huge range: a hang). kCorruptFile naming the line.
+constexpr std::size_t kMaxNrrdLine = 512;
+Status check_nrrd_header(const std::string& path);
+
+// After the header, before the read buffer is allocated: the data a NRRD file (or its
+// single detached data file) holds must be able to hold `data_bytes` (`nvox` voxels) in
+// its encoding (raw, hex, text; gzip by deflate's 1032:1 limit), so that a tiny file
+// claiming gigabytes is "truncated" instead of an allocation of gigabytes (found by the
+// fuzzer: 8 GiB for a 300-byte file). kCorruptFile.
+Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::int64_t nvox);
+
+// Before ITK parses a MetaImage header: NDims, when present, must be an integer 1..10
+// (MetaIO loops for minutes over a huge or negative one; kCorruptFile), and ElementType
+// must not be MET_STRING or MET_ASCII_CHAR (MetaIO overflows a buffer converting them;
+// kUnsupportedFormat).
+Status check_meta_header(const std::string& path);
 
 }  // namespace voxmesh::io::detail

@@ -129,6 +129,9 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
   // Non-finite geometry numbers never reach ITK or VNL.
   VOXMESH_RETURN_IF_ERROR(format == ImageFormat::kNrrd ? detail::check_nrrd_header_numbers(path)
                                                        : detail::check_meta_header_numbers(path));
+  // Header flaws that crash or stall the ITK/teem/MetaIO parsers are refused first.
+  if (format == ImageFormat::kMeta) VOXMESH_RETURN_IF_ERROR(detail::check_meta_header(path));
+  if (format == ImageFormat::kNrrd) VOXMESH_RETURN_IF_ERROR(detail::check_nrrd_header(path));
   try {
     if (!io->CanReadFile(path.c_str())) {
       return Status::error(ErrorCode::kCorruptFile,
@@ -164,9 +167,11 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
                              "): a label image has one value per voxel");
   }
   const itk::IOComponentEnum component = io->GetComponentType();
-  const std::size_t component_size = io->GetComponentSize();
-  if (component == itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE || component_size == 0 ||
-      component_size > 8) {
+  // GetComponentSize throws for an unknown type (a MetaImage header without a valid
+  // ElementType passes ReadImageInformation), so it is asked only for a known one.
+  const std::size_t component_size =
+      component == itk::IOComponentEnum::UNKNOWNCOMPONENTTYPE ? 0 : io->GetComponentSize();
+  if (component_size == 0 || component_size > 8) {
     return Status::error(ErrorCode::kUnsupportedFormat,
                          path + ": voxel type " +
                              itk::ImageIOBase::GetComponentTypeAsString(component) +
@@ -191,7 +196,7 @@ Result<image::LabelImage> read_itk_image(const std::string& path, ImageFormat fo
     if (format == ImageFormat::kMeta) {
       VOXMESH_RETURN_IF_ERROR(detail::check_meta_data(path, data_bytes));
     } else {
-      VOXMESH_RETURN_IF_ERROR(detail::check_nrrd_data(path, data_bytes));
+      VOXMESH_RETURN_IF_ERROR(detail::check_nrrd_data(path, data_bytes, nvox));
     }
   }
   VOXMESH_RETURN_IF_ERROR(

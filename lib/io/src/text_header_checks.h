@@ -20,10 +20,4 @@ namespace voxmesh::io::detail {
 Status check_nrrd_header_numbers(const std::string& path);
 Status check_meta_header_numbers(const std::string& path);
 
-// Refuses (kCorruptFile, "truncated") a NRRD whose raw voxel data (attached, or in the
-// detached "data file") is shorter than `data_bytes`, and a gzip/hex-encoded one whose
-// data could not decode to `data_bytes` (deflate expands at most 1032:1; hex is 2
-// characters a byte). Other encodings and multi-file data pass (teem checks them).
-Status check_nrrd_data(const std::string& path, std::int64_t data_bytes);
-
 }  // namespace voxmesh::io::detail

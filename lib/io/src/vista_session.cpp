@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <climits>
 #include <csetjmp>
@@ -48,7 +49,12 @@ void append_message(const char* msg) {
     g_messages_length += 2;
   }
   const std::size_t copy = std::min(n, sizeof(g_messages) - 1 - g_messages_length);
-  std::memcpy(g_messages + g_messages_length, text, copy);
+  // The text quotes bytes of the file (an attribute name, say): a control character in
+  // it must not break the one-line error message.
+  for (std::size_t i = 0; i < copy; ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    g_messages[g_messages_length + i] = ch < 0x20 || ch == 0x7f ? '?' : text[i];
+  }
   g_messages_length += copy;
   g_messages[g_messages_length] = '\0';
 }
@@ -288,11 +294,18 @@ Status check_object(ReadContext& c, VistaIOBundle b, VistaIORepnKind repn) {
   }
   const off_t position = ftello(c.file);  // = start of binary part + c.offset
   if (position < 0) return corrupt(c, "cannot tell the read position");
+  // Compared without forming start + length: both come from the file and may be near
+  // INT64_MAX (found by the fuzzer: signed overflow).
+  const auto truncated = [&](const std::string& need) {
+    return corrupt(c, "truncated: the " + std::string(b->type_name) + " data block needs " + need +
+                          " but the file has only " + std::to_string(c.file_size) + " bytes");
+  };
+  if (data - c.offset > c.file_size) {
+    return truncated("to start at offset " + std::to_string(data) + " of the binary part");
+  }
   const std::int64_t start = static_cast<std::int64_t>(position) + (data - c.offset);
-  if (start + length > c.file_size) {
-    return corrupt(c, "truncated: the " + std::string(b->type_name) + " data block needs bytes " +
-                          std::to_string(start) + ".." + std::to_string(start + length) +
-                          " but the file has only " + std::to_string(c.file_size));
+  if (length > c.file_size - start) {
+    return truncated(std::to_string(length) + " bytes from byte " + std::to_string(start));
   }
   if (repn == VistaIOImageRepn) VOXMESH_RETURN_IF_ERROR(check_image_object(c, b, length));
   if (repn == VistaIOGraphRepn) VOXMESH_RETURN_IF_ERROR(check_graph_object(c, b, start, length));
@@ -316,6 +329,79 @@ static VistaIOBoolean validate_object(VistaIOBundle bundle, VistaIORepnKind repn
   }
   return c->error.is_ok() ? TRUE : FALSE;
 }
+}
+
+// The type names libvistaio can look up. VistaIOLookupType compares the name with each
+// entry of its type table and dereferences a NULL name for one it does not know (found
+// by the fuzzer: an object "image: )mage {" crashes), so read_file refuses unknown type
+// names before libvistaio sees them. Walked in table order, as the lookup does.
+bool is_known_type(const std::string& name) {
+  for (int k = VistaIOUnknownRepn + 1; k < VistaIONRepnKinds; ++k) {
+    const char* known = VistaIORepnName(static_cast<VistaIORepnKind>(k));
+    if (known == nullptr) return false;
+    if (name == known) return true;
+  }
+  return false;
+}
+
+// Scans the text part of a Vista file (up to the "\f\n" that starts the binary part)
+// for object types: the token before each '{' but the file's first ("V-data 2 {") must
+// be a known type name, or end with ':' ("name: {" is a plain attribute list). Tokens
+// are split at whitespace only, as libvistaio reads a type: the fuzzer found it taking
+// 'imag"', 'i}age' and a quoted string ('" 1 2"{') for type names.
+Status check_object_types(const std::string& path, FILE* f) {
+  std::string token;        // the last token: a word, or the content of a quoted string
+  bool has_token = false;   // (a quoted string may be empty and still be a type name)
+  bool token_done = false;  // whitespace or a closing quote ended it
+  bool token_quoted = false;
+  bool quoted = false;
+  bool first_brace = true;
+  const auto clear = [&] {
+    token.clear();
+    has_token = token_done = token_quoted = false;
+  };
+  for (int ch; (ch = std::fgetc(f)) != EOF;) {
+    if (ch == '\f' && !quoted) {
+      // "\f\n" ends the text part; a lone form feed inside it is whitespace to
+      // libvistaio ('imag\f {', found by the fuzzer).
+      const int next = std::fgetc(f);
+      if (next == '\n' || next == EOF) break;
+      std::ungetc(next, f);
+    }
+    if (quoted) {
+      if (ch == '\\') ch = std::fgetc(f);
+      if (ch == EOF) break;
+      if (ch == '"') {
+        quoted = false;
+        token_done = true;
+      } else {
+        token.push_back(static_cast<char>(ch));
+      }
+      continue;
+    }
+    if (ch == '"' && (!has_token || token_done)) {  // mid-word it is part of the word
+      clear();
+      quoted = has_token = token_quoted = true;
+    } else if (ch == '{') {
+      const bool attribute_list = !token_quoted && !token.empty() && token.back() == ':';
+      if (!first_brace && has_token && !attribute_list && !is_known_type(token)) {
+        std::string shown;
+        for (char c : token.substr(0, 40))
+          shown += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+        return Status::error(ErrorCode::kCorruptFile,
+                             path + ": object of unknown Vista type \"" + shown + "\"");
+      }
+      first_brace = false;
+      clear();
+    } else if (std::isspace(ch)) {
+      token_done = has_token;
+    } else {
+      if (token_done) clear();
+      token.push_back(static_cast<char>(ch));
+      has_token = true;
+    }
+  }
+  return Status::ok();
 }
 
 }  // namespace
@@ -382,6 +468,11 @@ Result<AttrListPtr> Session::read_file(const std::string& path) {
       return Status::error(ErrorCode::kCorruptFile,
                            path + " is not a Vista file (it does not start with \"V-data\")");
     }
+  }
+  if (Status types = check_object_types(path, c.check); !types) {
+    std::fclose(c.file);
+    std::fclose(c.check);
+    return types;
   }
   take_messages();
   g_read = &c;
