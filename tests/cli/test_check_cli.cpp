@@ -16,21 +16,12 @@
 namespace voxmesh {
 namespace {
 
+using testutil::read_file;
 using testutil::run_process;
+using testutil::run_voxmesh;
 using testutil::TempDir;
+using testutil::write_file;
 
-testutil::ProcessResult voxmesh(std::vector<std::string> args) {
-  args.insert(args.begin(), VOXMESH_CLI);
-  return run_process(args);
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-void write_file(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
@@ -41,7 +32,7 @@ class CheckCli : public testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir();
     phantom_ = dir_->file("phantom8.nii.gz");
-    auto r = voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "8"});
+    auto r = run_voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "8"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -76,9 +67,9 @@ TEST_F(CheckCli, ReadsEveryFormatItWrites) {
   for (const Written& w : cases) {
     std::vector<std::string> args = {"mesh", phantom_, "-o", t.file(w.file)};
     args.insert(args.end(), w.options.begin(), w.options.end());
-    auto m = voxmesh(args);
+    auto m = run_voxmesh(args);
     ASSERT_EQ(m.exit_code, 0) << w.file << ": " << m.err;
-    auto c = voxmesh(
+    auto c = run_voxmesh(
         {"check", t.file(w.file), "--image", phantom_, "--centroids", "--json", t.file("c.json")});
     EXPECT_EQ(c.exit_code, 0) << w.file << ": " << c.out << c.err;
     EXPECT_TRUE(c.err.empty()) << w.file << ": " << c.err;
@@ -131,7 +122,7 @@ $EndElements
 TEST_F(CheckCli, MixedDimensionFilesCheckTheVolumeCells) {
   TempDir t;
   write_file(t.file("g.msh"), kGmshExport);
-  auto c = voxmesh({"check", t.file("g.msh"), "--json", t.file("g.json")});
+  auto c = run_voxmesh({"check", t.file("g.msh"), "--json", t.file("g.json")});
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
   EXPECT_TRUE(
       contains(c.out, "checked: the 2 cells of dimension 3; not checked: 1 triangle 1 vertex"))
@@ -156,7 +147,7 @@ TEST_F(CheckCli, MixedDimensionFilesCheckTheVolumeCells) {
       "meshio.write(sys.argv[1], meshio.Mesh(p, cells, cell_data={'label': lab}))\n";
   write_file(t.file("mixed.py"), script);
   ASSERT_EQ(run_process({"/usr/bin/python3", t.file("mixed.py"), t.file("x.vtu")}).exit_code, 0);
-  auto v = voxmesh({"check", t.file("x.vtu"), "--json", t.file("x.json")});
+  auto v = run_voxmesh({"check", t.file("x.vtu"), "--json", t.file("x.json")});
   EXPECT_EQ(v.exit_code, 0) << v.out << v.err;
   EXPECT_TRUE(contains(v.out, "not checked: 2 line 1 triangle 1 vertex")) << v.out;
   EXPECT_EQ(nlohmann::json::parse(read_file(t.file("x.json")))["not_checked"]["line"], 2);
@@ -180,7 +171,7 @@ TEST_P(CheckFailure, TextAndJsonNameTheOffenders) {
   const BadMesh& b = GetParam();
   TempDir t;
   write_file(t.file(b.file), b.contents);
-  auto c = voxmesh({"check", t.file(b.file), "--json", t.file("r.json")});
+  auto c = run_voxmesh({"check", t.file(b.file), "--json", t.file("r.json")});
   EXPECT_EQ(c.exit_code, 4) << c.out << c.err;
   for (const std::string& line : b.lines)
     EXPECT_TRUE(contains(c.out, line)) << line << "\n" << c.out;
@@ -274,8 +265,8 @@ INSTANTIATE_TEST_SUITE_P(
 // Wrong per-label volumes and centroids in the wrong label name their labels and cells.
 TEST_F(CheckCli, ImageDisagreementSaysWhere) {
   TempDir t;
-  ASSERT_EQ(voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--merge", "4:3"}).exit_code, 0);
-  auto c = voxmesh(
+  ASSERT_EQ(run_voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--merge", "4:3"}).exit_code, 0);
+  auto c = run_voxmesh(
       {"check", t.file("m.vtu"), "--image", phantom_, "--centroids", "--json", t.file("r.json")});
   EXPECT_EQ(c.exit_code, 4) << c.out << c.err;
   EXPECT_TRUE(contains(c.out, "FAILED: beyond --volume-tol")) << c.out;
@@ -301,12 +292,12 @@ TEST_F(CheckCli, ImageSelectionMatchesTheMeshedSubset) {
   for (const auto& sel : selections) {
     std::vector<std::string> mesh = {"mesh", phantom_, "-o", t.file("m.vtu")};
     mesh.insert(mesh.end(), sel.begin(), sel.end());
-    ASSERT_EQ(voxmesh(mesh).exit_code, 0);
+    ASSERT_EQ(run_voxmesh(mesh).exit_code, 0);
     // Against the whole image the subset fails; with the same selection it passes.
-    EXPECT_EQ(voxmesh({"check", t.file("m.vtu"), "--image", phantom_}).exit_code, 4);
+    EXPECT_EQ(run_voxmesh({"check", t.file("m.vtu"), "--image", phantom_}).exit_code, 4);
     std::vector<std::string> check = {"check", t.file("m.vtu"), "--image", phantom_, "--centroids"};
     check.insert(check.end(), sel.begin(), sel.end());
-    auto c = voxmesh(check);
+    auto c = run_voxmesh(check);
     EXPECT_EQ(c.exit_code, 0) << sel[1] << "\n" << c.out << c.err;
     EXPECT_TRUE(c.err.empty()) << c.err;
   }
@@ -314,14 +305,14 @@ TEST_F(CheckCli, ImageSelectionMatchesTheMeshedSubset) {
 
 TEST_F(CheckCli, SelectionWarningsAndRefusals) {
   TempDir t;
-  ASSERT_EQ(voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "2"}).exit_code, 0);
+  ASSERT_EQ(run_voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "2"}).exit_code, 0);
   // Absent labels warn (once per flag), in mesh and check alike.
   for (const std::string cmd : {"mesh", "check"}) {
     std::vector<std::string> args =
         cmd == "mesh" ? std::vector<std::string>{"mesh", phantom_, "-o", t.file("w.vtu")}
                       : std::vector<std::string>{"check", t.file("m.vtu"), "--image", phantom_};
     for (const char* a : {"--labels", "2,9", "--drop", "7", "--merge", "8:2"}) args.push_back(a);
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, 0) << cmd << ": " << r.out << r.err;
     EXPECT_TRUE(contains(r.err, "voxmesh: warning: --labels: label 9 is not in the image"))
         << r.err;
@@ -329,7 +320,7 @@ TEST_F(CheckCli, SelectionWarningsAndRefusals) {
     EXPECT_TRUE(contains(r.err, "voxmesh: warning: --merge: label 8 is not in the image")) << r.err;
   }
   // A merge that an earlier one makes stop short warns.
-  auto chain = voxmesh({"mesh", phantom_, "-o", t.file("c.vtu"), "--merge", "2:3,1:2"});
+  auto chain = run_voxmesh({"mesh", phantom_, "-o", t.file("c.vtu"), "--merge", "2:3,1:2"});
   EXPECT_EQ(chain.exit_code, 0) << chain.err;
   EXPECT_TRUE(contains(chain.err, "warning: --merge: 1:2 comes after 2:3")) << chain.err;
   // Cycles are refused, in both subcommands, before any reading.
@@ -337,31 +328,31 @@ TEST_F(CheckCli, SelectionWarningsAndRefusals) {
        {std::vector<std::string>{"mesh", phantom_, "-o", t.file("x.vtu"), "--merge", "1:2,2:1"},
         std::vector<std::string>{"check", t.file("m.vtu"), "--image", phantom_, "--merge", "1:2",
                                  "--merge", "2:3", "--merge", "3:1"}}) {
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_EQ(r.err.rfind("voxmesh: error: --merge: label merges form a cycle", 0), 0u) << r.err;
     EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;
   }
   EXPECT_FALSE(std::filesystem::exists(t.file("x.vtu")));
   // A selection without an image to apply it to is a usage error.
-  auto no_image = voxmesh({"check", t.file("m.vtu"), "--labels", "2"});
+  auto no_image = run_voxmesh({"check", t.file("m.vtu"), "--labels", "2"});
   EXPECT_EQ(no_image.exit_code, 2);
   EXPECT_TRUE(contains(no_image.err, "give --image")) << no_image.err;
   // A selection that leaves nothing.
-  auto empty = voxmesh({"check", t.file("m.vtu"), "--image", phantom_, "--labels", "9"});
+  auto empty = run_voxmesh({"check", t.file("m.vtu"), "--image", phantom_, "--labels", "9"});
   EXPECT_EQ(empty.exit_code, 3) << empty.err;
 }
 
 // Corrupt inputs of the new readers: one error line, exit 3.
 TEST_F(CheckCli, CorruptMeshesGiveOneLine) {
   TempDir t;
-  ASSERT_EQ(voxmesh({"mesh", phantom_, "-o", t.file("m.msh")}).exit_code, 0);
+  ASSERT_EQ(run_voxmesh({"mesh", phantom_, "-o", t.file("m.msh")}).exit_code, 0);
   const std::string whole = read_file(t.file("m.msh"));
   write_file(t.file("cut.msh"), whole.substr(0, whole.size() / 2));
   write_file(t.file("cut.inp"), "*NODE\n1, 0, 0, 0\n*ELEMENT, TYPE=C3D4, ELSET=LABEL_1\n1, 1, 1\n");
   write_file(t.file("cut.mesh"), "MeshVersionFormatted 2\nDimension 3\nVertices\n3\n0 0 0 0\n");
   for (const char* f : {"cut.msh", "cut.inp", "cut.mesh"}) {
-    auto r = voxmesh({"check", t.file(f)});
+    auto r = run_voxmesh({"check", t.file(f)});
     EXPECT_EQ(r.exit_code, 3) << f << ": " << r.err;
     EXPECT_EQ(r.err.rfind("voxmesh: error: ", 0), 0u) << r.err;
     EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << r.err;

@@ -12,18 +12,11 @@
 namespace voxmesh {
 namespace {
 
+using testutil::read_file;
 using testutil::run_process;
+using testutil::run_voxmesh;
 using testutil::TempDir;
-
-testutil::ProcessResult voxmesh(std::vector<std::string> args) {
-  args.insert(args.begin(), VOXMESH_CLI);
-  return run_process(args);
-}
-
-std::string read_file(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using testutil::write_file;
 
 // Counts files in dir (temporary files must not be left behind).
 int count_files(const std::string& dir) {
@@ -38,7 +31,7 @@ class Cli : public testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir();
     phantom_ = dir_->file("phantom4.nii.gz");
-    auto r = voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "4"});
+    auto r = run_voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "4"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -50,7 +43,7 @@ std::string Cli::phantom_;
 
 TEST_F(Cli, InfoReportsLabels) {
   TempDir t;
-  auto r = voxmesh({"info", phantom_, "--json", t.file("info.json")});
+  auto r = run_voxmesh({"info", phantom_, "--json", t.file("info.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(read_file(t.file("info.json")));
   EXPECT_EQ(j["size"][0], 50);
@@ -60,8 +53,8 @@ TEST_F(Cli, InfoReportsLabels) {
 
 TEST_F(Cli, MeshReportAndVolumes) {
   TempDir t;
-  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--element", "tet5", "--json",
-                    t.file("r.json"), "--check"});
+  auto r = run_voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--element", "tet5", "--json",
+                        t.file("r.json"), "--check"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("bandwidth"), std::string::npos);
   const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
@@ -71,7 +64,7 @@ TEST_F(Cli, MeshReportAndVolumes) {
   EXPECT_TRUE(j["conformity"]["ok"].get<bool>());
   EXPECT_NEAR(j["labels"][0]["min_dihedral_deg"].get<double>(), 54.7356, 1e-3);
   // Our own check agrees, including per-label volumes and centroids.
-  auto c = voxmesh({"check", t.file("m.vtu"), "--image", phantom_, "--centroids"});
+  auto c = run_voxmesh({"check", t.file("m.vtu"), "--image", phantom_, "--centroids"});
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
 }
 
@@ -81,26 +74,26 @@ TEST_F(Cli, RasMeshesRecordTheirFrame) {
   TempDir t;
   for (const char* ext : {".vtu", ".vtk", ".v"}) {
     const std::string out = t.file(std::string("ras") + ext);
-    auto r = voxmesh({"mesh", phantom_, "-o", out, "--element", "tet5", "--ras"});
+    auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", "tet5", "--ras"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("RAS coordinates"), std::string::npos) << r.out;
     auto c =
-        voxmesh({"check", out, "--image", phantom_, "--centroids", "--json", t.file("c.json")});
+        run_voxmesh({"check", out, "--image", phantom_, "--centroids", "--json", t.file("c.json")});
     EXPECT_EQ(c.exit_code, 0) << ext << c.out << c.err;
     EXPECT_NE(c.out.find("frame: RAS (recorded)"), std::string::npos) << c.out;
     EXPECT_EQ(nlohmann::json::parse(read_file(t.file("c.json")))["frame"], "RAS");
   }
   const std::string lps = t.file("lps.vtu");
-  ASSERT_EQ(voxmesh({"mesh", phantom_, "-o", lps}).exit_code, 0);
-  auto c = voxmesh({"check", lps, "--ras"});
+  ASSERT_EQ(run_voxmesh({"mesh", phantom_, "-o", lps}).exit_code, 0);
+  auto c = run_voxmesh({"check", lps, "--ras"});
   EXPECT_NE(c.out.find("frame: RAS (from --ras)"), std::string::npos) << c.out;
   EXPECT_NE(c.err.find("records frame LPS; --ras overrides it"), std::string::npos) << c.err;
 }
 
 TEST_F(Cli, ShiftReportsNodesAndSphereError) {
   TempDir t;
-  auto plain = voxmesh({"mesh", phantom_, "-o", t.file("p.vtu")});
-  auto shifted = voxmesh(
+  auto plain = run_voxmesh({"mesh", phantom_, "-o", t.file("p.vtu")});
+  auto shifted = run_voxmesh(
       {"mesh", phantom_, "-o", t.file("s.vtu"), "--shift", "0.3", "--json", t.file("s.json")});
   ASSERT_EQ(plain.exit_code, 0) << plain.err;
   ASSERT_EQ(shifted.exit_code, 0) << shifted.err;
@@ -108,10 +101,10 @@ TEST_F(Cli, ShiftReportsNodesAndSphereError) {
   EXPECT_GT(j["shift"]["surface_nodes"].get<long long>(), 0);
   EXPECT_GT(j["shift"]["interface_nodes"].get<long long>(), 0);
   EXPECT_GE(j["quality"]["total"]["min_scaled_jacobian_corner"].get<double>(), 0.1 - 1e-9);
-  auto e0 =
-      voxmesh({"check", t.file("p.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e0.json")});
-  auto e1 =
-      voxmesh({"check", t.file("s.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e1.json")});
+  auto e0 = run_voxmesh(
+      {"check", t.file("p.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e0.json")});
+  auto e1 = run_voxmesh(
+      {"check", t.file("s.vtu"), "--sphere", "78,80,86,92", "--json", t.file("e1.json")});
   ASSERT_EQ(e0.exit_code, 0) << e0.out;
   ASSERT_EQ(e1.exit_code, 0) << e1.out;
   const double m0 = nlohmann::json::parse(read_file(t.file("e0.json")))["sphere_error_mm"]["mean"];
@@ -124,9 +117,9 @@ TEST_F(Cli, SameBytesWhateverTheThreadCount) {
   for (const char* ext : {".vtu", ".vtk", ".msh", ".inp", ".mesh", ".v"}) {
     for (const char* element : {"hex", "tet5"}) {
       const std::string a = t.file(std::string("one") + ext), b = t.file(std::string("two") + ext);
-      auto r1 = voxmesh(
+      auto r1 = run_voxmesh(
           {"--threads", "1", "mesh", phantom_, "-o", a, "--element", element, "--shift", "0.2"});
-      auto r2 = voxmesh(
+      auto r2 = run_voxmesh(
           {"--threads", "2", "mesh", phantom_, "-o", b, "--element", element, "--shift", "0.2"});
       ASSERT_EQ(r1.exit_code, 0) << ext << r1.err;
       ASSERT_EQ(r2.exit_code, 0) << ext << r2.err;
@@ -142,13 +135,13 @@ TEST_F(Cli, RefereeAcceptsEveryElementTypeAndFormat) {
   for (const char* element : {"hex", "tet5", "tet6"}) {
     for (const char* ext : {".vtu", ".msh", ".v"}) {
       const std::string out = t.file(std::string(element) + ext);
-      auto r = voxmesh({"mesh", phantom_, "-o", out, "--element", element});
+      auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", element});
       ASSERT_EQ(r.exit_code, 0) << r.err;
       auto mc = testutil::run_meshcheck(out, {"--image", phantom_});
       EXPECT_EQ(mc.exit_code, 0) << element << ext << "\n" << mc.out << mc.err;
     }
     const std::string shifted = t.file(std::string(element) + "_shift.vtu");
-    auto r = voxmesh({"mesh", phantom_, "-o", shifted, "--element", element, "--shift", "0.3"});
+    auto r = run_voxmesh({"mesh", phantom_, "-o", shifted, "--element", element, "--shift", "0.3"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     auto mc = testutil::run_meshcheck(shifted, {"--min-scaled-jacobian", "0.0999"});
     EXPECT_EQ(mc.exit_code, 0) << element << " shifted\n" << mc.out << mc.err;
@@ -177,7 +170,7 @@ TEST_P(CliBadInput, OneLineErrorNoOutput) {
     if (a == "@NODIR") a = t.file("missing/dir/out.vtu");
     args.push_back(a);
   }
-  auto r = voxmesh(args);
+  auto r = run_voxmesh(args);
   EXPECT_EQ(r.exit_code, GetParam().exit_code) << r.err;
   EXPECT_FALSE(std::filesystem::exists(out));
   EXPECT_EQ(count_files(t.path()), 1);  // only text.nii.gz: no temporary left behind
@@ -246,13 +239,13 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST_F(Cli, LabelSelection) {
   TempDir t;
-  auto r = voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "3,4", "--merge", "4:3",
-                    "--json", t.file("r.json")});
+  auto r = run_voxmesh({"mesh", phantom_, "-o", t.file("m.vtu"), "--labels", "3,4", "--merge",
+                        "4:3", "--json", t.file("r.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
   ASSERT_EQ(j["labels"].size(), 1u);
   EXPECT_EQ(j["labels"][0]["label"], 3);
-  auto d = voxmesh(
+  auto d = run_voxmesh(
       {"mesh", phantom_, "-o", t.file("d.vtu"), "--drop", "1,2", "--json", t.file("d.json")});
   ASSERT_EQ(d.exit_code, 0) << d.err;
   EXPECT_EQ(nlohmann::json::parse(read_file(t.file("d.json")))["labels"].size(), 2u);

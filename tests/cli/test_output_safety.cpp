@@ -26,18 +26,11 @@ namespace voxmesh {
 namespace {
 
 namespace fs = std::filesystem;
+using testutil::read_file;
 using testutil::run_process;
+using testutil::run_voxmesh;
 using testutil::TempDir;
-
-testutil::ProcessResult voxmesh(std::vector<std::string> args) {
-  args.insert(args.begin(), VOXMESH_CLI);
-  return run_process(args);
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
+using testutil::write_file;
 
 int count_lines(const std::string& s) {
   return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
@@ -56,10 +49,10 @@ class OutputSafety : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir();
     for (const char* name : {"ph.v", "ph.hdr", "ph.mhd", "ph.nhdr", "ph.nii.gz"}) {
-      auto r = voxmesh({"phantom", "sphere4", "-o", dir_->file(name), "--voxel", "8"});
+      auto r = run_voxmesh({"phantom", "sphere4", "-o", dir_->file(name), "--voxel", "8"});
       ASSERT_EQ(r.exit_code, 0) << r.err;
     }
-    auto r = voxmesh({"mesh", dir_->file("ph.v"), "-o", dir_->file("ph.vtu"), "--quiet"});
+    auto r = run_voxmesh({"mesh", dir_->file("ph.v"), "-o", dir_->file("ph.vtu"), "--quiet"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -100,7 +93,7 @@ TEST_P(OutputEqualsInput, RefusedBeforeAnyWorkNamingBothWithExit2) {
   const auto before = t.listing();
   std::vector<std::string> contents;
   for (const auto& n : before) {
-    contents.push_back(fs::is_regular_file(t.file(n)) ? slurp(t.file(n)) : "");
+    contents.push_back(fs::is_regular_file(t.file(n)) ? read_file(t.file(n)) : "");
   }
   // The output spelt as the colliding file itself, relative with "./" from the test
   // directory, and (for the first input) through a symlink and a hard link.
@@ -115,7 +108,7 @@ TEST_P(OutputEqualsInput, RefusedBeforeAnyWorkNamingBothWithExit2) {
   for (const auto& spelling : spellings) {
     std::vector<std::string> args = c.args;
     args.back() = spelling;
-    auto r = voxmesh(expand(t, args));
+    auto r = run_voxmesh(expand(t, args));
     EXPECT_EQ(r.exit_code, 2) << c.name << " " << spelling << "\n" << r.out << r.err;
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
     EXPECT_EQ(r.err.rfind("voxmesh: error: ", 0), 0u) << r.err;
@@ -127,7 +120,7 @@ TEST_P(OutputEqualsInput, RefusedBeforeAnyWorkNamingBothWithExit2) {
   EXPECT_EQ(t.listing(), before);
   for (std::size_t i = 0; i < before.size(); ++i) {
     if (fs::is_regular_file(t.file(before[i]))) {
-      EXPECT_EQ(slurp(t.file(before[i])), contents[i]);
+      EXPECT_EQ(read_file(t.file(before[i])), contents[i]);
     }
   }
 }
@@ -179,7 +172,7 @@ TEST_F(OutputSafety, JsonEqualToTheMeshOutputIsRefused) {
            {"mesh", shared("ph.v"), "-o", t.file("m.vtu"), "--json", t.file("m.vtu")},
            {"mesh", shared("ph.v"), "-o", t.file("m.vtu"), "--json", t.path() + "/./m.vtu"},
            {"surface", shared("ph.vtu"), "-o", t.file("s.obj"), "--json", t.file("s.obj")}}) {
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_NE(r.err.find("--json"), std::string::npos) << r.err;
     EXPECT_NE(r.err.find("is the same file as -o"), std::string::npos) << r.err;
@@ -204,11 +197,11 @@ TEST_F(OutputSafety, ReadOnlyOutputsAreRefusedAndKept) {
   for (const auto& c : cases) {
     if (!fs::exists(c.output)) std::ofstream(c.output) << "precious";
     ASSERT_EQ(::chmod(c.output.c_str(), 0444), 0);
-    auto r = voxmesh(c.args);
+    auto r = run_voxmesh(c.args);
     EXPECT_EQ(r.exit_code, 1) << c.args[0] << " " << r.out << r.err;
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
     EXPECT_NE(r.err.find("read-only (mode 0444)"), std::string::npos) << r.err;
-    EXPECT_EQ(slurp(c.output), "precious");
+    EXPECT_EQ(read_file(c.output), "precious");
     EXPECT_EQ(mode_of(c.output), 0444u);
   }
   EXPECT_EQ(t.listing(), (std::vector<std::string>{"ro.json", "ro.nii.gz", "ro.stl", "ro.vtu"}));
@@ -237,10 +230,10 @@ TEST_F(OutputSafety, ReplacedOutputsKeepModeAndOwner) {
         ASSERT_EQ(::chown(f.c_str(), 4321, 8765), 0);
       }
     }
-    auto r = voxmesh(c.args);
+    auto r = run_voxmesh(c.args);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     for (const auto& f : c.files) {
-      EXPECT_NE(slurp(f), "old") << f;
+      EXPECT_NE(read_file(f), "old") << f;
       EXPECT_EQ(mode_of(f), mode) << f;
       struct stat st;
       ASSERT_EQ(::stat(f.c_str(), &st), 0);
@@ -260,16 +253,16 @@ TEST_F(OutputSafety, SymlinkedOutputsAreWrittenThrough) {
   std::ofstream(t.file("store/r.json")) << "old";
   fs::create_symlink("store/m.vtu", t.file("m.vtu"));
   fs::create_symlink(t.file("store/r.json"), t.file("r.json"));
-  auto r = voxmesh({"mesh", shared("ph.v"), "-o", t.file("m.vtu"), "--json", t.file("r.json")});
+  auto r = run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("m.vtu"), "--json", t.file("r.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(fs::is_symlink(t.file("m.vtu")));
   EXPECT_TRUE(fs::is_symlink(t.file("r.json")));
-  EXPECT_EQ(nlohmann::json::parse(slurp(t.file("store/r.json")))["element"], "hex");
-  auto c = voxmesh({"check", t.file("m.vtu"), "--image", shared("ph.v")});
+  EXPECT_EQ(nlohmann::json::parse(read_file(t.file("store/r.json")))["element"], "hex");
+  auto c = run_voxmesh({"check", t.file("m.vtu"), "--image", shared("ph.v")});
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
   // A symlink to nothing is refused, and nothing is created at its target.
   fs::create_symlink("store/none.vtu", t.file("dangling.vtu"));
-  auto d = voxmesh({"mesh", shared("ph.v"), "-o", t.file("dangling.vtu")});
+  auto d = run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("dangling.vtu")});
   EXPECT_EQ(d.exit_code, 1) << d.err;
   EXPECT_NE(d.err.find("symlink to a missing file"), std::string::npos) << d.err;
   EXPECT_FALSE(fs::exists(t.file("store/none.vtu")));
@@ -282,11 +275,11 @@ TEST_F(OutputSafety, A254CharacterOutputNameWorks) {
   const std::string json = std::string(249, 'j') + ".json";
   ASSERT_EQ(mesh.size(), 254u);
   ASSERT_EQ(image.size(), 254u);
-  auto p = voxmesh({"phantom", "sphere4", "-o", t.file(image), "--voxel", "8"});
+  auto p = run_voxmesh({"phantom", "sphere4", "-o", t.file(image), "--voxel", "8"});
   ASSERT_EQ(p.exit_code, 0) << p.err;
-  auto r = voxmesh({"mesh", t.file(image), "-o", t.file(mesh), "--json", t.file(json)});
+  auto r = run_voxmesh({"mesh", t.file(image), "-o", t.file(mesh), "--json", t.file(json)});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  auto c = voxmesh({"check", t.file(mesh), "--image", t.file(image)});
+  auto c = run_voxmesh({"check", t.file(mesh), "--image", t.file(image)});
   EXPECT_EQ(c.exit_code, 0) << c.out << c.err;
   EXPECT_EQ(t.listing(), (std::vector<std::string>{image, json, mesh}));
 }
@@ -352,7 +345,7 @@ INSTANTIATE_TEST_SUITE_P(
     [](const ::testing::TestParamInfo<SignalCase>& info) { return std::string(info.param.name); });
 
 TEST(CliConventions, VersionNamesProjectAndLibraries) {
-  auto r = voxmesh({"--version"});
+  auto r = run_voxmesh({"--version"});
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_EQ(r.out.rfind("voxmesh 0.", 0), 0u) << r.out;
   EXPECT_NE(r.out.find("ITK 5."), std::string::npos) << r.out;
@@ -362,7 +355,7 @@ TEST(CliConventions, VersionNamesProjectAndLibraries) {
 TEST(CliConventions, UnknownSubcommandIsNamedWithTheKnownOnes) {
   for (const auto& args : std::vector<std::vector<std::string>>{
            {"mseh", "x.nii"}, {"--threads", "2", "frobnicate"}, {"-q", "Mesh", "-o", "x.vtu"}}) {
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, 2) << r.err;
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
     const std::string word = args[0][0] == '-' ? args[args[0] == "-q" ? 1 : 2] : args[0];
@@ -373,21 +366,22 @@ TEST(CliConventions, UnknownSubcommandIsNamedWithTheKnownOnes) {
 
 TEST_F(OutputSafety, GlobalOptionsAreAcceptedAfterTheSubcommand) {
   TempDir t;
-  auto m = voxmesh({"mesh", shared("ph.v"), "-o", t.file("m.vtu"), "--quiet", "--threads", "1"});
+  auto m =
+      run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("m.vtu"), "--quiet", "--threads", "1"});
   EXPECT_EQ(m.exit_code, 0) << m.err;
-  auto i = voxmesh({"info", shared("ph.v"), "-q"});
+  auto i = run_voxmesh({"info", shared("ph.v"), "-q"});
   EXPECT_EQ(i.exit_code, 0) << i.err;
-  auto c = voxmesh({"check", t.file("m.vtu"), "--threads=2"});
+  auto c = run_voxmesh({"check", t.file("m.vtu"), "--threads=2"});
   EXPECT_EQ(c.exit_code, 0) << c.err;
   // Still validated where they land.
-  auto bad = voxmesh({"mesh", shared("ph.v"), "-o", t.file("n.vtu"), "--threads", "5000"});
+  auto bad = run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("n.vtu"), "--threads", "5000"});
   EXPECT_EQ(bad.exit_code, 2) << bad.err;
   EXPECT_FALSE(fs::exists(t.file("n.vtu")));
 }
 
 TEST(CliConventions, EverySubcommandHelpEndsWithAnExampleAndTheExitCodes) {
   for (const std::string sub : {"info", "mesh", "phantom", "check", "surface"}) {
-    auto r = voxmesh({sub, "--help"});
+    auto r = run_voxmesh({sub, "--help"});
     EXPECT_EQ(r.exit_code, 0) << sub;
     const std::size_t example = r.out.find("Example:\n  voxmesh " + sub + " ");
     const std::size_t codes = r.out.find("Exit codes:");
@@ -399,7 +393,7 @@ TEST(CliConventions, EverySubcommandHelpEndsWithAnExampleAndTheExitCodes) {
       EXPECT_NE(r.out.find(line, codes), std::string::npos) << sub << ": " << line;
     }
   }
-  auto top = voxmesh({"--help"});
+  auto top = run_voxmesh({"--help"});
   EXPECT_NE(top.out.find("Exit codes:"), std::string::npos);
 }
 
@@ -427,7 +421,7 @@ TEST_F(OutputSafety, OptionsThatDoNothingForTheOutputAreWarnedAbout) {
       {{"mesh", v, "-o", t.file("b.vtk"), "--ascii"}, {}},
   };
   for (const auto& c : cases) {
-    auto r = voxmesh(c.args);
+    auto r = run_voxmesh(c.args);
     EXPECT_EQ(r.exit_code, 0) << r.err;
     EXPECT_EQ(count_lines(r.err), static_cast<int>(c.warnings.size())) << r.err;
     for (const auto& w : c.warnings) {
@@ -440,9 +434,10 @@ TEST_F(OutputSafety, OptionsThatDoNothingForTheOutputAreWarnedAbout) {
 // one that does not apply, never a made-up 1.000 or 0.00.
 TEST_F(OutputSafety, MetricsThatDoNotApplyAreDashesAndNulls) {
   TempDir t;
-  auto tet = voxmesh({"mesh", shared("ph.v"), "-o", t.file("t.vtu"), "--element", "tet5", "--json",
-                      t.file("t.json")});
-  auto hex = voxmesh({"mesh", shared("ph.v"), "-o", t.file("h.vtu"), "--json", t.file("h.json")});
+  auto tet = run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("t.vtu"), "--element", "tet5",
+                          "--json", t.file("t.json")});
+  auto hex =
+      run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("h.vtu"), "--json", t.file("h.json")});
   ASSERT_EQ(tet.exit_code, 0) << tet.err;
   ASSERT_EQ(hex.exit_code, 0) << hex.err;
   auto row_of = [](const std::string& out, const std::string& label) {
@@ -473,8 +468,8 @@ TEST_F(OutputSafety, MetricsThatDoNotApplyAreDashesAndNulls) {
     EXPECT_EQ(hrow[7], "-");
     EXPECT_EQ(hrow[8], "1.000");
   }
-  const auto tj = nlohmann::json::parse(slurp(t.file("t.json")));
-  const auto hj = nlohmann::json::parse(slurp(t.file("h.json")));
+  const auto tj = nlohmann::json::parse(read_file(t.file("t.json")));
+  const auto hj = nlohmann::json::parse(read_file(t.file("h.json")));
   EXPECT_TRUE(tj["quality"]["total"]["min_scaled_jacobian_corner"].is_null());
   EXPECT_TRUE(tj["labels"][0]["min_scaled_jacobian_gauss"].is_null());
   EXPECT_NEAR(tj["quality"]["total"]["min_dihedral_deg"].get<double>(), 54.7356, 1e-3);
@@ -482,19 +477,19 @@ TEST_F(OutputSafety, MetricsThatDoNotApplyAreDashesAndNulls) {
   EXPECT_TRUE(hj["labels"][0]["max_dihedral_deg"].is_null());
   EXPECT_NEAR(hj["quality"]["total"]["min_scaled_jacobian_corner"].get<double>(), 1.0, 1e-9);
   // check prints the same table.
-  auto c = voxmesh({"check", t.file("t.vtu")});
+  auto c = run_voxmesh({"check", t.file("t.vtu")});
   EXPECT_EQ(row_of(c.out, "all")[8], "-");
 }
 
 TEST_F(OutputSafety, BytesPerElementOnlyForMeshesWhereItMeansSomething) {
   TempDir t;
   // 8 mm: 6 403 hexahedra, below the 10 000 threshold.
-  auto small = voxmesh({"mesh", shared("ph.v"), "-o", t.file("s.vtu")});
+  auto small = run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("s.vtu")});
   ASSERT_EQ(small.exit_code, 0) << small.err;
   EXPECT_NE(small.out.find("peak memory"), std::string::npos);
   EXPECT_EQ(small.out.find("bytes per element"), std::string::npos) << small.out;
   // 8 mm tet5: 5 x 6 403 = 32 015 tetrahedra, above it.
-  auto large = voxmesh({"mesh", shared("ph.v"), "-o", t.file("l.vtu"), "--element", "tet5"});
+  auto large = run_voxmesh({"mesh", shared("ph.v"), "-o", t.file("l.vtu"), "--element", "tet5"});
   ASSERT_EQ(large.exit_code, 0) << large.err;
   EXPECT_NE(large.out.find("bytes per element)"), std::string::npos) << large.out;
 }

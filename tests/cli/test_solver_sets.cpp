@@ -19,22 +19,11 @@
 namespace voxmesh {
 namespace {
 
+using testutil::read_file;
 using testutil::run_process;
+using testutil::run_voxmesh;
 using testutil::TempDir;
-
-testutil::ProcessResult voxmesh(std::vector<std::string> args) {
-  args.insert(args.begin(), VOXMESH_CLI);
-  return run_process(args);
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-void write_text(const std::string& path, const std::string& text) {
-  std::ofstream(path, std::ios::binary) << text;
-}
+using testutil::write_file;
 
 // nx x ny x nz voxels of 1 mm; label 1 below z = nz/2, label 2 above, filling the image.
 std::string write_bar(const TempDir& dir, int nx = 4, int ny = 4, int nz = 8,
@@ -68,7 +57,7 @@ std::string option_value(const std::string& line, const std::string& key) {
 
 Deck parse_deck(const std::string& path) {
   Deck d;
-  std::istringstream in(read_text(path));
+  std::istringstream in(read_file(path));
   std::string line, block, name;
   while (std::getline(in, line)) {
     if (line.rfind("** voxmesh label", 0) == 0) {
@@ -130,7 +119,7 @@ constexpr double kExactForce = 0.08 * 16 / (4.0 / 1000 + 4.0 / 500);
 double run_ccx(const TempDir& dir, const std::string& job) {
   auto r = run_process({"sh", "-c", "cd '" + dir.path() + "' && ccx " + job}, 120);
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
-  const std::string dat = read_text(dir.file(job + ".dat"));
+  const std::string dat = read_file(dir.file(job + ".dat"));
   const auto at = dat.find("total force");
   EXPECT_NE(at, std::string::npos) << dat << r.out;
   if (at == std::string::npos) return NAN;
@@ -152,7 +141,7 @@ TEST_P(CalculixTie, TiedSeparatedPartsCarryTheExactLoadUntiedOnesNone) {
     std::vector<std::string> args = {"mesh", bar, "-o", t.file(out)};
     args.insert(args.end(), common.begin(), common.end());
     args.insert(args.end(), extra.begin(), extra.end());
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     ASSERT_EQ(r.exit_code, 0) << r.err;
   };
   mesh("glued.inp", {});
@@ -166,10 +155,10 @@ TEST_P(CalculixTie, TiedSeparatedPartsCarryTheExactLoadUntiedOnesNone) {
   EXPECT_EQ(parts.nsets.at("N_CARTILAGE_BONE").size(), 25u);  // ... each side its own copy
   EXPECT_EQ(parts.nodes.size(), parse_deck(t.file("glued.inp")).nodes.size() + 25);
 
-  write_text(t.file("glued_job.inp"), master_deck("glued.inp", ""));
-  write_text(t.file("tied_job.inp"),
+  write_file(t.file("glued_job.inp"), master_deck("glued.inp", ""));
+  write_file(t.file("tied_job.inp"),
              master_deck("parts.inp", "*TIE, NAME=BOND\nS_CARTILAGE_BONE, S_BONE_CARTILAGE\n"));
-  write_text(t.file("loose_job.inp"), master_deck("parts.inp", ""));
+  write_file(t.file("loose_job.inp"), master_deck("parts.inp", ""));
   const double glued = run_ccx(t, "glued_job");
   const double tied = run_ccx(t, "tied_job");
   const double loose = run_ccx(t, "loose_job");
@@ -186,15 +175,15 @@ TEST_P(CalculixTie, ContactPairTransmitsCompressionOnly) {
   if (!testutil::program_available("ccx")) GTEST_SKIP() << "ccx (calculix-ccx) not installed";
   TempDir t;
   const std::string bar = write_bar(t);
-  auto r = voxmesh({"mesh", bar, "-o", t.file("parts.inp"), "--element", GetParam(), "--names",
-                    "1=bone,2=cartilage", "--separate-all"});
+  auto r = run_voxmesh({"mesh", bar, "-o", t.file("parts.inp"), "--element", GetParam(), "--names",
+                        "1=bone,2=cartilage", "--separate-all"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string contact =
       "*SURFACE INTERACTION, NAME=TOUCH\n*SURFACE BEHAVIOR, PRESSURE-OVERCLOSURE=LINEAR\n1.e7\n"
       "*CONTACT PAIR, INTERACTION=TOUCH, TYPE=SURFACE TO SURFACE\n"
       "S_CARTILAGE_BONE, S_BONE_CARTILAGE\n";
-  write_text(t.file("press.inp"), master_deck("parts.inp", contact, -0.08));
-  write_text(t.file("pull.inp"), master_deck("parts.inp", contact, 0.08));
+  write_file(t.file("press.inp"), master_deck("parts.inp", contact, -0.08));
+  write_file(t.file("pull.inp"), master_deck("parts.inp", contact, 0.08));
   EXPECT_NEAR(run_ccx(t, "press"), -kExactForce, 1e-3 * kExactForce);
   EXPECT_LT(std::abs(run_ccx(t, "pull")), 1e-6 * kExactForce);
 }
@@ -207,7 +196,7 @@ TEST(SolverSets, BoxNodeSetsAreTheIndexBoxFacesAlsoWhenOblique) {
   TempDir t;
   const Eigen::Matrix3d rotation = testutil::oblique_rotation();
   const std::string bar = write_bar(t, 3, 4, 6, rotation);
-  auto r = voxmesh({"mesh", bar, "-o", t.file("bar.inp"), "--shift", "0.3"});
+  auto r = run_voxmesh({"mesh", bar, "-o", t.file("bar.inp"), "--shift", "0.3"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Deck d = parse_deck(t.file("bar.inp"));
   auto image = io::read_label_image(bar);
@@ -248,7 +237,7 @@ TEST_P(TissueNames, NameElementSetsPhysicalGroupsAndFieldData) {
   std::string names = "1=White Matter,2=scalp";  // a list, or the same as a table file:
   if (GetParam() == "itksnap") {
     names = t.file("labels.txt");
-    write_text(names,
+    write_file(names,
                "################################################\n"
                "# ITK-SnAP Label Description File\n"
                "# IDX   -R-  -G-  -B-  -A--  VIS MSH  LABEL\n"
@@ -258,12 +247,12 @@ TEST_P(TissueNames, NameElementSetsPhysicalGroupsAndFieldData) {
                "    9     0    0  255        1  1  1    \"not in the image\"\n");
   } else if (GetParam() == "json") {
     names = t.file("labels.json");
-    write_text(names, "{\"1\": \"White Matter\", \"2\": \"scalp\", \"9\": \"absent\"}");
+    write_file(names, "{\"1\": \"White Matter\", \"2\": \"scalp\", \"9\": \"absent\"}");
   }
   for (const std::string out : {"bar.inp", "bar.msh", "bar41.msh", "bar.vtu", "bar.vtk"}) {
     std::vector<std::string> args = {"mesh", bar, "-o", t.file(out), "--names", names};
     if (out == "bar41.msh") args.insert(args.end(), {"--msh-version", "4.1"});
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     ASSERT_EQ(r.exit_code, 0) << out << ": " << r.err;
   }
   const Deck d = parse_deck(t.file("bar.inp"));
@@ -317,26 +306,26 @@ TEST(TissueNames, BadNamesAndPairsAreOneLineUsageErrors) {
   for (const auto& extra : cases) {
     std::vector<std::string> args = {"mesh", bar, "-o", t.file("out.inp")};
     args.insert(args.end(), extra.begin(), extra.end());
-    auto r = voxmesh(args);
+    auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, 2) << extra[1] << ": " << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_EQ(r.err.rfind("voxmesh: error: ", 0), 0u) << r.err;
   }
   // CLI11 refuses the combination (its own "Run with --help" line follows).
   auto both =
-      voxmesh({"mesh", bar, "-o", t.file("out.inp"), "--separate", "1:2", "--separate-all"});
+      run_voxmesh({"mesh", bar, "-o", t.file("out.inp"), "--separate", "1:2", "--separate-all"});
   EXPECT_EQ(both.exit_code, 2);
   EXPECT_EQ(both.err.rfind("voxmesh: error: --separate-all excludes --separate", 0), 0u)
       << both.err;
   // Names that become the same Abaqus label are refused, not merged.
   auto r =
-      voxmesh({"mesh", bar, "-o", t.file("out.inp"), "--names", "1=grey matter,2=Grey-Matter"});
+      run_voxmesh({"mesh", bar, "-o", t.file("out.inp"), "--names", "1=grey matter,2=Grey-Matter"});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("GREY_MATTER"), std::string::npos) << r.err;
   EXPECT_FALSE(std::ifstream(t.file("out.inp")).good());
   // A broken table names its line.
-  write_text(t.file("bad.txt"), "# ITK-SnAP\n 1 255 0 0 1 1 1 \"scalp\"\n 2 0 0 \"skull\"\n");
-  r = voxmesh({"mesh", bar, "-o", t.file("out.inp"), "--names", t.file("bad.txt")});
+  write_file(t.file("bad.txt"), "# ITK-SnAP\n 1 255 0 0 1 1 1 \"scalp\"\n 2 0 0 \"skull\"\n");
+  r = run_voxmesh({"mesh", bar, "-o", t.file("out.inp"), "--names", t.file("bad.txt")});
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("line 3"), std::string::npos) << r.err;
 }
@@ -370,8 +359,8 @@ print(sorted(count.items()))
   for (const auto& [element, counts] : expected) {
     for (const std::string version : {"2.2", "4.1"}) {
       const std::string out = t.file(element + version + ".msh");
-      auto r = voxmesh({"mesh", bar, "-o", out, "--element", element, "--msh-surfaces",
-                        "--msh-version", version, "--names", "1=wm,2=scalp"});
+      auto r = run_voxmesh({"mesh", bar, "-o", out, "--element", element, "--msh-surfaces",
+                            "--msh-version", version, "--names", "1=wm,2=scalp"});
       ASSERT_EQ(r.exit_code, 0) << r.err;
       auto p = run_process({"/usr/bin/python3", "-c", script, out});
       ASSERT_EQ(p.exit_code, 0) << p.err;
@@ -379,7 +368,7 @@ print(sorted(count.items()))
       EXPECT_EQ(p.out.substr(p.out.find('[')), counts) << element << " " << version;
     }
   }
-  auto r = voxmesh({"mesh", bar, "-o", t.file("x.vtu"), "--msh-surfaces"});
+  auto r = run_voxmesh({"mesh", bar, "-o", t.file("x.vtu"), "--msh-surfaces"});
   EXPECT_EQ(r.exit_code, 0);
   EXPECT_NE(r.err.find("warning: --msh-surfaces"), std::string::npos) << r.err;
 }
@@ -393,10 +382,10 @@ TEST(SeparatedParts, RefereeSeesOnlyTheExpectedDuplicatesAndVolumesAreKept) {
   for (const std::string element : {"hex", "tet5"}) {
     const std::string out = t.file(element + ".vtu");
     // --check checks each separated label on its own: ok.
-    auto r = voxmesh({"mesh", bar, "-o", out, "--element", element, "--separate-all", "--check",
-                      "--json", t.file("r.json")});
+    auto r = run_voxmesh({"mesh", bar, "-o", out, "--element", element, "--separate-all", "--check",
+                          "--json", t.file("r.json")});
     ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
-    EXPECT_EQ(nlohmann::json::parse(read_text(t.file("r.json")))["separate"]["nodes_copied"], 25);
+    EXPECT_EQ(nlohmann::json::parse(read_file(t.file("r.json")))["separate"]["nodes_copied"], 25);
     EXPECT_NE(r.out.find("conformity: ok"), std::string::npos) << r.out;
     EXPECT_NE(r.out.find("separated parts: "), std::string::npos) << r.out;
     auto m = io::read_mesh(out);

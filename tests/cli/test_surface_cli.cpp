@@ -12,13 +12,11 @@
 namespace voxmesh {
 namespace {
 
+using testutil::read_file;
 using testutil::run_process;
+using testutil::run_voxmesh;
 using testutil::TempDir;
-
-testutil::ProcessResult voxmesh(std::vector<std::string> args) {
-  args.insert(args.begin(), VOXMESH_CLI);
-  return run_process(args);
-}
+using testutil::write_file;
 
 nlohmann::json read_json(const std::string& path) {
   std::ifstream in(path);
@@ -38,16 +36,16 @@ print(tri, quad, other)
 TEST(SurfaceCli, ClosedPerLabelAndEnclosingTheMeshVolume) {
   TempDir dir;
   const std::string image = dir.file("ph.nii.gz"), volume = dir.file("ph.vtu");
-  ASSERT_EQ(voxmesh({"phantom", "sphere4", "-o", image, "--voxel", "4"}).exit_code, 0);
+  ASSERT_EQ(run_voxmesh({"phantom", "sphere4", "-o", image, "--voxel", "4"}).exit_code, 0);
   for (const char* element : {"hex", "tet5"}) {
-    auto m =
-        voxmesh({"--quiet", "mesh", image, "-o", volume, "--element", element, "--shift", "0.3"});
+    auto m = run_voxmesh(
+        {"--quiet", "mesh", image, "-o", volume, "--element", element, "--shift", "0.3"});
     ASSERT_EQ(m.exit_code, 0) << m.err;
     for (const bool interfaces : {false, true}) {
       std::vector<std::string> args = {
           "--quiet", "surface", volume, "-o", dir.file("s.vtu"), "--json", dir.file("s.json")};
       if (interfaces) args.push_back("--interfaces");
-      auto r = voxmesh(args);
+      auto r = run_voxmesh(args);
       ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
       const auto j = read_json(dir.file("s.json"));
       EXPECT_TRUE(j["ok"].get<bool>());
@@ -69,13 +67,14 @@ TEST(SurfaceCli, EveryFormatReadBackByMeshioAndGmsh) {
   if (!testutil::program_available("/usr/bin/python3")) GTEST_SKIP() << "python3 missing";
   TempDir dir;
   const std::string image = dir.file("ph.nii.gz"), volume = dir.file("ph.vtu");
-  ASSERT_EQ(voxmesh({"phantom", "sphere4", "-o", image, "--voxel", "4"}).exit_code, 0);
-  ASSERT_EQ(voxmesh({"--quiet", "mesh", image, "-o", volume, "--element", "tet5"}).exit_code, 0);
+  ASSERT_EQ(run_voxmesh({"phantom", "sphere4", "-o", image, "--voxel", "4"}).exit_code, 0);
+  ASSERT_EQ(run_voxmesh({"--quiet", "mesh", image, "-o", volume, "--element", "tet5"}).exit_code,
+            0);
   std::ofstream(dir.file("count.py")) << kCount;
   std::string expected;
   for (const char* ext : {".vtu", ".vtk", ".msh", ".obj", ".stl"}) {
     const std::string out = dir.file(std::string("s") + ext);
-    auto r = voxmesh(
+    auto r = run_voxmesh(
         {"--quiet", "surface", volume, "-o", out, "--labels", "2,3", "--json", dir.file("s.json")});
     ASSERT_EQ(r.exit_code, 0) << ext << ": " << r.err;
     const auto j = read_json(dir.file("s.json"));
@@ -94,7 +93,7 @@ TEST(SurfaceCli, EveryFormatReadBackByMeshioAndGmsh) {
   // so it reads the interfaces-once form.
   if (testutil::program_available("gmsh")) {
     const std::string out = dir.file("once.msh");
-    ASSERT_EQ(voxmesh({"--quiet", "surface", volume, "-o", out, "--interfaces"}).exit_code, 0);
+    ASSERT_EQ(run_voxmesh({"--quiet", "surface", volume, "-o", out, "--interfaces"}).exit_code, 0);
     auto g = run_process({"gmsh", "-check", out});
     EXPECT_EQ(g.exit_code, 0) << g.out << g.err;
     EXPECT_EQ(g.out.find("Error"), std::string::npos) << g.out;
@@ -103,9 +102,9 @@ TEST(SurfaceCli, EveryFormatReadBackByMeshioAndGmsh) {
 
 TEST(SurfaceCli, BadInputIsOneLineAndWritesNothing) {
   TempDir dir;
-  auto missing = voxmesh({"surface", dir.file("none.vtu"), "-o", dir.file("s.stl")});
+  auto missing = run_voxmesh({"surface", dir.file("none.vtu"), "-o", dir.file("s.stl")});
   EXPECT_EQ(missing.exit_code, 3);
-  auto bad_ext = voxmesh({"surface", dir.file("none.vtu"), "-o", dir.file("s.xyz")});
+  auto bad_ext = run_voxmesh({"surface", dir.file("none.vtu"), "-o", dir.file("s.xyz")});
   EXPECT_EQ(bad_ext.exit_code, 2);
   for (const auto* r : {&missing, &bad_ext}) {
     EXPECT_EQ(std::count(r->err.begin(), r->err.end(), '\n'), 1) << r->err;

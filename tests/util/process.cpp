@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -121,6 +122,20 @@ ProcessResult run_meshcheck(const std::string& mesh, const std::vector<std::stri
   std::vector<std::string> argv = {"/usr/bin/python3", VOXMESH_MESHCHECK, mesh};
   argv.insert(argv.end(), extra.begin(), extra.end());
   return run_process(argv, 1800);
+}
+
+ProcessResult run_voxmesh(std::vector<std::string> args, int timeout_seconds) {
+  args.insert(args.begin(), VOXMESH_CLI);
+  return run_process(args, timeout_seconds);
+}
+
+std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+void write_file(const std::string& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
 }
 
 }  // namespace voxmesh::testutil

@@ -17,6 +17,13 @@ struct ProcessResult {
 // after which the child is killed (exit_code -1).
 ProcessResult run_process(const std::vector<std::string>& argv, int timeout_seconds = 600);
 
+// Runs the voxmesh CLI under test (VOXMESH_CLI) with `args`.
+ProcessResult run_voxmesh(std::vector<std::string> args, int timeout_seconds = 600);
+
+// A whole file as bytes ("" when it cannot be read); writes `text` as the whole file.
+std::string read_file(const std::string& path);
+void write_file(const std::string& path, const std::string& text);
+
 // True when `program` exists in PATH (or as a path).
 bool program_available(const std::string& program);
 
