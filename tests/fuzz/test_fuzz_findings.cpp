@@ -84,6 +84,11 @@ const Expected kFindings[] = {
     // Block length or offset near INT64_MAX: signed overflow in our block check.
     {"vista-length-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
     {"vista-data-offset-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
+    // A type name ending in ':' ("image: imag: {") or empty ("image:\t{"): libvistaio's
+    // VistaIOLookupType crashed on it (SIGSEGV in strcmp).
+    {"vista-type-name-ends-in-colon", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-type-name-ends-in-colon-oblique", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-empty-type-name-after-tab", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

@@ -344,65 +344,119 @@ bool is_known_type(const std::string& name) {
   return false;
 }
 
-// Scans the text part of a Vista file (up to the "\f\n" that starts the binary part)
-// for object types: the token before each '{' but the file's first ("V-data 2 {") must
-// be a known type name, or end with ':' ("name: {" is a plain attribute list). Tokens
-// are split at whitespace only, as libvistaio reads a type: the fuzzer found it taking
-// 'imag"', 'i}age' and a quoted string ('" 1 2"{') for type names.
-Status check_object_types(const std::string& path, FILE* f) {
-  std::string token;        // the last token: a word, or the content of a quoted string
-  bool has_token = false;   // (a quoted string may be empty and still be a type name)
-  bool token_done = false;  // whitespace or a closing quote ended it
-  bool token_quoted = false;
-  bool quoted = false;
-  bool first_brace = true;
-  const auto clear = [&] {
-    token.clear();
-    has_token = token_done = token_quoted = false;
-  };
-  for (int ch; (ch = std::fgetc(f)) != EOF;) {
-    if (ch == '\f' && !quoted) {
-      // "\f\n" ends the text part; a lone form feed inside it is whitespace to
-      // libvistaio ('imag\f {', found by the fuzzer).
-      const int next = std::fgetc(f);
-      if (next == '\n' || next == EOF) break;
-      std::ungetc(next, f);
+// The text part of a Vista file is parsed here the way libvistaio's ReadAttrList
+// (FileIO.c) parses it, with the same fscanf/fgetc steps, so that every object whose
+// type name libvistaio will look up is seen first and an unknown one refused:
+//   name  = fscanf " %255[^}: \t\n]", then " %1s" must give ':';
+//   value = after ':' (spaces only skipped) '{' starts a nested list; '}' or '\n' is an
+//           empty string; else a word (up to whitespace, taking '{', '"', ':' and '}'
+//           with it) or a "quoted string" (\-escapes); then, past spaces and tabs, a
+//           '{' makes that word or string the object's type name.
+// An earlier token scanner guessed at this grammar and missed type names that end in
+// ':' ("image: imag: {", found by the fuzzer) and the empty name of "image:\t{". Where
+// libvistaio would fail with a message, the scan stops and leaves that to libvistaio.
+// Nesting is bounded: libvistaio recurses once per nested list.
+constexpr int kMaxVistaNesting = 64;
+
+class VistaTextScan {
+ public:
+  VistaTextScan(const std::string& path, FILE* f) : path_(path), f_(f) {}
+
+  Status run() {
+    std::rewind(f_);
+    int version = 0;
+    if (std::fscanf(f_, "V-data %d", &version) != 1) return Status::ok();
+    return list(0);
+  }
+
+ private:
+  // One attribute list, from its '{' to its '}' (ReadAttrList).
+  Status list(int depth) {
+    if (depth > kMaxVistaNesting) {
+      return Status::error(ErrorCode::kUnsupportedFormat,
+                           path_ + ": Vista attribute lists nested deeper than " +
+                               std::to_string(kMaxVistaNesting) + " levels");
     }
-    if (quoted) {
-      if (ch == '\\') ch = std::fgetc(f);
-      if (ch == EOF) break;
-      if (ch == '"') {
-        quoted = false;
-        token_done = true;
-      } else {
-        token.push_back(static_cast<char>(ch));
+    char buf[2] = {};
+    if (std::fscanf(f_, " %1s", buf) != 1 || buf[0] != '{') return stop();
+    char name[256] = {};
+    while (std::fscanf(f_, " %255[^}: \t\n]", name) == 1) {
+      if (std::fscanf(f_, " %1s", buf) != 1 || buf[0] != ':') return stop();
+      int first = 0;
+      do {
+        first = std::fgetc(f_);
+      } while (first == ' ');
+      if (first == '{') {
+        std::ungetc(first, f_);
+        if (Status s = list(depth + 1); !s || done_) return s;
+        continue;
       }
-      continue;
+      if (first == '}' || first == '\n') {
+        std::ungetc(first, f_);
+        continue;
+      }
+      std::string word;
+      if (!read_string(first, &word)) return stop();
+      int ch = 0;
+      while ((ch = std::fgetc(f_)) == ' ' || ch == '\t') {
+      }
+      // libvistaio's skip loop also ends at a NUL byte; it does not matter here.
+      std::ungetc(ch, f_);
+      if (ch == '{') {
+        if (!is_known_type(word)) {
+          return Status::error(ErrorCode::kCorruptFile, path_ + ": object \"" + shown(name) +
+                                                            "\" of unknown Vista type \"" +
+                                                            shown(word) + "\"");
+        }
+        if (Status s = list(depth + 1); !s || done_) return s;
+      }
     }
-    if (ch == '"' && (!has_token || token_done)) {  // mid-word it is part of the word
-      clear();
-      quoted = has_token = token_quoted = true;
-    } else if (ch == '{') {
-      const bool attribute_list = !token_quoted && !token.empty() && token.back() == ':';
-      if (!first_brace && has_token && !attribute_list && !is_known_type(token)) {
-        std::string shown;
-        for (char c : token.substr(0, 40))
-          shown += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
-        return Status::error(ErrorCode::kCorruptFile,
-                             path + ": object of unknown Vista type \"" + shown + "\"");
+    if (std::fscanf(f_, " %1s", buf) != 1 || buf[0] != '}') return stop();
+    return Status::ok();
+  }
+
+  // ReadString: libvistaio holds the characters in a char, so a 0xff byte reads as EOF
+  // there (and, as a word's first character, is not pushed back).
+  bool read_string(int first, std::string* out) {
+    const bool quoted = first == '"';
+    if (!quoted && first != EOF && first != 0xff) std::ungetc(first, f_);
+    for (;;) {
+      int ch = std::fgetc(f_);
+      if (ch == EOF || ch == 0xff) return false;
+      if (quoted) {
+        if (ch == '"') return true;
+        if (ch == '\\') {
+          ch = std::fgetc(f_);
+          if (ch == '\n') continue;
+          if (ch == 'n') ch = '\n';
+          if (ch == EOF) ch = 0xff;
+        }
+      } else if (std::isspace(ch)) {
+        return true;
       }
-      first_brace = false;
-      clear();
-    } else if (std::isspace(ch)) {
-      token_done = has_token;
-    } else {
-      if (token_done) clear();
-      token.push_back(static_cast<char>(ch));
-      has_token = true;
+      out->push_back(static_cast<char>(ch));
     }
   }
-  return Status::ok();
-}
+
+  static std::string shown(const std::string& text) {
+    std::string out;
+    for (char c : text.substr(0, 40))
+      out += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+    return out;
+  }
+
+  // libvistaio fails here with its own message; nothing more to check.
+  Status stop() {
+    done_ = true;
+    return Status::ok();
+  }
+
+  const std::string& path_;
+  FILE* f_;
+  bool done_ = false;
+};
+
+Status check_object_types(const std::string& path, FILE* f) { return VistaTextScan(path, f).run(); }
 
 }  // namespace
 
