@@ -89,6 +89,9 @@ const Expected kFindings[] = {
     {"vista-type-name-ends-in-colon", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-type-name-ends-in-colon-oblique", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-empty-type-name-after-tab", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    // A 348-byte NIfTI-1 header with magic "n+2", swapped by dim[0]: nifticlib swapped
+    // it as a NIfTI-2 header, past its stack copy (stack smashing).
+    {"nifti1-header-nifti2-magic-stack-smash", "s.nii", ErrorCode::kCorruptFile, "field magic"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

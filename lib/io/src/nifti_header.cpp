@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <sstream>
@@ -217,17 +218,37 @@ Result<NiftiHeader> read_nifti_header(const std::string& path) {
   const std::string header_file = found;
   std::free(found);
   std::int32_t sizeof_hdr = 0;
+  unsigned char head[sizeof(nifti_1_header)] = {};
   gzFile gz = gzopen(header_file.c_str(), "rb");
   if (gz == nullptr) return unreadable;
-  const int got = gzread(gz, &sizeof_hdr, 4);
+  const int got = gzread(gz, head, sizeof head);
   gzclose(gz);
-  if (got != 4) return unreadable;
+  if (got < 4) return unreadable;
+  std::memcpy(&sizeof_hdr, head, 4);
   const std::int32_t swapped_size =
       static_cast<std::int32_t>(__builtin_bswap32(static_cast<std::uint32_t>(sizeof_hdr)));
   int version = 0;
   if (sizeof_hdr == 348 || swapped_size == 348) version = 1;
   if (sizeof_hdr == 540 || swapped_size == 540) version = 2;
   if (version == 0) return unreadable;
+  // nifti_read_n1_hdr and nifti_read_n2_hdr byte-swap a header (when dim[0] is outside
+  // 0..7) by the layout its magic names (NIFTI_VERSION), not by sizeof_hdr: a 348-byte
+  // header with magic "n+2" is swapped as a 540-byte NIfTI-2 one, past the end of the
+  // library's stack copy (stack smash, found by the fuzzer). So the magic's version
+  // must agree with sizeof_hdr (Analyze's magic, which names none, is fine).
+  const std::size_t magic_at =
+      version == 1 ? offsetof(nifti_1_header, magic) : offsetof(nifti_2_header, magic);
+  if (static_cast<std::size_t>(got) >= magic_at + 4) {
+    const unsigned char* m = head + magic_at;
+    const bool names_version =
+        m[0] == 'n' && m[3] == '\0' && (m[1] == 'i' || m[1] == '+') && m[2] >= '1' && m[2] <= '9';
+    if (names_version && m[2] - '0' != version) {
+      return bad_field(ErrorCode::kCorruptFile, path, "magic",
+                       std::string("is \"") + static_cast<char>(m[0]) + static_cast<char>(m[1]) +
+                           static_cast<char>(m[2]) + "\" (NIfTI-" + static_cast<char>(m[2]) +
+                           ") but sizeof_hdr says NIfTI-" + std::to_string(version));
+    }
+  }
   int swapped = 0;
   void* raw = version == 2
                   ? static_cast<void*>(nifti_read_n2_hdr(header_file.c_str(), &swapped, 0))
