@@ -89,6 +89,8 @@ const Expected kFindings[] = {
     {"vista-type-name-ends-in-colon", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-type-name-ends-in-colon-oblique", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     {"vista-empty-type-name-after-tab", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    // A 0xff byte inside a type name: the first scan ended the word there, libvistaio did not.
+    {"vista-high-byte-in-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
     // A 348-byte NIfTI-1 header with magic "n+2", swapped by dim[0]: nifticlib swapped
     // it as a NIfTI-2 header, past its stack copy (stack smashing).
     {"nifti1-header-nifti2-magic-stack-smash", "s.nii", ErrorCode::kCorruptFile, "field magic"},

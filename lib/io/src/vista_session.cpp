@@ -415,21 +415,22 @@ class VistaTextScan {
     return Status::ok();
   }
 
-  // ReadString: libvistaio holds the characters in a char, so a 0xff byte reads as EOF
-  // there (and, as a word's first character, is not pushed back).
+  // ReadString. A 0xff byte is taken as an ordinary character (the fuzzer found the
+  // installed libvistaio reading one inside a type name, "i\x13\xff\xbfe"); where
+  // libvistaio stopped at it instead, it would fail, so nothing is refused wrongly.
   bool read_string(int first, std::string* out) {
     const bool quoted = first == '"';
-    if (!quoted && first != EOF && first != 0xff) std::ungetc(first, f_);
+    if (!quoted && first != EOF) std::ungetc(first, f_);
     for (;;) {
       int ch = std::fgetc(f_);
-      if (ch == EOF || ch == 0xff) return false;
+      if (ch == EOF) return false;
       if (quoted) {
         if (ch == '"') return true;
         if (ch == '\\') {
           ch = std::fgetc(f_);
+          if (ch == EOF) return false;
           if (ch == '\n') continue;
           if (ch == 'n') ch = '\n';
-          if (ch == EOF) ch = 0xff;
         }
       } else if (std::isspace(ch)) {
         return true;
@@ -440,8 +441,10 @@ class VistaTextScan {
 
   static std::string shown(const std::string& text) {
     std::string out;
-    for (char c : text.substr(0, 40))
-      out += static_cast<unsigned char>(c) < 0x20 || c == 0x7f ? '?' : c;
+    for (char c : text.substr(0, 40)) {
+      const auto u = static_cast<unsigned char>(c);
+      out += u < 0x20 || u >= 0x7f ? '?' : c;  // (no bytes of broken UTF-8 either)
+    }
     return out;
   }
 
