@@ -84,6 +84,16 @@ const Expected kFindings[] = {
     // Block length or offset near INT64_MAX: signed overflow in our block check.
     {"vista-length-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
     {"vista-data-offset-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
+    // A type name ending in ':' ("image: imag: {") or empty ("image:\t{"): libvistaio's
+    // VistaIOLookupType crashed on it (SIGSEGV in strcmp).
+    {"vista-type-name-ends-in-colon", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-type-name-ends-in-colon-oblique", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    {"vista-empty-type-name-after-tab", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    // A 0xff byte inside a type name: the first scan ended the word there, libvistaio did not.
+    {"vista-high-byte-in-type-name", "s.v", ErrorCode::kCorruptFile, "unknown Vista type"},
+    // A 348-byte NIfTI-1 header with magic "n+2", swapped by dim[0]: nifticlib swapped
+    // it as a NIfTI-2 header, past its stack copy (stack smashing).
+    {"nifti1-header-nifti2-magic-stack-smash", "s.nii", ErrorCode::kCorruptFile, "field magic"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),
