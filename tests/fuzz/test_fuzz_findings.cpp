@@ -84,6 +84,12 @@ const Expected kFindings[] = {
     // Block length or offset near INT64_MAX: signed overflow in our block check.
     {"vista-length-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
     {"vista-data-offset-overflow", "s.v", ErrorCode::kCorruptFile, "truncated"},
+    // Text data in a device ("data file: /dev/zero"): teem's fscanf ran off the stack.
+    {"nrrd-ascii-data-file-dev-zero", "s.nrrd", ErrorCode::kCorruptFile, "not a regular file"},
+    {"nrrd-ascii-data-file-dev-zero-first-line", "s.nrrd", ErrorCode::kCorruptFile,
+     "not a regular file"},
+    // A long garbage value in detached text data: as nrrd-ascii-garbage-value.
+    {"nrrd-ascii-detached-garbage-value", "s.nhdr", ErrorCode::kCorruptFile, "64 characters"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

@@ -263,6 +263,79 @@ Status check_nrrd_pattern(const std::string& path, const std::string& value, std
   return Status::ok();
 }
 
+// The files a NRRD "data file:" value names, resolved against the header's folder: the
+// one file, the files of a pattern ("fmt min max step [subdim]", which
+// check_nrrd_pattern has accepted), or for "LIST [subdim]" the names on the lines after
+// it in `rest`.
+std::vector<fs::path> nrrd_data_files(const std::string& path, const std::string& value,
+                                      std::istream& rest) {
+  const fs::path dir = fs::path(path).parent_path();
+  auto resolve = [&](const std::string& name) {
+    const fs::path p(name);
+    return p.is_absolute() ? p : dir / p;
+  };
+  std::vector<fs::path> files;
+  std::istringstream words(value);
+  std::vector<std::string> tokens;
+  for (std::string t; words >> t;) tokens.push_back(t);
+  if (tokens.empty()) return files;
+  if (tokens[0] == "LIST") {
+    std::string line;
+    for (int n = 0; n < (1 << 20) && std::getline(rest, line); ++n) {
+      line = trim(line);
+      if (!line.empty()) files.push_back(resolve(line));
+    }
+  } else if (tokens.size() >= 4 && tokens[0].find('%') != std::string::npos) {
+    std::int64_t first = 0, last = 0, step = 0;
+    const auto in_int = [](std::int64_t v) { return v >= INT_MIN && v <= INT_MAX; };
+    if (!is_single_integer_pattern(tokens[0]) || !parse_integer(tokens[1], &first) ||
+        !parse_integer(tokens[2], &last) || !parse_integer(tokens[3], &step) || !in_int(first) ||
+        !in_int(last) || !in_int(step) || step == 0 || (last - first) / step < 0 ||
+        (last - first) / step >= (1 << 20)) {
+      return files;
+    }
+    for (std::int64_t i = first; step > 0 ? i <= last : i >= last; i += step) {
+      char name[4096];
+      const int n = std::snprintf(name, sizeof name, tokens[0].c_str(), static_cast<int>(i));
+      if (n > 0 && n < static_cast<int>(sizeof name)) files.push_back(resolve(name));
+    }
+  } else {
+    files.push_back(resolve(value));
+  }
+  return files;
+}
+
+// teem reads its data files to the end: a device (found by the fuzzer: "data file:
+// /dev/zero" with text encoding, where teem's fscanf("%s") into a fixed buffer ran off
+// the stack), a FIFO or a directory must not reach it. Missing files teem reports.
+Status check_nrrd_data_files_regular(const std::string& path, const std::string& value,
+                                     const std::vector<fs::path>& files) {
+  for (const fs::path& file : files) {
+    std::error_code ec;
+    const fs::file_status st = fs::status(file, ec);
+    if (ec || !fs::exists(st) || fs::is_regular_file(st)) continue;
+    return Status::error(ErrorCode::kCorruptFile, path + ": data file \"" + printable(value) +
+                                                      "\" names " + printable(file.string()) +
+                                                      ", which is not a regular file");
+  }
+  return Status::ok();
+}
+
+// teem quotes an unparsable value into a fixed-size biff buffer: a long run of garbage
+// where a number belongs smashes its stack (found by the fuzzer). No number needs more
+// than 64 characters.
+Status check_text_values(const std::string& path, std::istream& in) {
+  std::size_t run = 0;
+  for (int ch; (ch = in.get()) != EOF;) {
+    run = std::isspace(ch) || ch == ',' ? 0 : run + 1;
+    if (run > 64) {
+      return Status::error(ErrorCode::kCorruptFile,
+                           path + ": text voxel data holds a value over 64 characters long");
+    }
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 Status check_nrrd_header(const std::string& path) {
@@ -270,6 +343,8 @@ Status check_nrrd_header(const std::string& path) {
   std::string line;
   std::int64_t voxels = 0;  // from "sizes", 0 until seen
   std::int64_t number = 0, scanned = 0;
+  std::string data_file;
+  std::int64_t data_file_line = 0;
   while (scanned < (1 << 20) && std::getline(in, line)) {
     ++number;
     scanned += static_cast<std::int64_t>(line.size()) + 1;
@@ -296,7 +371,18 @@ Status check_nrrd_header(const std::string& path) {
     }
     if (key == "data file" || key == "datafile") {
       VOXMESH_RETURN_IF_ERROR(check_nrrd_pattern(path, value, voxels));
+      data_file = value;
+      data_file_line = number;
     }
+  }
+  if (data_file_line > 0) {
+    // The names of a LIST follow the field: read them from a fresh stream, so the scan
+    // above checked their length too.
+    std::ifstream names(path, std::ios::binary);
+    for (std::int64_t n = 0; n < data_file_line && std::getline(names, line); ++n) {
+    }
+    VOXMESH_RETURN_IF_ERROR(
+        check_nrrd_data_files_regular(path, data_file, nrrd_data_files(path, data_file, names)));
   }
   return Status::ok();
 }
@@ -319,13 +405,26 @@ Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::in
     const std::string value = trim(line.substr(colon + 1));
     if (key == "encoding") encoding = to_lower(value);
     if (key == "byte skip" || key == "byteskip") byte_skip = std::atoll(value.c_str());
-    if (key == "data file" || key == "datafile") data_file = value;
+    if (key == "data file" || key == "datafile") {
+      data_file = value;
+      if (value.compare(0, 4, "LIST") == 0) break;  // file names to the end
+    }
   }
+  const bool text = encoding == "ascii" || encoding == "text" || encoding == "txt";
   std::error_code ec;
   std::int64_t available = 0;
   if (!data_file.empty()) {
-    // Slice lists and patterns: teem checks each file itself; a negative byte skip
-    // counts from the end of the file (its size then says nothing here).
+    const std::vector<fs::path> files = nrrd_data_files(path, data_file, in);
+    VOXMESH_RETURN_IF_ERROR(check_nrrd_data_files_regular(path, data_file, files));
+    if (text) {
+      // Detached text data goes through the same fscanf as attached data.
+      for (const fs::path& file : files) {
+        std::ifstream data(file, std::ios::binary);
+        if (data) VOXMESH_RETURN_IF_ERROR(check_text_values(printable(file.string()), data));
+      }
+    }
+    // Slice lists and patterns: teem checks each file's size itself; a negative byte
+    // skip counts from the end of the file (its size then says nothing here).
     if (data_file.find(' ') != std::string::npos || data_file.compare(0, 4, "LIST") == 0 ||
         byte_skip < 0)
       return Status::ok();
@@ -351,19 +450,7 @@ Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::in
   if (encoding == "ascii" || encoding == "text" || encoding == "txt") need = 2 * nvox - 1;
   if (encoding == "gzip" || encoding == "gz") need = data_bytes / 1032;
   if (need >= 0 && available < need) return truncated(path, need, available);
-  if (data_file.empty() && (encoding == "ascii" || encoding == "text" || encoding == "txt")) {
-    // teem quotes an unparsable value into a fixed-size biff buffer: a long run of
-    // garbage where a number belongs smashes its stack (found by the fuzzer). No number
-    // needs more than 64 characters.
-    std::size_t run = 0;
-    for (int ch; (ch = in.get()) != EOF;) {
-      run = std::isspace(ch) || ch == ',' ? 0 : run + 1;
-      if (run > 64) {
-        return Status::error(ErrorCode::kCorruptFile,
-                             path + ": text voxel data holds a value over 64 characters long");
-      }
-    }
-  }
+  if (data_file.empty() && text) return check_text_values(path, in);
   return Status::ok();
 }
 

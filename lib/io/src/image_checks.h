@@ -45,8 +45,10 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes);
 // no field line longer than kMaxNrrdLine bytes. teem formats the offending line into a
 // fixed-size error buffer (biff) and smashes its stack on a longer one (found by the
 // fuzzer). Comments and "key:=value" pairs, which teem stores without complaint, may be
-// longer. And a "data file:" pattern must number 1..min(voxels, 2^20) files (teem
-// formats every name of a huge range: a hang). kCorruptFile naming the line.
+// longer. A "data file:" pattern must number 1..min(voxels, 2^20) files (teem
+// formats every name of a huge range: a hang), and every data file it names that exists
+// must be a regular file (teem's text reader ran off the stack on /dev/zero).
+// kCorruptFile naming the line or the field.
 constexpr std::size_t kMaxNrrdLine = 512;
 Status check_nrrd_header(const std::string& path);
 
@@ -54,7 +56,9 @@ Status check_nrrd_header(const std::string& path);
 // single detached data file) holds must be able to hold `data_bytes` (`nvox` voxels) in
 // its encoding (raw, hex, text; gzip by deflate's 1032:1 limit), so that a tiny file
 // claiming gigabytes is "truncated" instead of an allocation of gigabytes (found by the
-// fuzzer: 8 GiB for a 300-byte file). kCorruptFile.
+// fuzzer: 8 GiB for a 300-byte file). Text data, attached or in detached files, must
+// hold no value over 64 characters (teem's error formatting smashes its stack).
+// kCorruptFile.
 Status check_nrrd_data(const std::string& path, std::int64_t data_bytes, std::int64_t nvox);
 
 // Before ITK parses a MetaImage header: NDims, when present, must be an integer 1..10
