@@ -90,6 +90,10 @@ const Expected kFindings[] = {
      "not a regular file"},
     // A long garbage value in detached text data: as nrrd-ascii-garbage-value.
     {"nrrd-ascii-detached-garbage-value", "s.nhdr", ErrorCode::kCorruptFile, "64 characters"},
+    // A blank or over-long line where a LIST slice name belongs: MetaIO wrote before its
+    // line buffer.
+    {"meta-list-blank-line", "s.mhd", ErrorCode::kCorruptFile, "empty line"},
+    {"meta-list-long-name-line", "s.mhd", ErrorCode::kCorruptFile, "over 1022 characters"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

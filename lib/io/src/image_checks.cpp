@@ -212,7 +212,24 @@ Status check_meta_slices(const std::string& path, const std::string& spec, std::
     }
   }
   if (tokens[0] == "LIST") {
-    for (std::string name; static_cast<std::int64_t>(files.size()) < nfiles && rest >> name;) {
+    // MetaIO reads the names exactly as the lines after ElementDataFile, one a line,
+    // into a 1024-byte buffer and trims it from strlen() - 1 on: an empty line (or a
+    // longer one, which fails getline and leaves the buffer empty) made it write before
+    // the buffer (found by the fuzzer: a blank line after "LIST 2D", segfault in
+    // MetaImage::ReadStream). A last line without a line end MetaIO does not read.
+    std::string line;
+    for (std::int64_t n = 1; static_cast<std::int64_t>(files.size()) < nfiles &&
+                             std::getline(rest, line) && !rest.eof();
+         ++n) {
+      if (line.size() >= 1023) {
+        return bad("is followed by a slice file name line over 1022 characters (line " +
+                   std::to_string(n) + ")");
+      }
+      const std::string name = trim(line);
+      if (name.empty()) {
+        return bad("is followed by an empty line where slice file name " + std::to_string(n) +
+                   " belongs");
+      }
       files.push_back(name);
     }
   }

@@ -37,8 +37,9 @@ Status check_nifti_data(const std::string& path, std::int64_t nvox, std::int64_t
 // `data_bytes` of voxel data, inline (LOCAL), in the named data file, or in slice files
 // (a LIST or a printf-style pattern "name%03d.raw min max step [subdim]"), maybe
 // compressed. A slice list or pattern must name exactly the files the dimensions need
-// (pattern: one integer conversion, a non-zero step), each holding its slices: MetaIO
-// divides by the step and writes past its buffer otherwise (found by the fuzzer).
+// (pattern: one integer conversion, a non-zero step; LIST: one name a line right after
+// ElementDataFile, no empty or over-long line), each holding its slices: MetaIO divides
+// by the step and writes outside its buffers otherwise (found by the fuzzer).
 Status check_meta_data(const std::string& path, std::int64_t data_bytes);
 
 // Before ITK parses a NRRD header (attached: up to the blank line; detached: the .nhdr):
