@@ -94,6 +94,13 @@ const Expected kFindings[] = {
     // line buffer.
     {"meta-list-blank-line", "s.mhd", ErrorCode::kCorruptFile, "empty line"},
     {"meta-list-long-name-line", "s.mhd", ErrorCode::kCorruptFile, "over 1022 characters"},
+    // A control character in a missing data file's name, quoted in our message.
+    {"meta-control-char-in-data-file-name", "s.mhd", ErrorCode::kCorruptFile, "is missing"},
+    // A data file name too long for the file system: fs::exists threw out of the reader.
+    {"meta-data-file-name-too-long", "s.mhd", ErrorCode::kCorruptFile, "is missing"},
+    {"meta-local-suffix-name-too-long", "s.mha", ErrorCode::kCorruptFile, "is missing"},
+    // A CR in a NRRD data file pattern, quoted in our message.
+    {"nrrd-pattern-cr-in-message", "s.nhdr", ErrorCode::kCorruptFile, "does not number"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),

@@ -244,11 +244,11 @@ Status check_meta_slices(const std::string& path, const std::string& spec, std::
     std::error_code ec;
     const auto size = fs::file_size(file, ec);
     if (ec) {
-      return Status::error(ErrorCode::kCorruptFile,
-                           "the slice file " + file.string() + " named by " + path + " is missing");
+      return Status::error(ErrorCode::kCorruptFile, "the slice file " + printable(file.string()) +
+                                                        " named by " + path + " is missing");
     }
     if (!compressed && static_cast<std::int64_t>(size) < per_file) {
-      return truncated(file.string(), per_file, static_cast<std::int64_t>(size));
+      return truncated(printable(file.string()), per_file, static_cast<std::int64_t>(size));
     }
   }
   return Status::ok();
@@ -273,7 +273,7 @@ Status check_nrrd_pattern(const std::string& path, const std::string& value, std
   if (!parse_integer(tokens[1], &first) || !parse_integer(tokens[2], &last) ||
       !parse_integer(tokens[3], &step) || !in_int(first) || !in_int(last) || !in_int(step) ||
       step == 0 || (last - first) / step < 0 || (last - first) / step >= limit) {
-    return Status::error(ErrorCode::kCorruptFile, path + ": data file \"" + value +
+    return Status::error(ErrorCode::kCorruptFile, path + ": data file \"" + printable(value) +
                                                       "\" does not number between 1 and " +
                                                       std::to_string(limit) + " files");
   }
@@ -560,16 +560,20 @@ Status check_meta_data(const std::string& path, std::int64_t data_bytes) {
     }
     const fs::path p(data_file);
     data = (p.is_absolute() ? p : fs::path(path).parent_path() / p).string();
-    if (!fs::exists(data)) {
-      return Status::error(ErrorCode::kCorruptFile,
-                           "the voxel data file " + data + " named by " + path + " is missing");
+    // The error_code form: a name too long for the file system made fs::exists throw
+    // out of the reader (found by the fuzzer); it is a missing file.
+    std::error_code exists_ec;
+    if (!fs::exists(data, exists_ec)) {
+      return Status::error(ErrorCode::kCorruptFile, "the voxel data file " + printable(data) +
+                                                        " named by " + path + " is missing");
     }
     if (header_size > 0) start = header_size;
   }
   std::error_code ec;
   const std::int64_t size = static_cast<std::int64_t>(fs::file_size(data, ec));
   if (ec) {
-    return Status::error(ErrorCode::kCorruptFile, "cannot open " + data + ": " + ec.message());
+    return Status::error(ErrorCode::kCorruptFile,
+                         "cannot open " + printable(data) + ": " + ec.message());
   }
   if (compressed) {
     // MetaIO allocates CompressedDataSize bytes before reading them (found by the
