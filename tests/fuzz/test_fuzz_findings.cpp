@@ -90,12 +90,15 @@ const Expected kFindings[] = {
      "not a regular file"},
     // A long garbage value in detached text data: as nrrd-ascii-garbage-value.
     {"nrrd-ascii-detached-garbage-value", "s.nhdr", ErrorCode::kCorruptFile, "64 characters"},
+    // gzip data in /dev/zero: teem inflated forever (hang).
+    {"nrrd-gzip-data-file-dev-zero-hang", "s.nrrd", ErrorCode::kCorruptFile, "not a regular file"},
     // A blank or over-long line where a LIST slice name belongs: MetaIO wrote before its
     // line buffer.
     {"meta-list-blank-line", "s.mhd", ErrorCode::kCorruptFile, "empty line"},
     {"meta-list-long-name-line", "s.mhd", ErrorCode::kCorruptFile, "over 1022 characters"},
     // A control character in a missing data file's name, quoted in our message.
     {"meta-control-char-in-data-file-name", "s.mhd", ErrorCode::kCorruptFile, "is missing"},
+    {"meta-cr-in-local-message", "s.mha", ErrorCode::kCorruptFile, "is missing"},
     // A data file name too long for the file system: fs::exists threw out of the reader.
     {"meta-data-file-name-too-long", "s.mhd", ErrorCode::kCorruptFile, "is missing"},
     {"meta-local-suffix-name-too-long", "s.mha", ErrorCode::kCorruptFile, "is missing"},
