@@ -94,6 +94,26 @@ const Expected kFindings[] = {
     // A 348-byte NIfTI-1 header with magic "n+2", swapped by dim[0]: nifticlib swapped
     // it as a NIfTI-2 header, past its stack copy (stack smashing).
     {"nifti1-header-nifti2-magic-stack-smash", "s.nii", ErrorCode::kCorruptFile, "field magic"},
+    // Text data in a device ("data file: /dev/zero"): teem's fscanf ran off the stack.
+    {"nrrd-ascii-data-file-dev-zero", "s.nrrd", ErrorCode::kCorruptFile, "not a regular file"},
+    {"nrrd-ascii-data-file-dev-zero-first-line", "s.nrrd", ErrorCode::kCorruptFile,
+     "not a regular file"},
+    // A long garbage value in detached text data: as nrrd-ascii-garbage-value.
+    {"nrrd-ascii-detached-garbage-value", "s.nhdr", ErrorCode::kCorruptFile, "64 characters"},
+    // gzip data in /dev/zero: teem inflated forever (hang).
+    {"nrrd-gzip-data-file-dev-zero-hang", "s.nrrd", ErrorCode::kCorruptFile, "not a regular file"},
+    // A blank or over-long line where a LIST slice name belongs: MetaIO wrote before its
+    // line buffer.
+    {"meta-list-blank-line", "s.mhd", ErrorCode::kCorruptFile, "empty line"},
+    {"meta-list-long-name-line", "s.mhd", ErrorCode::kCorruptFile, "over 1022 characters"},
+    // A control character in a missing data file's name, quoted in our message.
+    {"meta-control-char-in-data-file-name", "s.mhd", ErrorCode::kCorruptFile, "is missing"},
+    {"meta-cr-in-local-message", "s.mha", ErrorCode::kCorruptFile, "is missing"},
+    // A data file name too long for the file system: fs::exists threw out of the reader.
+    {"meta-data-file-name-too-long", "s.mhd", ErrorCode::kCorruptFile, "is missing"},
+    {"meta-local-suffix-name-too-long", "s.mha", ErrorCode::kCorruptFile, "is missing"},
+    // A CR in a NRRD data file pattern, quoted in our message.
+    {"nrrd-pattern-cr-in-message", "s.nhdr", ErrorCode::kCorruptFile, "does not number"},
 };
 
 INSTANTIATE_TEST_SUITE_P(Regressions, FuzzFinding, ::testing::ValuesIn(kFindings),
