@@ -1,0 +1,7 @@
+# Parameterised knee templates: shapes, voxelisation, structured pre-meshes, parameter
+# fitting (Ceres; ITK for distance maps, privately through voxmesh::itk).
+file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+voxmesh_module(templates SOURCES ${SOURCES}
+  PUBLIC_DEPS voxmesh::pipeline voxmesh::image voxmesh::mesh nlohmann_json::nlohmann_json
+              Eigen3::Eigen
+  PRIVATE_DEPS TBB::tbb)
