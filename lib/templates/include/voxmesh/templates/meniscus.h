@@ -26,9 +26,15 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "voxmesh/core/status.h"
 #include "voxmesh/templates/frame.h"
+#include "voxmesh/templates/json_fields.h"
+#include "voxmesh/templates/shape.h"
 
 namespace voxmesh::templates {
 
@@ -85,5 +91,20 @@ Eigen::Matrix<T, 3, 1> meniscus_local_point(const T* p, double tau, double rho, 
 // integral of r over the trapezoid). M is a polynomial of degree 6 in t, integrated exactly
 // by 4-point Gauss-Legendre quadrature. mm^3.
 double meniscus_volume_pappus(const MeniscusParams& m);
+// M(t) above (mm^3 per radian): the integrand of meniscus_volume_pappus.
+double meniscus_first_moment(const MeniscusParams& m, double t);
+
+// The per-type hooks template.h dispatches to (each template type provides the same four):
+// "meniscus"; the exact solid in world coordinates (frame applied; inside: the local
+// point's angle in [0, 2 pi) is <= Theta, r_inner(t) <= r <= r_outer(t), 0 <= h <= top(r, t));
+// the type's keys as JSON; and its parser (the keys side, angle_deg, r_inner, r_outer,
+// h_inner, h_outer, frame; validated; errors name file and key).
+inline const char* params_type_name(const MeniscusParams&) { return "meniscus"; }
+std::unique_ptr<Shape> make_params_shape(const MeniscusParams& m);
+nlohmann::json params_to_json(const MeniscusParams& m);
+// `object` is the whole template object; `known` are the common keys (schema, type, name,
+// label) that the unknown-key check must accept besides the meniscus keys.
+Result<MeniscusParams> parse_meniscus(const nlohmann::json& object, const JsonPath& at,
+                                      const std::vector<std::string>& known);
 
 }  // namespace voxmesh::templates

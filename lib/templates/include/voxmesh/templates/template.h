@@ -25,7 +25,9 @@ namespace voxmesh::templates {
 inline constexpr const char* kTemplateSchema = "voxmesh-template/1";
 
 // The parameters of one template; the alternatives grow with the template types
-// (bones.h and cartilage.h add theirs).
+// (bones.h and cartilage.h add theirs). Each alternative P comes with the overloads
+// params_type_name(const P&), make_params_shape(const P&), params_to_json(const P&) and a
+// parser registered in the type table of template_file.cpp (see meniscus.h).
 using TemplateParams = std::variant<MeniscusParams>;
 
 struct Template {
