@@ -78,9 +78,13 @@ TEST(Measure, InvariantUnderRigidAndScalesWithSimilarity) {
   EXPECT_NEAR(meniscus_volume_pappus(mm), std::pow(1.5, 3) * meniscus_volume_pappus(half_ring()),
               1e-9);
   EXPECT_TRUE(mm.frame.validate().is_ok());
-  auto r = measure_shape(*make_shape(moved));
+  MeasureOptions o;
+  o.grid_step_mm = 0.3;
+  auto r = measure_shape(*make_shape(moved), o);
   ASSERT_TRUE(r.is_ok());
   EXPECT_NEAR(r->area_mm2, 2.25 * half_ring_area(), 3e-3 * 2.25 * half_ring_area());
+  EXPECT_NEAR(r->volume_mm3, std::pow(1.5, 3) * meniscus_volume_pappus(half_ring()),
+              1e-3 * std::pow(1.5, 3) * meniscus_volume_pappus(half_ring()));
   // A point maps as the affine says.
   const Eigen::Vector3d local(15 * std::cos(1.0), 15 * std::sin(1.0), 1);
   EXPECT_TRUE(make_shape(moved)->inside(a * local));

@@ -86,6 +86,8 @@ Result<ShapeMeasures> measure_shape(const Shape& shape, const MeasureOptions& op
   // Pad so that rays start and end outside, and the grid covers the solid.
   lo.array() -= h;
   hi.array() += h;
+  const Eigen::Vector3d wlo = box.lo.array() - h;
+  const Eigen::Vector3d whi = box.hi.array() + h;
   std::array<std::int64_t, 3> n{};
   for (int k = 0; k < 3; ++k) {
     const double cells = std::ceil((hi[k] - lo[k]) / h);
@@ -113,21 +115,44 @@ Result<ShapeMeasures> measure_shape(const Shape& shape, const MeasureOptions& op
           Eigen::Vector3d p;
           p[b] = lo[b] + (static_cast<double>(jb) + 0.5) * h;
           p[c] = lo[c] + (static_cast<double>(jc) + 0.5) * h;
-          p[axis] = lo[axis];
+          // Clip the ray to the world box (padded): outside it nothing is inside.
+          p[axis] = 0;
+          const Eigen::Vector3d base = qf * p;
+          const Eigen::Vector3d dir = qf.col(axis);
+          double s0 = lo[axis], s1 = hi[axis];
+          for (int k = 0; k < 3 && s0 < s1; ++k) {
+            if (std::fabs(dir[k]) < 1e-300) {
+              if (base[k] < wlo[k] || base[k] > whi[k]) s1 = s0;
+              continue;
+            }
+            double ta = (wlo[k] - base[k]) / dir[k], tb = (whi[k] - base[k]) / dir[k];
+            if (ta > tb) std::swap(ta, tb);
+            s0 = std::max(s0, ta);
+            s1 = std::min(s1, tb);
+          }
+          if (!(s0 < s1)) continue;
+          p[axis] = s0;
           bool in = shape.inside(qf * p);
           if (in) row.started_inside = true;
-          double enter = lo[axis];
-          double pos = lo[axis];
-          while (pos < hi[axis]) {
+          double enter = s0;
+          double pos = s0;
+          // A lower bound of |level| at pos (level is taken as 1.5-Lipschitz): level is
+          // evaluated only where it may decide the step.
+          double bound = 0;
+          while (pos < s1) {
             // Steps of half the level (a lower bound of the distance to the boundary for
             // the templates' level functions), between step / 16 and step: a piece of the
             // solid is missed only when thinner than step / 16 along the ray. A fixed step
             // misses the short chords near every edge: -0.7 % of the area of a meniscus.
             Eigen::Vector3d q = p;
-            q[axis] = pos;
-            const double lvl = std::fabs(shape.level(qf * q));
-            const double adv = std::clamp(0.5 * lvl, ds / 16.0, ds);
-            const double next = std::min(pos + adv, hi[axis]);
+            double adv = ds;
+            if (bound < 2 * ds) {
+              q[axis] = pos;
+              bound = std::fabs(shape.level(qf * q));
+              adv = std::clamp(0.5 * bound, ds / 16.0, ds);
+            }
+            bound -= 1.5 * adv;
+            const double next = std::min(pos + adv, s1);
             q[axis] = next;
             const bool in_q = shape.inside(qf * q);
             const double prev = pos;
