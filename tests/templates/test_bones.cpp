@@ -1,9 +1,17 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <map>
 #include <random>
 
 #include "template_test_util_b.h"
 #include "voxmesh/templates/bones.h"
+#include "voxmesh/templates/measure.h"
+#include "voxmesh/templates/parameters.h"
+#include "voxmesh/templates/template.h"
+#include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::templates {
 namespace {
@@ -244,6 +252,98 @@ TEST(Bones, ParamRefsAndScaling) {
   auto trefs = tibia_param_refs(&t);
   EXPECT_EQ(trefs.size(), 2u + 2 + 1 + 1 + 2 * 5 + 6 + 10);
   for (const ParamRef& r : trefs) EXPECT_TRUE(std::isfinite(*r.value)) << r.key;
+}
+
+}  // namespace
+}  // namespace voxmesh::templates
+
+namespace voxmesh::templates {
+namespace {
+
+// Volumes of the default bones: quadrature of the exact solid (measure_shape) against the
+// voxel count at 0.25 mm (voxel centres), and the template files read through the generic
+// reader with their parameters and similarity transforms.
+TEST(Bones, DefaultsVoxeliseWithinOnePercentAtQuarterMillimetre) {
+  for (const char* stem : {"distal_femur", "proximal_tibia"}) {
+    auto ts = read_templates(testing_b::templates_dir() + "/" + stem + ".json");
+    ASSERT_TRUE(ts) << ts.status().message();
+    ASSERT_EQ(ts->size(), 1u);
+    auto shape = make_shape((*ts)[0]);
+    auto m = measure_shape(*shape);
+    ASSERT_TRUE(m) << m.status().message();
+    VoxeliseOptions o;
+    o.voxel_mm = 0.25;
+    auto r = voxelise(*ts, o);
+    ASSERT_TRUE(r) << r.status().message();
+    const double vox = static_cast<double>(r->voxel_counts.at((*ts)[0].label)) * std::pow(0.25, 3);
+    std::printf(
+        "[ bones ] %s: analytic (quadrature) %.1f mm^3, voxelised 0.25 mm %.1f (%+.3f%%), "
+        "area %.1f mm^2\n",
+        stem, m->volume_mm3, vox, 100 * (vox / m->volume_mm3 - 1), m->area_mm2);
+    EXPECT_NEAR(vox / m->volume_mm3, 1.0, 0.01);
+  }
+}
+
+TEST(Bones, GenericTemplateApi) {
+  auto ts = read_templates(testing_b::templates_dir() + "/distal_femur.json");
+  ASSERT_TRUE(ts) << ts.status().message();
+  Template t = (*ts)[0];
+  EXPECT_STREQ(template_type_name(t.params), "femur");
+  EXPECT_EQ(t.label, 5);
+  // JSON round trip through the generic writer and reader.
+  auto back = parse_template(template_to_json(t), {"rt.json", ""}, testing_b::templates_dir());
+  ASSERT_TRUE(back) << back.status().message();
+  EXPECT_EQ(template_to_json(*back), template_to_json(t));
+  // Shape parameters: values, bounds, set back, refused when degenerate.
+  auto sp = shape_parameters(t);
+  ASSERT_EQ(sp.size(), femur_param_refs(&std::get<FemurParams>(t.params)).size());
+  std::vector<double> values;
+  for (const auto& p : sp) {
+    EXPECT_LE(p.lower, p.value) << p.key;
+    EXPECT_GE(p.upper, p.value) << p.key;
+    values.push_back(p.value);
+  }
+  EXPECT_EQ(sp[4].key, "condyle_medial.radii[1]");
+  values[4] += 1.0;
+  ASSERT_TRUE(set_shape_parameters(&t, values));
+  EXPECT_DOUBLE_EQ(std::get<FemurParams>(t.params).condyle_medial.radii[1], sp[4].value + 1.0);
+  values[4] = -1;
+  const Status bad = set_shape_parameters(&t, values);
+  EXPECT_FALSE(bad.is_ok());
+  EXPECT_NE(bad.message().find("condyle_medial.radii[1]"), std::string::npos) << bad.message();
+  // A similarity moves the frame and scales the lengths, not the exponents.
+  const FemurParams before = std::get<FemurParams>(t.params);
+  Eigen::Affine3d a = Eigen::Affine3d::Identity();
+  a.linear() = 1.1 * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  a.translation() = Eigen::Vector3d(5, -2, 1);
+  const Template moved = transformed(t, a);
+  const FemurParams& after = std::get<FemurParams>(moved.params);
+  EXPECT_NEAR(after.condyle_medial.radii[1], 1.1 * before.condyle_medial.radii[1], 1e-12);
+  EXPECT_EQ(after.condyle_medial.exponent, before.condyle_medial.exponent);
+  const Eigen::Vector3d local(19, 0, -5);
+  EXPECT_TRUE((after.frame.to_world(1.1 * local) - a * before.frame.to_world(local)).norm() < 1e-9);
+  auto ms = make_shape(moved);
+  auto bs = make_shape(t);
+  EXPECT_EQ(ms->inside(a * before.frame.to_world({-23, 0, -16.9})), true);
+  EXPECT_EQ(bs->inside(before.frame.to_world({-23, 0, -16.9})), true);
+}
+
+TEST(Bones, KneeFileListsTheDefaults) {
+  const std::string knee = testing_b::templates_dir() + "/default_right_knee.json";
+  for (const char* m : {"medial_meniscus.json", "lateral_meniscus.json"}) {
+    if (!std::filesystem::exists(testing_b::templates_dir() + "/" + m)) {
+      GTEST_SKIP() << m << " not there yet";
+    }
+  }
+  auto ts = read_templates(knee);
+  ASSERT_TRUE(ts) << ts.status().message();
+  std::map<Label, std::string> labels;
+  for (const auto& t : *ts) labels[t.label] = t.name;
+  const std::map<Label, std::string> expected = {
+      {1, "femoral_cartilage"}, {2, "medial_tibial_cartilage"}, {3, "lateral_tibial_cartilage"},
+      {5, "distal_femur"},      {6, "proximal_tibia"},          {9, "lateral_meniscus"},
+      {10, "medial_meniscus"}};
+  EXPECT_EQ(labels, expected);
 }
 
 }  // namespace

@@ -11,6 +11,10 @@
 #include "voxmesh/quality/metrics.h"
 #include "voxmesh/templates/cartilage.h"
 #include "voxmesh/templates/layer_mesh.h"
+#include "voxmesh/templates/measure.h"
+#include "voxmesh/templates/parameters.h"
+#include "voxmesh/templates/template.h"
+#include "voxmesh/templates/voxelise.h"
 #include "voxmesh/validate/conformity.h"
 
 namespace voxmesh::templates {
@@ -412,6 +416,93 @@ TEST(Cartilage, DefaultsDoNotOverlap) {
     }
   }
   EXPECT_EQ(overlaps, 0) << "of " << samples;
+}
+
+}  // namespace
+}  // namespace voxmesh::templates
+
+namespace voxmesh::templates {
+namespace {
+
+// The cartilage volumes four ways: closed form / ray quadrature in the template's own ray
+// coordinates, measure_shape (generic quadrature of the inside test), voxel count at 0.25 mm,
+// the layer mesh.
+TEST(Cartilage, DefaultsVoxeliseWithinOnePercentAtQuarterMillimetre) {
+  for (const char* stem :
+       {"femoral_cartilage", "medial_tibial_cartilage", "lateral_tibial_cartilage"}) {
+    auto ts = read_templates(templates_dir() + "/" + stem + ".json");
+    ASSERT_TRUE(ts) << ts.status().message();
+    const Template& t = (*ts)[0];
+    double analytic = 0;
+    mesh::Mesh m;
+    if (const auto* f = std::get_if<FemoralCartilageParams>(&t.params)) {
+      auto v = femoral_cartilage_volume(*f);
+      ASSERT_TRUE(v);
+      analytic = *v;
+      m = *femoral_cartilage_layer_mesh(*f, t.name, t.label, {});
+    } else {
+      const auto& p = std::get<TibialCartilageParams>(t.params);
+      analytic = tibial_cartilage_volume(p);
+      m = *tibial_cartilage_layer_mesh(p, t.name, t.label, {});
+    }
+    double mesh_volume = 0;
+    for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+      std::array<quality::Point, 8> pts;
+      for (int i = 0; i < 8; ++i) {
+        const double* x = m.point(m.cell_nodes(c)[i]);
+        pts[i] = {x[0], x[1], x[2]};
+      }
+      mesh_volume += quality::hex_metrics(pts).volume;
+    }
+    auto shape = make_shape(t);
+    auto q = measure_shape(*shape);
+    ASSERT_TRUE(q) << q.status().message();
+    VoxeliseOptions o;
+    o.voxel_mm = 0.25;
+    auto r = voxelise(*ts, o);
+    ASSERT_TRUE(r) << r.status().message();
+    const double vox = static_cast<double>(r->voxel_counts.at(t.label)) * std::pow(0.25, 3);
+    std::printf(
+        "[ cartilage ] %s: analytic %.1f, measure_shape %.1f (%+.3f%%), voxelised "
+        "0.25 mm %.1f (%+.3f%%), layer mesh %.1f (%+.3f%%) mm^3, %lld hexes\n",
+        stem, analytic, q->volume_mm3, 100 * (q->volume_mm3 / analytic - 1), vox,
+        100 * (vox / analytic - 1), mesh_volume, 100 * (mesh_volume / analytic - 1),
+        static_cast<long long>(m.num_cells()));
+    EXPECT_NEAR(q->volume_mm3 / analytic, 1.0, 0.005);
+    EXPECT_NEAR(vox / analytic, 1.0, 0.01);
+    EXPECT_NEAR(mesh_volume / analytic, 1.0, 0.01);
+  }
+}
+
+TEST(Cartilage, GenericTemplateApi) {
+  auto ts = read_templates(templates_dir() + "/femoral_cartilage.json");
+  ASSERT_TRUE(ts) << ts.status().message();
+  Template t = (*ts)[0];
+  EXPECT_STREQ(template_type_name(t.params), "femoral_cartilage");
+  auto sp = shape_parameters(t);
+  ASSERT_EQ(sp.size(), 9u);
+  EXPECT_EQ(sp[7].key, "thickness.base");
+  std::vector<double> values;
+  for (const auto& p : sp) values.push_back(p.value);
+  values[7] = 0.1;
+  const Status bad = set_shape_parameters(&t, values);
+  EXPECT_NE(bad.message().find("thickness.base"), std::string::npos) << bad.message();
+  // The bone copy moves and scales with the cartilage: the interface still coincides.
+  Eigen::Affine3d a = Eigen::Affine3d::Identity();
+  a.linear() = 0.9 * Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  a.translation() = Eigen::Vector3d(1, 2, 3);
+  const Template moved = transformed(t, a);
+  const auto& p0 = std::get<FemoralCartilageParams>(t.params);
+  const auto& p1 = std::get<FemoralCartilageParams>(moved.params);
+  EXPECT_NEAR(p1.thickness_base, 0.9 * p0.thickness_base, 1e-12);
+  auto r0 = p0.bone_distance(15, 100);
+  auto r1 = p1.bone_distance(0.9 * 15, 100);
+  ASSERT_TRUE(r0 && r1);
+  EXPECT_NEAR(*r1, 0.9 * *r0, 1e-8);
+  const Eigen::Vector3d w0 =
+      p0.bone.frame.to_world(FemoralCartilageParams::local_point(15, 100, *r0 + 1));
+  EXPECT_TRUE(make_shape(t)->inside(w0));
+  EXPECT_TRUE(make_shape(moved)->inside(a * w0));
 }
 
 }  // namespace

@@ -1,7 +1,9 @@
 #include "voxmesh/templates/parameters.h"
 
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace voxmesh::templates {
 
@@ -32,11 +34,58 @@ void scale_lengths(MeniscusParams* m, double s) {
   }
 }
 
+// Bones and cartilage (bones.h, cartilage.h): their ParamRef lists, with bounds by kind:
+// exponents [2, 12]; positive lengths [v/2, 3v/2] (cartilage thickness at least the
+// minimum); local positions v +- 10 mm; angles v +- 30 degrees.
+template <class P>
+std::vector<ShapeParameter> ref_parameters(const P& params) {
+  P copy = params;
+  std::vector<ShapeParameter> out;
+  for (const ParamRef& r : param_refs(&copy)) {
+    const double v = *r.value;
+    const bool exponent = r.key.size() >= 8 && r.key.compare(r.key.size() - 8, 8, "exponent") == 0;
+    const bool thickness = r.key.rfind("thickness.", 0) == 0;
+    if (exponent) {
+      out.push_back({r.key, v, 2, 12});
+    } else if (thickness) {
+      out.push_back({r.key, v, r.positive ? kMinCartilageThickness : 0, std::max(2 * v, 1.0)});
+    } else if (r.positive) {
+      out.push_back({r.key, v, 0.5 * v, 1.5 * v});
+    } else if (r.scales) {
+      out.push_back({r.key, v, v - 10, v + 10});
+    } else {
+      out.push_back({r.key, v, v - 30, v + 30});
+    }
+  }
+  return out;
+}
+
+template <class P>
+Status set_ref_parameters(P* params, const std::vector<double>& values, const std::string& name) {
+  P next = *params;
+  const std::vector<ParamRef> refs = param_refs(&next);
+  for (std::size_t i = 0; i < refs.size(); ++i) *refs[i].value = values[i];
+  if (auto s = next.validate(); !s) {
+    return Status::error(ErrorCode::kInvalidArgument, "'" + name + "': " + s.message());
+  }
+  *params = next;
+  return Status::ok();
+}
+
 }  // namespace
 
 std::vector<ShapeParameter> shape_parameters(const Template& t) {
   if (const auto* m = std::get_if<MeniscusParams>(&t.params)) return meniscus_parameters(*m);
-  return {};
+  return std::visit(
+      [](const auto& p) -> std::vector<ShapeParameter> {
+        using P = std::decay_t<decltype(p)>;
+        if constexpr (std::is_same_v<P, MeniscusParams>) {
+          return {};
+        } else {
+          return ref_parameters(p);
+        }
+      },
+      t.params);
 }
 
 Status set_shape_parameters(Template* t, const std::vector<double>& values) {
@@ -62,7 +111,16 @@ Status set_shape_parameters(Template* t, const std::vector<double>& values) {
     *m = next;
     return Status::ok();
   }
-  return Status::ok();
+  return std::visit(
+      [&](auto& p) -> Status {
+        using P = std::decay_t<decltype(p)>;
+        if constexpr (std::is_same_v<P, MeniscusParams>) {
+          return Status::ok();
+        } else {
+          return set_ref_parameters(&p, values, t->name);
+        }
+      },
+      t->params);
 }
 
 Template transformed(const Template& t, const Eigen::Affine3d& rigid_or_similarity) {
@@ -82,6 +140,20 @@ Template transformed(const Template& t, const Eigen::Affine3d& rigid_or_similari
     move_frame(&m->frame);
     scale_lengths(m, s);
   }
+  std::visit(
+      [&](auto& p) {
+        using P = std::decay_t<decltype(p)>;
+        if constexpr (!std::is_same_v<P, MeniscusParams>) {
+          move_frame(params_frame(&p));
+          scale_param_refs(param_refs(&p), s);
+          // A cartilage's bone copy scales with it (its frame moved above).
+          if constexpr (std::is_same_v<P, FemoralCartilageParams> ||
+                        std::is_same_v<P, TibialCartilageParams>) {
+            scale_param_refs(param_refs(&p.bone), s);
+          }
+        }
+      },
+      out.params);
   return out;
 }
 

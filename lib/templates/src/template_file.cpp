@@ -38,8 +38,28 @@ Result<TemplateParams> parse_as(const nlohmann::json& object, const JsonPath& at
   return TemplateParams(std::move(*p));
 }
 
+// Bones and cartilage (bones.h, cartilage.h) check the common keys themselves.
+template <class P, Result<P> (*Parse)(const nlohmann::json&, const JsonPath&, const std::string&)>
+Result<TemplateParams> parse_in_dir(const nlohmann::json& object, const JsonPath& at,
+                                    const std::string& base_dir) {
+  auto p = Parse(object, at, base_dir);
+  if (!p) return p.status();
+  return TemplateParams(std::move(*p));
+}
+template <class P, Result<P> (*Parse)(const nlohmann::json&, const JsonPath&)>
+Result<TemplateParams> parse_plain(const nlohmann::json& object, const JsonPath& at,
+                                   const std::string& /*base_dir*/) {
+  auto p = Parse(object, at);
+  if (!p) return p.status();
+  return TemplateParams(std::move(*p));
+}
+
 const TypeEntry kTypes[] = {
     {"meniscus", &parse_as<MeniscusParams, &parse_meniscus>},
+    {"femur", &parse_plain<FemurParams, &parse_femur>},
+    {"tibia", &parse_plain<TibiaParams, &parse_tibia>},
+    {"femoral_cartilage", &parse_in_dir<FemoralCartilageParams, &parse_femoral_cartilage>},
+    {"tibial_cartilage", &parse_in_dir<TibialCartilageParams, &parse_tibial_cartilage>},
 };
 
 std::string known_type_list() {

@@ -137,4 +137,21 @@ std::vector<ParamRef> tibia_param_refs(TibiaParams* p);
 // Multiplies every `scales` parameter by s (> 0); the frame is left to the caller.
 void scale_param_refs(const std::vector<ParamRef>& refs, double s);
 
+// The hooks of the template-file machinery (template.h): type name, shape, JSON keys,
+// parameter references.
+inline const char* params_type_name(const FemurParams&) { return "femur"; }
+inline const char* params_type_name(const TibiaParams&) { return "tibia"; }
+inline std::unique_ptr<Shape> make_params_shape(const FemurParams& p) {
+  return make_femur_shape(p);
+}
+inline std::unique_ptr<Shape> make_params_shape(const TibiaParams& p) {
+  return make_tibia_shape(p);
+}
+inline nlohmann::json params_to_json(const FemurParams& p) { return femur_to_json(p); }
+inline nlohmann::json params_to_json(const TibiaParams& p) { return tibia_to_json(p); }
+inline std::vector<ParamRef> param_refs(FemurParams* p) { return femur_param_refs(p); }
+inline std::vector<ParamRef> param_refs(TibiaParams* p) { return tibia_param_refs(p); }
+inline Frame* params_frame(FemurParams* p) { return &p->frame; }
+inline Frame* params_frame(TibiaParams* p) { return &p->frame; }
+
 }  // namespace voxmesh::templates

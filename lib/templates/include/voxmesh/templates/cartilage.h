@@ -128,4 +128,29 @@ double tibial_cartilage_volume(const TibialCartilageParams& p);
 std::vector<ParamRef> femoral_cartilage_param_refs(FemoralCartilageParams* p);
 std::vector<ParamRef> tibial_cartilage_param_refs(TibialCartilageParams* p);
 
+// The hooks of the template-file machinery (template.h). A cartilage's frame is its bone
+// copy's frame; its param_refs are its own (domain, thickness), not the bone's.
+inline const char* params_type_name(const FemoralCartilageParams&) { return "femoral_cartilage"; }
+inline const char* params_type_name(const TibialCartilageParams&) { return "tibial_cartilage"; }
+inline std::unique_ptr<Shape> make_params_shape(const FemoralCartilageParams& p) {
+  return make_femoral_cartilage_shape(p);
+}
+inline std::unique_ptr<Shape> make_params_shape(const TibialCartilageParams& p) {
+  return make_tibial_cartilage_shape(p);
+}
+inline nlohmann::json params_to_json(const FemoralCartilageParams& p) {
+  return femoral_cartilage_to_json(p);
+}
+inline nlohmann::json params_to_json(const TibialCartilageParams& p) {
+  return tibial_cartilage_to_json(p);
+}
+inline std::vector<ParamRef> param_refs(FemoralCartilageParams* p) {
+  return femoral_cartilage_param_refs(p);
+}
+inline std::vector<ParamRef> param_refs(TibialCartilageParams* p) {
+  return tibial_cartilage_param_refs(p);
+}
+inline Frame* params_frame(FemoralCartilageParams* p) { return &p->bone.frame; }
+inline Frame* params_frame(TibialCartilageParams* p) { return &p->bone.frame; }
+
 }  // namespace voxmesh::templates

@@ -16,6 +16,8 @@
 
 #include "voxmesh/core/status.h"
 #include "voxmesh/core/types.h"
+#include "voxmesh/templates/bones.h"
+#include "voxmesh/templates/cartilage.h"
 #include "voxmesh/templates/json_fields.h"
 #include "voxmesh/templates/meniscus.h"
 #include "voxmesh/templates/shape.h"
@@ -28,7 +30,8 @@ inline constexpr const char* kTemplateSchema = "voxmesh-template/1";
 // (bones.h and cartilage.h add theirs). Each alternative P comes with the overloads
 // params_type_name(const P&), make_params_shape(const P&), params_to_json(const P&) and a
 // parser registered in the type table of template_file.cpp (see meniscus.h).
-using TemplateParams = std::variant<MeniscusParams>;
+using TemplateParams = std::variant<MeniscusParams, FemurParams, TibiaParams,
+                                    FemoralCartilageParams, TibialCartilageParams>;
 
 struct Template {
   std::string name;  // unique within a knee; 1..64 printable characters
