@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "cmd_template.h"
 #include "voxmesh/io/versions.h"
 
 namespace {
@@ -44,9 +45,10 @@ int main(int argc, char** argv) {
   app.add_flag("-q,--quiet", global.quiet, "No progress output");
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
-  std::vector<Command> commands = {add_info_command(app, global), add_mesh_command(app, global),
-                                   add_phantom_command(app, global), add_check_command(app, global),
-                                   add_surface_command(app, global)};
+  std::vector<Command> commands = {
+      add_info_command(app, global),    add_mesh_command(app, global),
+      add_phantom_command(app, global), add_check_command(app, global),
+      add_surface_command(app, global), add_template_command(app, global)};
   app.footer("Run 'voxmesh SUBCOMMAND --help' for a subcommand's options and an example.\n\n" +
              exit_codes_help());
 
