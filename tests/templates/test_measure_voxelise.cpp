@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "util/synthetic.h"
+#include "voxmesh/io/image_io.h"
 #include "voxmesh/templates/measure.h"
 #include "voxmesh/templates/parameters.h"
 #include "voxmesh/templates/template.h"
@@ -200,6 +201,51 @@ TEST(Voxelise, DefaultMenisciWithinOnePercentAtQuarterMillimetre) {
       std::printf("[ voxelise ] %s 0.25 mm K=%d: %.2f vs Pappus %.2f mm^3 (%+.3f %%)\n", name, k,
                   vox, v, 100 * (vox - v) / v);
     }
+  }
+}
+
+}  // namespace
+}  // namespace voxmesh::templates
+
+namespace voxmesh::templates {
+namespace {
+
+TEST(Measure, Deterministic) {
+  auto shape = make_params_shape(half_ring());
+  MeasureOptions o;
+  o.grid_step_mm = 0.4;
+  auto a = measure_shape(*shape, o);
+  auto b = measure_shape(*shape, o);
+  ASSERT_TRUE(a.is_ok() && b.is_ok());
+  EXPECT_EQ(a->volume_mm3, b->volume_mm3);
+  EXPECT_EQ(a->area_mm2, b->area_mm2);
+  EXPECT_EQ(a->crossings, b->crossings);
+}
+
+// The default menisci on the pymskt knee's own grid (oblique, 0.36 x 0.36 x 0.7 mm): the
+// Dice against the segmentation the defaults were measured from is the one the authoring
+// script reports (same inside test, same LPS frame), so frames and conventions agree.
+TEST(Voxelise, DefaultMenisciOnTheSegmentationGrid) {
+  const std::string knee = std::string(VOXMESH_SHARED_DATA) + "/knee/pymskt_right_knee_labels.nrrd";
+  if (!std::filesystem::exists(knee)) GTEST_SKIP() << "no shared data";
+  auto seg = io::read_label_image(knee);
+  ASSERT_TRUE(seg.is_ok()) << seg.status().message();
+  for (const char* name : {"medial_meniscus.json", "lateral_meniscus.json"}) {
+    auto ts = read_templates(templates_dir() + "/" + name);
+    ASSERT_TRUE(ts.is_ok()) << ts.status().message();
+    auto r = voxelise(*ts, seg->geometry(), VoxeliseOptions{});
+    ASSERT_TRUE(r.is_ok()) << r.status().message();
+    const Label l = (*ts)[0].label;
+    std::int64_t both = 0, a = 0, b = 0;
+    for (std::size_t i = 0; i < seg->labels().size(); ++i) {
+      const bool s = seg->labels()[i] == l, t = r->image.labels()[i] == l;
+      both += s && t;
+      a += s;
+      b += t;
+    }
+    const double dice = 2.0 * static_cast<double>(both) / static_cast<double>(a + b);
+    std::printf("[ voxelise ] %s on the pymskt grid: Dice %.4f\n", name, dice);
+    EXPECT_GT(dice, 0.75) << name;
   }
 }
 

@@ -154,6 +154,8 @@ struct PappusCase {
   MeniscusParams m;
 };
 
+void PrintTo(const PappusCase& c, std::ostream* os) { *os << c.name; }
+
 class PappusTest : public ::testing::TestWithParam<PappusCase> {};
 
 TEST_P(PappusTest, AgreesWithTripleIntegralAndRayQuadrature) {
