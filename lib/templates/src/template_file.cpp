@@ -38,6 +38,16 @@ Result<TemplateParams> parse_as(const nlohmann::json& object, const JsonPath& at
   return TemplateParams(std::move(*p));
 }
 
+// For types whose parser resolves files relative to the template (cartilage: its bone).
+template <class P, Result<P> (*Parse)(const nlohmann::json&, const JsonPath&,
+                                      const std::vector<std::string>&, const std::string&)>
+Result<TemplateParams> parse_as_with_dir(const nlohmann::json& object, const JsonPath& at,
+                                         const std::string& base_dir) {
+  auto p = Parse(object, at, kCommonKeys, base_dir);
+  if (!p) return p.status();
+  return TemplateParams(std::move(*p));
+}
+
 const TypeEntry kTypes[] = {
     {"meniscus", &parse_as<MeniscusParams, &parse_meniscus>},
 };

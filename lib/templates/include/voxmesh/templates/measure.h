@@ -19,7 +19,10 @@ struct MeasureOptions {
   double grid_step_mm = 0.2;
   // Largest sampling step along each ray (mm); 0: the grid step. Steps shrink near the
   // boundary (half of |Shape::level|, down to 1/16 of this): intervals of the solid
-  // shorter than 1/16 of it along a ray may be missed.
+  // shorter than 1/16 of it along a ray may be missed. This relies on |level| being at
+  // most about the distance to the boundary (a signed distance, or a max of distances as
+  // the meniscus has); a level that overestimates it only falls back to the full step
+  // (intervals shorter than the step may be missed), never to a wrong inside decision.
   double march_step_mm = 0;
   // Bisection stops when the bracket is below this (mm).
   double tolerance_mm = 1e-9;
