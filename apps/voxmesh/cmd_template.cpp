@@ -255,7 +255,8 @@ Command add_template_command(CLI::App& root, const GlobalOptions& global) {
   CLI::App* group = root.add_subcommand(
       "template", "Knee templates: inspect, voxelise, pre-mesh and fit parameterised shapes");
   group->require_subcommand(1);
-  // One line per subcommand (mesh: cmd_template_mesh.cpp, fit-params: cmd_template_fit.cpp).
+  // One line per subcommand: add_template_mesh(group, global) (cmd_template_mesh.cpp) and
+  // add_template_fit(group, global) (cmd_template_fit.cpp, "fit-params") join the list.
   auto subs = std::make_shared<std::vector<TemplateSub>>(std::vector<TemplateSub>{
       add_template_info(group, global),
       add_template_voxelise(group, global),
