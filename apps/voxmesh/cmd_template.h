@@ -18,10 +18,10 @@ using TemplateSub = Command;
 
 TemplateSub add_template_info(CLI::App* group, const GlobalOptions& global);
 TemplateSub add_template_voxelise(CLI::App* group, const GlobalOptions& global);
-// Declared here so that each joins with one line in add_template_command:
-TemplateSub add_template_mesh(CLI::App* group,
-                              const GlobalOptions& global);  // cmd_template_mesh.cpp
-TemplateSub add_template_fit(CLI::App* group, const GlobalOptions& global);  // cmd_template_fit.cpp
+// Declared here so that each joins with one line in add_template_command: "mesh"
+// (cmd_template_mesh.cpp) and "fit-params" (cmd_template_fit.cpp).
+TemplateSub add_template_mesh(CLI::App* group, const GlobalOptions& global);
+TemplateSub add_template_fit(CLI::App* group, const GlobalOptions& global);
 
 // The `template` group itself (registered in main.cpp).
 Command add_template_command(CLI::App& root, const GlobalOptions& global);
