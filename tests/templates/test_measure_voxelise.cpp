@@ -67,6 +67,19 @@ TEST(Measure, HalfRingVolumeAreaAndBox) {
       r->volume_mm3, v, r->area_mm2, half_ring_area(), static_cast<long long>(r->rays));
 }
 
+// Theta = 360 with a constant section: a torus of trapezoidal section, no horns.
+TEST(Measure, FullRingArea) {
+  MeniscusParams m = half_ring();
+  m.angle_deg = 360;
+  const double exact =
+      2 * (half_ring_area() - 2 * (10 * (2 + 6) / 2.0));  // twice the half ring, less horns
+  auto r = measure_shape(*make_params_shape(m));
+  ASSERT_TRUE(r.is_ok());
+  EXPECT_NEAR(r->area_mm2, exact, 1e-3 * exact);
+  EXPECT_NEAR(r->volume_mm3, meniscus_volume_pappus(m), 1e-3 * meniscus_volume_pappus(m));
+  std::printf("[ measure ] full ring: area %.3f (exact %.3f) mm^2\n", r->area_mm2, exact);
+}
+
 TEST(Measure, InvariantUnderRigidAndScalesWithSimilarity) {
   const Template t = as_template(half_ring(), "m", 1);
   Eigen::Affine3d a = Eigen::Translation3d(-40, 10, 5) *
