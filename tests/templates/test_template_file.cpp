@@ -163,6 +163,20 @@ TEST_F(TemplateFileTest, BadFrame) {
   EXPECT_HAS(error_of(j), "frame: missing key 'origin'");
 }
 
+TEST_F(TemplateFileTest, NotAnObjectAndBadProvenance) {
+  auto r = read_templates(write("arr.json", "[1, 2]"));
+  ASSERT_FALSE(r.is_ok());
+  EXPECT_HAS(r.status().message(), "expected a template object, got an array");
+  auto j = meniscus_json();
+  j["provenance"] = "from somewhere";
+  EXPECT_HAS(error_of(j), "provenance: expected an object, got a string");
+  nlohmann::json knee = {
+      {"schema", kTemplateSchema}, {"type", "knee"}, {"name", "k"}, {"templates", {42}}};
+  EXPECT_HAS(error_of(knee), "templates[0]: expected a template file path or object, got a number");
+  knee["templates"] = {nlohmann::json{{"type", "meniscus"}}};
+  EXPECT_HAS(error_of(knee), "templates[0]: missing key 'name'");
+}
+
 TEST_F(TemplateFileTest, BadJsonSyntaxGivesLine) {
   auto r = read_templates(write("bad.json",
                                 "{\n  \"schema\": \"voxmesh-template/1\",\n  \"type\" "
