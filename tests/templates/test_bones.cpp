@@ -40,21 +40,22 @@ TEST(Femur, DefaultParsesAndInsideIsExact) {
   // Medial condyle boundary along y: |0|^6 + (y/20)^2 = 1.
   EXPECT_TRUE(femur_inside_local(p, {19, -20 + 1e-9, 0}));
   EXPECT_FALSE(femur_inside_local(p, {19, -20 - 1e-9, 0}));
-  // Superellipsoid in x: at x - cx = 0.9 a: 0.9^6 = 0.531 -> |y| < 20 sqrt(0.469).
-  EXPECT_TRUE(femur_inside_local(p, {19 + 14.4, -20 * std::sqrt(1 - std::pow(0.9, 6)) + 1e-9, 0}));
-  EXPECT_FALSE(femur_inside_local(p, {19 + 14.4, -20 * std::sqrt(1 - std::pow(0.9, 6)) - 1e-9, 0}));
+  // Superellipsoid in x: at x - cx = 0.9 a: 0.9^4 = 0.656 -> |y| < 20 sqrt(0.344).
+  const double y_edge = -20 * std::sqrt(1 - std::pow(0.9, 4));
+  EXPECT_TRUE(femur_inside_local(p, {19 + 14.4, y_edge + 1e-9, 0}));
+  EXPECT_FALSE(femur_inside_local(p, {19 + 14.4, y_edge - 1e-9, 0}));
   // The notch: between the condyles, behind and below the axis.
   EXPECT_FALSE(femur_inside_local(p, {-4, -12, -12}));
   // The groove: at its centre x the trochlea's front is cut at y = gy - r = 37.
   EXPECT_TRUE(femur_inside_local(p, {-2, 36.99, 12}));
   EXPECT_FALSE(femur_inside_local(p, {-2, 37.01, 12}));
   // Shaft: inside at its top centre, outside above the cut.
-  EXPECT_TRUE(femur_inside_local(p, {-2.9, 21, 54.99}));
-  EXPECT_FALSE(femur_inside_local(p, {-2.9, 21, 55.01}));
+  EXPECT_TRUE(femur_inside_local(p, {-2.9, 21, 53.99}));
+  EXPECT_FALSE(femur_inside_local(p, {-2.9, 21, 54.01}));
   // World and local agree through the frame.
   auto shape = make_femur_shape(p);
   EXPECT_TRUE(shape->inside(p.frame.to_world({19, 0, 0})));
-  EXPECT_NEAR(p.frame.to_world({0, 0, 0}).x(), -72.0, 1e-12);
+  EXPECT_NEAR(p.frame.to_world({0, 0, 0}).x(), -72.1, 1e-12);
 }
 
 TEST(Femur, LevelSignMatchesInsideAndBoundsContain) {
@@ -171,8 +172,8 @@ TEST(Tibia, DefaultParsesAndInsideIsExact) {
   EXPECT_NEAR(p.plateau_top(19, 0), -1.5, 1e-15);
   EXPECT_NEAR(p.plateau_top(19 + 7, 0), -1.5 * 0.75, 1e-12);
   // The eminence rises above the plateau.
-  EXPECT_TRUE(tibia_inside_local(p, {0, 1, 6.49}));
-  EXPECT_FALSE(tibia_inside_local(p, {0, 1, 6.51}));
+  EXPECT_TRUE(tibia_inside_local(p, {0, 1, 4.99}));
+  EXPECT_FALSE(tibia_inside_local(p, {0, 1, 5.01}));
   // Shaft cut at its bottom.
   EXPECT_TRUE(tibia_inside_local(p, {2.5, 3.4, -60.09}));
   EXPECT_FALSE(tibia_inside_local(p, {2.5, 3.4, -60.11}));

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <functional>
 #include <map>
 
@@ -403,17 +404,38 @@ TEST(Cartilage, DefaultsDoNotOverlap) {
   shapes.push_back(make_tibia_shape(med.bone));
   shapes.push_back(make_tibial_cartilage_shape(med));
   shapes.push_back(make_tibial_cartilage_shape(lat));
+  // The menisci (part A's defaults) when they are there.
+  for (const char* m : {"medial_meniscus.json", "lateral_meniscus.json"}) {
+    const std::string path = templates_dir() + "/" + m;
+    if (!std::filesystem::exists(path)) continue;
+    auto ts = read_templates(path);
+    ASSERT_TRUE(ts) << ts.status().message();
+    shapes.push_back(make_shape((*ts)[0]));
+  }
+  std::printf("overlap check of %zu default shapes\n", shapes.size());
   std::int64_t overlaps = 0, samples = 0;
+  std::map<std::pair<int, int>, int> pairs;  // shape indices: femur, femoral cartilage,
+                                             // tibia, medial, lateral tibial, menisci
   for (double x = -115; x <= -30; x += 0.5) {
     for (double y = -55; y <= 25; y += 0.5) {
       for (double z = -16; z <= 10; z += 0.5) {
         const Eigen::Vector3d w(x, y, z);
         int n = 0;
-        for (const auto& s : shapes) n += s->inside(w);
+        std::vector<int> in;
+        for (std::size_t k = 0; k < shapes.size(); ++k) {
+          if (shapes[k]->inside(w)) in.push_back(static_cast<int>(k));
+        }
+        n = static_cast<int>(in.size());
+        if (n > 1 && pairs[{in[0], in[1]}]++ == 0) {
+          std::printf("first overlap of %d and %d at (%.1f, %.1f, %.1f)\n", in[0], in[1], x, y, z);
+        }
         overlaps += n > 1;
         ++samples;
       }
     }
+  }
+  for (const auto& [k, n] : pairs) {
+    std::printf("overlap of shapes %d and %d: %d samples\n", k.first, k.second, n);
   }
   EXPECT_EQ(overlaps, 0) << "of " << samples;
 }
