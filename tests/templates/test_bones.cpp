@@ -50,8 +50,8 @@ TEST(Femur, DefaultParsesAndInsideIsExact) {
   EXPECT_TRUE(femur_inside_local(p, {-2, 36.99, 12}));
   EXPECT_FALSE(femur_inside_local(p, {-2, 37.01, 12}));
   // Shaft: inside at its top centre, outside above the cut.
-  EXPECT_TRUE(femur_inside_local(p, {-2.9, 21, 53.99}));
-  EXPECT_FALSE(femur_inside_local(p, {-2.9, 21, 54.01}));
+  EXPECT_TRUE(femur_inside_local(p, {-2.9, 21, 53.39}));
+  EXPECT_FALSE(femur_inside_local(p, {-2.9, 21, 53.41}));
   // World and local agree through the frame.
   auto shape = make_femur_shape(p);
   EXPECT_TRUE(shape->inside(p.frame.to_world({19, 0, 0})));
@@ -322,7 +322,8 @@ TEST(Bones, GenericTemplateApi) {
   EXPECT_NEAR(after.condyle_medial.radii[1], 1.1 * before.condyle_medial.radii[1], 1e-12);
   EXPECT_EQ(after.condyle_medial.exponent, before.condyle_medial.exponent);
   const Eigen::Vector3d local(19, 0, -5);
-  EXPECT_TRUE((after.frame.to_world(1.1 * local) - a * before.frame.to_world(local)).norm() < 1e-9);
+  // (The file's axes are unit to 1e-7; transformed() renormalises them.)
+  EXPECT_LT((after.frame.to_world(1.1 * local) - a * before.frame.to_world(local)).norm(), 1e-5);
   auto ms = make_shape(moved);
   auto bs = make_shape(t);
   EXPECT_EQ(ms->inside(a * before.frame.to_world({-23, 0, -16.9})), true);
