@@ -496,6 +496,21 @@ TEST(Cartilage, DefaultsVoxeliseWithinOnePercentAtQuarterMillimetre) {
   }
 }
 
+TEST(LayerMesh, FromTemplate) {
+  auto ts = read_templates(templates_dir() + "/medial_tibial_cartilage.json");
+  ASSERT_TRUE(ts) << ts.status().message();
+  auto m = cartilage_layer_mesh((*ts)[0], {});
+  ASSERT_TRUE(m) << m.status().message();
+  EXPECT_EQ(m->labels[0], 2);
+  EXPECT_EQ(m->label_names.at(2), "medial_tibial_cartilage");
+  EXPECT_EQ(m->face_sets[2].name, "MEDIAL_TIBIAL_CARTILAGE_REST");
+  auto bone = read_templates(templates_dir() + "/proximal_tibia.json");
+  ASSERT_TRUE(bone);
+  const Status s = cartilage_layer_mesh((*bone)[0], {}).status();
+  EXPECT_EQ(s.code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("is a tibia template, not a cartilage"), std::string::npos);
+}
+
 TEST(Cartilage, GenericTemplateApi) {
   auto ts = read_templates(templates_dir() + "/femoral_cartilage.json");
   ASSERT_TRUE(ts) << ts.status().message();

@@ -376,4 +376,16 @@ Result<mesh::Mesh> tibial_cartilage_layer_mesh(const TibialCartilageParams& p,
   return extrude(g, p.bone.frame, name, label, options.n_layers);
 }
 
+Result<mesh::Mesh> cartilage_layer_mesh(const Template& t, const LayerMeshOptions& options) {
+  if (const auto* f = std::get_if<FemoralCartilageParams>(&t.params)) {
+    return femoral_cartilage_layer_mesh(*f, t.name, t.label, options);
+  }
+  if (const auto* b = std::get_if<TibialCartilageParams>(&t.params)) {
+    return tibial_cartilage_layer_mesh(*b, t.name, t.label, options);
+  }
+  return Status::error(ErrorCode::kInvalidArgument,
+                       "'" + t.name + "' is a " + template_type_name(t.params) +
+                           " template, not a cartilage (no layer mesh)");
+}
+
 }  // namespace voxmesh::templates

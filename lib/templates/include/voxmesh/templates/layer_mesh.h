@@ -27,6 +27,7 @@
 #include "voxmesh/core/types.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/templates/cartilage.h"
+#include "voxmesh/templates/template.h"
 
 namespace voxmesh::templates {
 
@@ -50,5 +51,9 @@ Result<mesh::Mesh> femoral_cartilage_layer_mesh(const FemoralCartilageParams& p,
 Result<mesh::Mesh> tibial_cartilage_layer_mesh(const TibialCartilageParams& p,
                                                const std::string& name, Label label,
                                                const LayerMeshOptions& options);
+
+// The layer mesh of a cartilage template (either type), named and labelled as the
+// template; kInvalidArgument for other types.
+Result<mesh::Mesh> cartilage_layer_mesh(const Template& t, const LayerMeshOptions& options);
 
 }  // namespace voxmesh::templates
