@@ -35,7 +35,9 @@ find_package(ZLIB REQUIRED)
 # No ITKIONIFTI: NIfTI is read and written by Debian's nifticlib (NIFTI::nifti2), and
 # ITK's bundled niftiio exports the same unprefixed symbols with another struct layout, so
 # the two must never be linked into one program (the no_itk_niftiio test guards it).
-find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta)
+# ITKDistanceMap: the signed Maurer distance maps templates fit parameters to.
+find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta
+             ITKDistanceMap)
 # Debian 12's NIFTIConfig.cmake (libnifti2-dev 3.0.1) points at /usr/lib/libznz.so.3.0.0,
 # which the package installs under the multiarch directory: find_package(NIFTI CONFIG)
 # stops the configuration with a fatal error (even QUIET). The library is imported here
@@ -50,6 +52,8 @@ if(NOT TARGET NIFTI::nifti2)
     INTERFACE_INCLUDE_DIRECTORIES ${NIFTI2_INCLUDE_DIR}
     INTERFACE_LINK_LIBRARIES "${NIFTI_ZNZ_LIBRARY};ZLIB::ZLIB;m")
 endif()
+# Ceres: templates' parameter fitting (privately).
+find_package(Ceres 2.1 REQUIRED CONFIG)
 find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(VISTAIO REQUIRED IMPORTED_TARGET libvistaio)

@@ -4,4 +4,4 @@ file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 voxmesh_module(templates SOURCES ${SOURCES}
   PUBLIC_DEPS voxmesh::pipeline voxmesh::image voxmesh::mesh nlohmann_json::nlohmann_json
               Eigen3::Eigen
-  PRIVATE_DEPS TBB::tbb)
+  PRIVATE_DEPS TBB::tbb voxmesh::itk Ceres::ceres)
