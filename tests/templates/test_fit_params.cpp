@@ -206,6 +206,38 @@ TEST(FitParams, RecoversKnownMeniscusParameters) {
             << m.angle_deg - truth.angle_deg << " deg\n";
 }
 
+// A similarity pose: the start is the truth scaled by 1.15 about a moved origin; the
+// fitted scale is folded into the lengths (the file has no scale key).
+TEST(FitParams, SimilarityPoseFoldsTheScaleIntoTheLengths) {
+  const MeniscusParams truth = known_meniscus();
+  const Label label = 9;
+  const image::LabelImage seg = voxelise_meniscus(truth, 0.5, label);
+  MeniscusParams guess = truth;
+  for (auto* q : {&guess.r_inner, &guess.r_outer, &guess.h_inner, &guess.h_outer}) {
+    for (double& c : *q) c *= 1.15;
+  }
+  guess.frame.origin += Vec3(1.0, 1.0, -0.5);
+  Template start;
+  start.name = "lateral_meniscus";
+  start.label = label;
+  start.params = guess;
+  FitParamsOptions options;
+  options.pose = FitParamsOptions::Pose::kSimilarity;
+  auto fit = fit_template_parameters(start, seg, label, options);
+  ASSERT_TRUE(fit) << fit.status().message();
+  const auto& m = std::get<MeniscusParams>(fit->fitted.params);
+  std::cout << "similarity: Dice " << fit->dice << ", scale " << fit->scale << "\n";
+  EXPECT_GT(fit->dice, 0.95);
+  // r_outer's a is held during the solve (the gauge): the scale stays off its bounds.
+  EXPECT_GT(fit->scale, 0.55);
+  EXPECT_LT(fit->scale, 1.9);
+  for (int i = 0; i <= 4; ++i) {
+    const double t = truth.angle_rad() * (0.1 + 0.8 * i / 4.0);
+    EXPECT_NEAR(q_at(m.r_outer, t), q_at(truth.r_outer, t), 0.4);
+    EXPECT_NEAR(q_at(m.h_outer, t), q_at(truth.h_outer, t), 0.4);
+  }
+}
+
 TEST(FitParams, ErrorsForMissingLabelAndBadOptions) {
   const MeniscusParams truth = known_meniscus();
   const image::LabelImage seg = voxelise_meniscus(truth, 1.0, 9);

@@ -329,6 +329,10 @@ class MeniscusFitter {
     if (options_.pose == FitParamsOptions::Pose::kRigid) {
       problem.SetParameterBlockConstant(&x->s);
     } else {
+      // For the meniscus the scale is the same as scaling the 12 lengths: r_outer's a
+      // is held so the scale carries the overall size and the problem has no gauge
+      // freedom (the scale would drift to a bound otherwise).
+      problem.SetManifold(x->p.data(), new ceres::SubsetManifold(kP, {4}));
       problem.SetParameterLowerBound(&x->s, 0, 0.5);
       problem.SetParameterUpperBound(&x->s, 0, 2.0);
     }
@@ -394,18 +398,53 @@ SurfaceDistance surface_distance(const TrilinearField& seg_field,
   return d;
 }
 
-double dice_of(const image::LabelImage& a, const image::LabelImage& b, long long* na,
-               long long* nb) {
-  long long both = 0;
-  *na = 0;
-  *nb = 0;
-  for (std::size_t q = 0; q < a.labels().size(); ++q) {
-    const bool x = a.labels()[q] != 0, y = b.labels()[q] != 0;
-    *na += x;
-    *nb += y;
-    both += x && y;
+// Dice of the template voxelised on the segmentation's grid (voxel centre inside) against
+// the label, over the union of the label's box and the template's index box (from dense
+// surface samples, one voxel added), clipped to the image. `template_mask` (optional)
+// receives the template's voxels on that grid.
+double dice_on_grid(const image::LabelImage& seg, Label label, const LabelBox& box,
+                    const std::array<double, kP>& p, const Frame& frame, long long* n_seg,
+                    long long* n_template, image::LabelImage* template_mask) {
+  const auto& g = seg.geometry();
+  std::array<std::int64_t, 3> lo = box.lo, hi = box.hi;
+  for (const Sample& q : surface_samples(240, 8)) {
+    const Vec3 c =
+        g.physical_to_index(frame.to_world(meniscus_local_point(p.data(), q.tau, q.rho, q.eta)));
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], static_cast<std::int64_t>(std::floor(c[a])) - 1);
+      hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(c[a])) + 1);
+    }
   }
-  return *na + *nb == 0 ? 0.0 : 2.0 * static_cast<double>(both) / static_cast<double>(*na + *nb);
+  std::array<std::int64_t, 3> size{};
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = std::max<std::int64_t>(lo[a], 0);
+    hi[a] = std::min<std::int64_t>(hi[a], seg.size()[a] - 1);
+    size[a] = hi[a] - lo[a] + 1;
+  }
+  const Vec3 origin = g.index_to_physical(
+      Vec3(static_cast<double>(lo[0]), static_cast<double>(lo[1]), static_cast<double>(lo[2])));
+  const image::ImageGeometry grid =
+      image::ImageGeometry::create(size, g.spacing(), origin, g.direction()).value();
+  image::LabelImage mask = voxelise_on(grid, p, frame);
+  long long both = 0;
+  *n_seg = 0;
+  *n_template = 0;
+  std::int64_t flat = 0;
+  for (std::int64_t k = 0; k < size[2]; ++k) {
+    for (std::int64_t j = 0; j < size[1]; ++j) {
+      for (std::int64_t i = 0; i < size[0]; ++i, ++flat) {
+        const bool x = seg.at(lo[0] + i, lo[1] + j, lo[2] + k) == label;
+        const bool y = mask.labels()[flat] != 0;
+        *n_seg += x;
+        *n_template += y;
+        both += x && y;
+      }
+    }
+  }
+  if (template_mask != nullptr) *template_mask = std::move(mask);
+  return *n_seg + *n_template == 0
+             ? 0.0
+             : 2.0 * static_cast<double>(both) / static_cast<double>(*n_seg + *n_template);
 }
 
 // The start candidates: the start as it is, then the principal-axes ones.
@@ -550,7 +589,6 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
   const Candidate& chosen = cands[best];
   FitParamsResult result;
   result.candidate = chosen.name;
-  const auto& grid = sdf->geometry();
   const SolveOutcome final_outcome = fitter.solve(chosen, options.max_iterations, &best_x);
   iterations += final_outcome.iterations;
 
@@ -571,17 +609,11 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
   result.initial_cost = final_outcome.initial_cost;
   result.final_cost = final_outcome.final_cost;
 
-  // Dice and surface distances on the distance map's grid (the segmentation's own voxels,
-  // cropped to the label's box and the margin; template voxels beyond it are counted as
-  // missed: the count of fitted voxels outside would need the whole grid).
-  image::LabelImage seg_mask(grid);
-  {
-    const auto& values = sdf->values();
-    for (std::size_t q = 0; q < values.size(); ++q) seg_mask.labels()[q] = values[q] < 0 ? 1 : 0;
-  }
-  const image::LabelImage fitted_mask = voxelise_on(grid, p, frame);
-  result.dice =
-      dice_of(seg_mask, fitted_mask, &result.segmentation_voxels, &result.template_voxels);
+  // Dice on the segmentation's own grid, over the union of the label's box and the
+  // template's (voxels of the template beyond the image do not exist on that grid).
+  image::LabelImage fitted_mask;
+  result.dice = dice_on_grid(seg, label, box, p, frame, &result.segmentation_voxels,
+                             &result.template_voxels, &fitted_mask);
   {
     Frame f0;
     std::array<double, kP> p0{};
@@ -589,7 +621,7 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
     x0.p = chosen.p;
     apply_pose(chosen, x0, &f0, &p0);
     long long a = 0, b = 0;
-    result.initial_dice = dice_of(seg_mask, voxelise_on(grid, p0, f0), &a, &b);
+    result.initial_dice = dice_on_grid(seg, label, box, p0, f0, &a, &b, nullptr);
   }
   auto template_sdf = signed_distance_map(fitted_mask, 1, map_options);
   if (template_sdf) {

@@ -50,7 +50,9 @@ struct FitParamsOptions {
     kRigid,       // rotation + translation (default: for the meniscus a uniform scale is
                   // the same as scaling the 12 length coefficients, so it adds nothing
                   // but a gauge freedom)
-    kSimilarity,  // + a uniform scale s in [0.5, 2], folded into the lengths at the end
+    kSimilarity,  // + a uniform scale s in [0.5, 2], folded into the lengths at the end;
+                  // r_outer's a is then held during the solve (the scale carries the
+                  // size), else the scale and the lengths would trade off freely
   };
   Pose pose = Pose::kRigid;
   // Ceres iterations of the final solve (each start candidate gets at most 20). >= 1.
