@@ -238,6 +238,28 @@ TEST(FitParams, SimilarityPoseFoldsTheScaleIntoTheLengths) {
   }
 }
 
+// A mirrored frame (a left knee's template): the candidates keep the handedness.
+TEST(FitParams, MirroredFrame) {
+  MeniscusParams truth = known_meniscus();
+  truth.frame.v = -truth.frame.v;
+  ASSERT_TRUE(truth.frame.mirrored());
+  const image::LabelImage seg = voxelise_meniscus(truth, 0.5, 10);
+  MeniscusParams guess = truth;
+  guess.angle_deg = 250;
+  guess.r_outer[0] += 1.5;
+  guess.frame.origin += Vec3(-1.5, 1.0, 0.5);
+  Template start;
+  start.name = "left_medial_meniscus";
+  start.label = 10;
+  start.params = guess;
+  auto fit = fit_template_parameters(start, seg, 10);
+  ASSERT_TRUE(fit) << fit.status().message();
+  const auto& m = std::get<MeniscusParams>(fit->fitted.params);
+  EXPECT_TRUE(m.frame.mirrored());
+  EXPECT_GT(fit->dice, 0.97);
+  EXPECT_NEAR(m.angle_deg, truth.angle_deg, 3.0);
+}
+
 TEST(FitParams, ErrorsForMissingLabelAndBadOptions) {
   const MeniscusParams truth = known_meniscus();
   const image::LabelImage seg = voxelise_meniscus(truth, 1.0, 9);
