@@ -12,6 +12,7 @@
 #include "voxmesh/templates/distance_map.h"
 #include "voxmesh/templates/fit_params.h"
 #include "voxmesh/templates/trilinear.h"
+#include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::templates {
 namespace {
@@ -100,38 +101,19 @@ TEST(DistanceMap, ZeroAtTheVoxelFacesNegativeInside) {
   EXPECT_EQ(signed_distance_map(seg, 5).status().code(), ErrorCode::kEmptyLabels);
 }
 
-// An independent inside test of the meniscus definition (issue 7 / meniscus.h).
-bool inside_meniscus(const MeniscusParams& m, const Vec3& world) {
-  const Vec3 l = m.frame.to_local(world);
-  double t = std::atan2(l.y(), l.x());
-  if (t < 0) t += 2 * M_PI;
-  if (t > m.angle_rad()) return false;
-  const auto q = [t](const std::array<double, 3>& c) { return c[0] + c[1] * t + c[2] * t * t; };
-  const double r = std::hypot(l.x(), l.y());
-  const double ri = q(m.r_inner), ro = q(m.r_outer);
-  if (r < ri || r > ro || l.z() < 0) return false;
-  const double top = q(m.h_inner) + (r - ri) / (ro - ri) * (q(m.h_outer) - q(m.h_inner));
-  return l.z() <= top;
-}
-
+// The meniscus voxelised by part A's voxelise (voxel centre inside, axis-aligned grid with
+// a 2 mm margin), labelled `label`.
 image::LabelImage voxelise_meniscus(const MeniscusParams& m, double voxel, Label label) {
-  const Vec3 lo = m.frame.origin - Vec3::Constant(40), hi = m.frame.origin + Vec3::Constant(40);
-  // A box around the ring; bounds from the frame (the ring spans r_outer <= 30 mm).
-  std::array<std::int64_t, 3> size{};
-  for (int a = 0; a < 3; ++a) size[a] = static_cast<std::int64_t>((hi[a] - lo[a]) / voxel);
-  image::LabelImage seg(
-      image::ImageGeometry::axis_aligned(size, Vec3::Constant(voxel), lo).value());
-  for (std::int64_t k = 0; k < size[2]; ++k) {
-    for (std::int64_t j = 0; j < size[1]; ++j) {
-      for (std::int64_t i = 0; i < size[0]; ++i) {
-        const Vec3 x = seg.geometry().index_to_physical(
-            Vec3(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
-        if (std::abs(m.frame.to_local(x).z()) > 12) continue;
-        if (inside_meniscus(m, x)) seg.at(i, j, k) = label;
-      }
-    }
-  }
-  return seg;
+  Template t;
+  t.name = "truth";
+  t.label = label;
+  t.params = m;
+  VoxeliseOptions options;
+  options.voxel_mm = voxel;
+  options.margin_mm = 2.0;
+  auto v = voxelise({t}, options);
+  EXPECT_TRUE(v) << v.status().message();
+  return v ? std::move(v->image) : image::LabelImage();
 }
 
 MeniscusParams known_meniscus() {

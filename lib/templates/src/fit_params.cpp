@@ -15,6 +15,7 @@
 
 #include "voxmesh/templates/distance_map.h"
 #include "voxmesh/templates/trilinear.h"
+#include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::templates {
 
@@ -251,27 +252,6 @@ std::vector<Vec3> boundary_points(const image::LabelImage& seg, Label label, con
   return out;
 }
 
-// The fitted template's voxels on a crop of the segmentation's grid (the distance map's
-// grid, which holds the label's box and the margin): voxel centre inside.
-image::LabelImage voxelise_on(const image::ImageGeometry& grid, const std::array<double, kP>& p,
-                              const Frame& frame) {
-  image::LabelImage out(grid);
-  const auto& n = grid.size();
-  std::int64_t flat = 0;
-  const Mat3 axes = frame.axes();
-  for (std::int64_t k = 0; k < n[2]; ++k) {
-    for (std::int64_t j = 0; j < n[1]; ++j) {
-      for (std::int64_t i = 0; i < n[0]; ++i, ++flat) {
-        const Vec3 world = grid.index_to_physical(
-            Vec3(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k)));
-        const Eigen::Matrix<double, 3, 1> local = axes.transpose() * (world - frame.origin);
-        out.labels()[flat] = meniscus_section_level(p.data(), local) <= 0 ? 1 : 0;
-      }
-    }
-  }
-  return out;
-}
-
 struct Problem {
   std::array<double, kP> p;
   double omega[3] = {0, 0, 0};
@@ -402,9 +382,10 @@ SurfaceDistance surface_distance(const TrilinearField& seg_field,
 // the label, over the union of the label's box and the template's index box (from dense
 // surface samples, one voxel added), clipped to the image. `template_mask` (optional)
 // receives the template's voxels on that grid.
-double dice_on_grid(const image::LabelImage& seg, Label label, const LabelBox& box,
-                    const std::array<double, kP>& p, const Frame& frame, long long* n_seg,
-                    long long* n_template, image::LabelImage* template_mask) {
+Result<double> dice_on_grid(const image::LabelImage& seg, Label label, const LabelBox& box,
+                            const MeniscusParams& side, const std::array<double, kP>& p,
+                            const Frame& frame, long long* n_seg, long long* n_template,
+                            image::LabelImage* template_mask) {
   const auto& g = seg.geometry();
   std::array<std::int64_t, 3> lo = box.lo, hi = box.hi;
   for (const Sample& q : surface_samples(240, 8)) {
@@ -425,7 +406,16 @@ double dice_on_grid(const image::LabelImage& seg, Label label, const LabelBox& b
       Vec3(static_cast<double>(lo[0]), static_cast<double>(lo[1]), static_cast<double>(lo[2])));
   const image::ImageGeometry grid =
       image::ImageGeometry::create(size, g.spacing(), origin, g.direction()).value();
-  image::LabelImage mask = voxelise_on(grid, p, frame);
+  Template t;
+  t.name = "fitted";
+  t.label = 1;
+  MeniscusParams m = side;
+  m.frame = frame;
+  set_meniscus_parameter_vector(p, &m);
+  t.params = m;
+  auto voxels = voxelise({t}, grid, VoxeliseOptions{});
+  if (!voxels) return voxels.status();
+  image::LabelImage mask = std::move(voxels->image);
   long long both = 0;
   *n_seg = 0;
   *n_template = 0;
@@ -612,8 +602,10 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
   // Dice on the segmentation's own grid, over the union of the label's box and the
   // template's (voxels of the template beyond the image do not exist on that grid).
   image::LabelImage fitted_mask;
-  result.dice = dice_on_grid(seg, label, box, p, frame, &result.segmentation_voxels,
-                             &result.template_voxels, &fitted_mask);
+  auto dice = dice_on_grid(seg, label, box, *meniscus, p, frame, &result.segmentation_voxels,
+                           &result.template_voxels, &fitted_mask);
+  if (!dice) return dice.status();
+  result.dice = *dice;
   {
     Frame f0;
     std::array<double, kP> p0{};
@@ -621,7 +613,9 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
     x0.p = chosen.p;
     apply_pose(chosen, x0, &f0, &p0);
     long long a = 0, b = 0;
-    result.initial_dice = dice_on_grid(seg, label, box, p0, f0, &a, &b, nullptr);
+    auto initial = dice_on_grid(seg, label, box, *meniscus, p0, f0, &a, &b, nullptr);
+    if (!initial) return initial.status();
+    result.initial_dice = *initial;
   }
   auto template_sdf = signed_distance_map(fitted_mask, 1, map_options);
   if (template_sdf) {
