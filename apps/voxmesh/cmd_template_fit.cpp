@@ -36,15 +36,6 @@ std::string utc_now() {
   return text;
 }
 
-// A template file's errors are bad input (exit 3), whatever their code says about the
-// kind of problem (a schema error is kInvalidArgument in the library).
-int report_input_error(const Status& status) {
-  if (status.code() == ErrorCode::kInvalidArgument) {
-    return report_error(Status::error(ErrorCode::kCorruptFile, status.message()));
-  }
-  return report_error(status);
-}
-
 int run_fit(const FitArgs& a, const GlobalOptions& global) {
   if (a.label <= 0 || a.label > kMaxLabel) {
     return report_error(
@@ -65,8 +56,9 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
       !s) {
     return report_error(s);
   }
-  auto read = templates::read_templates(a.input);
-  if (!read) return report_input_error(read.status());
+  int exit_code = kExitOk;
+  auto read = read_templates_cli(a.input, &exit_code);
+  if (!read) return exit_code;
   if (read->size() != 1) {
     return report_error(Status::error(ErrorCode::kInvalidArgument,
                                       a.input + ": fit-params fits one template; this file lists " +
@@ -95,7 +87,7 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
        "template's section distance, Cauchy loss)"},
       {"pose", a.pose},
       {"start_template", a.input},
-      {"source_image", a.segmentation},
+      {"image", a.segmentation},
       {"label", label},
       {"dice", fit->dice},
       {"surface_distance_mm",
@@ -143,9 +135,9 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
 
 }  // namespace
 
-Command add_template_fit_command(CLI::App& group, const GlobalOptions& global) {
+TemplateSub add_template_fit(CLI::App* group, const GlobalOptions& global) {
   auto a = std::make_shared<FitArgs>();
-  CLI::App* app = group.add_subcommand(
+  CLI::App* app = group->add_subcommand(
       "fit-params",
       "Fit a template's parameters and pose to one label of a segmentation (Ceres); write "
       "the fitted template file and report Dice and surface distance");

@@ -67,7 +67,7 @@ TEST(TemplateFitCli, FitsAndWritesTheTemplateAndReport) {
   EXPECT_EQ(fitted["provenance"]["label"], 10);
   EXPECT_GT(fitted["provenance"]["dice"].get<double>(), 0.95);
   EXPECT_TRUE(fitted["provenance"].contains("date"));
-  EXPECT_TRUE(fitted["provenance"].contains("source_image"));
+  EXPECT_TRUE(fitted["provenance"].contains("image"));
   // The fitted file is a valid template: a second fit starts from it.
   const auto again =
       run_voxmesh({"template", "fit-params", dir.file("fitted.json"), "--segmentation",
