@@ -80,6 +80,7 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
     return report_error(s);
   }
   templates::Template fitted = fit->fitted;
+  const double voxel_volume = seg->geometry().voxel_volume();
   fitted.provenance = {
       {"method",
        "voxmesh template fit-params (Ceres: template surface samples in the "
@@ -92,7 +93,12 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
       {"dice", fit->dice},
       {"surface_distance_mm",
        {{"mean", fit->distance.mean}, {"rms", fit->distance.rms}, {"max", fit->distance.max}}},
+      {"segmentation_volume_mm3", voxel_volume * static_cast<double>(fit->segmentation_voxels)},
+      {"template_voxels_volume_mm3", voxel_volume * static_cast<double>(fit->template_voxels)},
       {"date", utc_now()}};
+  if (const auto* m = std::get_if<templates::MeniscusParams>(&fitted.params)) {
+    fitted.provenance["analytic_volume_mm3"] = templates::meniscus_volume_pappus(*m);
+  }
   nlohmann::json file = templates::template_to_json(fitted);
   if (auto s = write_json(file, a.output); !s) return report_error(s);
 
