@@ -242,6 +242,34 @@ TEST(FitParams, MirroredFrame) {
   EXPECT_NEAR(m.angle_deg, truth.angle_deg, 3.0);
 }
 
+// The generic path (numeric derivatives through shape_parameters/transformed/make_shape,
+// what bones and cartilage take), run on a meniscus: from a start 1 mm off in pose and
+// radii it gets close to the truth.
+TEST(FitParams, GenericPathOnAMeniscus) {
+  const MeniscusParams truth = known_meniscus();
+  const image::LabelImage seg = voxelise_meniscus(truth, 0.5, 10);
+  MeniscusParams guess = truth;
+  guess.angle_deg = 275;
+  guess.r_outer[0] += 1.0;
+  guess.h_outer[0] -= 0.7;
+  guess.frame.origin += Vec3(0.8, -0.6, 0.4);
+  Template start;
+  start.name = "m";
+  start.label = 10;
+  start.params = guess;
+  FitParamsOptions options;
+  options.generic = true;
+  options.boundary_points = 1500;
+  options.max_iterations = 50;
+  auto fit = fit_template_parameters(start, seg, 10, options);
+  ASSERT_TRUE(fit) << fit.status().message();
+  std::cout << "generic: Dice " << fit->dice << " (start " << fit->initial_dice << "), RMS "
+            << fit->distance.rms << " mm, " << fit->iterations << " iterations, "
+            << fit->termination << ", " << fit->seconds << " s\n";
+  EXPECT_GT(fit->dice, 0.95);
+  EXPECT_GT(fit->dice, fit->initial_dice);
+}
+
 TEST(FitParams, ErrorsForMissingLabelAndBadOptions) {
   const MeniscusParams truth = known_meniscus();
   const image::LabelImage seg = voxelise_meniscus(truth, 1.0, 9);

@@ -4,16 +4,19 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "voxmesh/templates/distance_map.h"
+#include "voxmesh/templates/parameters.h"
 #include "voxmesh/templates/trilinear.h"
 #include "voxmesh/templates/voxelise.h"
 
@@ -502,6 +505,176 @@ std::vector<Candidate> candidates(const MeniscusParams& m, const image::LabelIma
   return out;
 }
 
+// The generic path (any template type): the shape parameters of shape_parameters() and a
+// rigid pose about the structure's centroid, world = c + t + R(omega) (x - c) applied by
+// transformed(); residuals = the template's level() at the segmentation's boundary points
+// (family 2 only: a generic Shape has no parametric surface points), Cauchy loss, central
+// numeric derivatives (each evaluation rebuilds the shape).
+struct GenericCost {
+  const Template* start;
+  const std::vector<Vec3>* points;
+  Vec3 pivot;
+  double weight;
+  double loss_scale;
+  int n_params;
+  bool operator()(double const* const* blocks, double* residuals) const {
+    Template t = *start;
+    std::vector<double> values(blocks[0], blocks[0] + n_params);
+    if (!set_shape_parameters(&t, values)) return false;  // an invalid shape: step refused
+    double rotation[9];
+    ceres::AngleAxisToRotationMatrix(blocks[1], rotation);
+    Eigen::Affine3d pose = Eigen::Affine3d::Identity();
+    pose.linear() = Eigen::Map<const Mat3>(rotation);
+    pose.translation() =
+        pivot + Vec3(blocks[2][0], blocks[2][1], blocks[2][2]) - pose.linear() * pivot;
+    const std::unique_ptr<Shape> shape = make_shape(transformed(t, pose));
+    // Cauchy's rho(l^2) = s^2 log(1 + l^2 / s^2) as a residual (sign(l) sqrt(rho)): the
+    // same robust loss per point as the meniscus path, inside one residual block.
+    for (std::size_t q = 0; q < points->size(); ++q) {
+      const double l = shape->level((*points)[q]);
+      const double r = loss_scale * std::sqrt(std::log1p((l * l) / (loss_scale * loss_scale)));
+      residuals[q] = weight * (l < 0 ? -r : r);
+    }
+    return true;
+  }
+};
+
+Result<FitParamsResult> fit_generic(const Template& start, const image::LabelImage& seg,
+                                    Label label, const LabelBox& box,
+                                    const std::vector<Vec3>& all_points,
+                                    const std::vector<Vec3>& points, double loss_scale,
+                                    const image::ScalarImage& sdf,
+                                    const DistanceMapOptions& map_options,
+                                    const FitParamsOptions& options) {
+  const std::vector<ShapeParameter> parameters = shape_parameters(start);
+  const int n = static_cast<int>(parameters.size());
+  if (n == 0 || points.empty()) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "fit-params: nothing to fit (no shape parameters or no boundary points)");
+  }
+  std::vector<double> values(n);
+  for (int i = 0; i < n; ++i) values[i] = parameters[i].value;
+  double omega[3] = {0, 0, 0}, t[3] = {0, 0, 0};
+  Vec3 pivot = Vec3::Zero();
+  for (const Vec3& x : all_points) pivot += x;
+  pivot /= static_cast<double>(all_points.size());
+  const double w = 1.0 / std::sqrt(static_cast<double>(points.size()));
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<GenericCost, ceres::CENTRAL>(
+      new GenericCost{&start, &points, pivot, w, loss_scale, n});
+  cost->AddParameterBlock(n);
+  cost->AddParameterBlock(3);
+  cost->AddParameterBlock(3);
+  cost->SetNumResiduals(static_cast<int>(points.size()));
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, values.data(), omega, t);
+  for (int i = 0; i < n; ++i) {
+    problem.SetParameterLowerBound(values.data(), i, parameters[i].lower);
+    problem.SetParameterUpperBound(values.data(), i, parameters[i].upper);
+  }
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.num_threads = options.threads;
+  solver_options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  FitParamsResult result;
+  result.candidate = "start";
+  Template fitted = start;
+  VOXMESH_RETURN_IF_ERROR(set_shape_parameters(&fitted, values));
+  double rotation[9];
+  ceres::AngleAxisToRotationMatrix(omega, rotation);
+  Eigen::Affine3d pose = Eigen::Affine3d::Identity();
+  pose.linear() = Eigen::Map<const Mat3>(rotation);
+  pose.translation() = pivot + Vec3(t[0], t[1], t[2]) - pose.linear() * pivot;
+  result.fitted = transformed(fitted, pose);
+  result.iterations = static_cast<int>(summary.iterations.size());
+  result.termination = ceres::TerminationTypeToString(summary.termination_type);
+  result.initial_cost = summary.initial_cost;
+  result.final_cost = summary.final_cost;
+
+  // Dice over the union of the label's box and the template's bounds, on seg's grid.
+  const auto dice_of_template = [&](const Template& tt, long long* n_seg, long long* n_tpl,
+                                    image::LabelImage* mask_out) -> Result<double> {
+    const auto& g = seg.geometry();
+    const Box b = make_shape(tt)->bounds();
+    std::array<std::int64_t, 3> lo = box.lo, hi = box.hi;
+    for (int corner = 0; corner < 8; ++corner) {
+      const Vec3 x((corner & 1) ? b.hi.x() : b.lo.x(), (corner & 2) ? b.hi.y() : b.lo.y(),
+                   (corner & 4) ? b.hi.z() : b.lo.z());
+      const Vec3 c = g.physical_to_index(x);
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = std::min(lo[a], static_cast<std::int64_t>(std::floor(c[a])) - 1);
+        hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(c[a])) + 1);
+      }
+    }
+    std::array<std::int64_t, 3> size{};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::max<std::int64_t>(lo[a], 0);
+      hi[a] = std::min<std::int64_t>(hi[a], seg.size()[a] - 1);
+      size[a] = hi[a] - lo[a] + 1;
+    }
+    const Vec3 origin = g.index_to_physical(
+        Vec3(static_cast<double>(lo[0]), static_cast<double>(lo[1]), static_cast<double>(lo[2])));
+    auto grid = image::ImageGeometry::create(size, g.spacing(), origin, g.direction());
+    if (!grid) return grid.status();
+    Template one = tt;
+    one.label = 1;
+    auto voxels = voxelise({one}, grid.value(), VoxeliseOptions{});
+    if (!voxels) return voxels.status();
+    long long both = 0;
+    *n_seg = 0;
+    *n_tpl = 0;
+    std::int64_t flat = 0;
+    for (std::int64_t k = 0; k < size[2]; ++k) {
+      for (std::int64_t j = 0; j < size[1]; ++j) {
+        for (std::int64_t i = 0; i < size[0]; ++i, ++flat) {
+          const bool x = seg.at(lo[0] + i, lo[1] + j, lo[2] + k) == label;
+          const bool y = voxels->image.labels()[flat] != 0;
+          *n_seg += x;
+          *n_tpl += y;
+          both += x && y;
+        }
+      }
+    }
+    if (mask_out != nullptr) *mask_out = std::move(voxels->image);
+    return *n_seg + *n_tpl == 0
+               ? 0.0
+               : 2.0 * static_cast<double>(both) / static_cast<double>(*n_seg + *n_tpl);
+  };
+  image::LabelImage mask;
+  auto dice =
+      dice_of_template(result.fitted, &result.segmentation_voxels, &result.template_voxels, &mask);
+  if (!dice) return dice.status();
+  result.dice = *dice;
+  long long a = 0, b = 0;
+  auto initial = dice_of_template(start, &a, &b, nullptr);
+  if (!initial) return initial.status();
+  result.initial_dice = *initial;
+  // Surface distance: each side's boundary face centres in the other's distance map.
+  auto template_sdf = signed_distance_map(mask, 1, map_options);
+  if (template_sdf) {
+    const TrilinearField seg_field(sdf), template_field(template_sdf.value());
+    const LabelBox mask_box = label_box(mask, 1);
+    double sum = 0, sum2 = 0;
+    const auto add = [&](double x) {
+      x = std::abs(x);
+      sum += x;
+      sum2 += x * x;
+      result.distance.max = std::max(result.distance.max, x);
+      ++result.distance.count;
+    };
+    for (const Vec3& x : boundary_points(mask, 1, mask_box)) add(seg_field.value(x));
+    for (const Vec3& x : all_points) add(template_field.value(x));
+    result.distance.mean = sum / static_cast<double>(result.distance.count);
+    result.distance.rms = std::sqrt(sum2 / static_cast<double>(result.distance.count));
+  } else if (template_sdf.status().code() != ErrorCode::kEmptyLabels) {
+    return template_sdf.status();
+  }
+  return result;
+}
+
 }  // namespace
 
 Status FitParamsOptions::validate() const {
@@ -528,14 +701,6 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
                                                 Label label, const FitParamsOptions& options) {
   VOXMESH_RETURN_IF_ERROR(options.validate());
   const auto clock_start = std::chrono::steady_clock::now();
-  const auto* meniscus = std::get_if<MeniscusParams>(&start.params);
-  if (meniscus == nullptr) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         std::string("fit-params: template type \"") +
-                             template_type_name(start.params) +
-                             "\" is not supported yet (only \"meniscus\")");
-  }
-  VOXMESH_RETURN_IF_ERROR(meniscus->validate());
   const LabelBox box = label_box(seg, label);
   if (box.count == 0) {
     return Status::error(ErrorCode::kEmptyLabels,
@@ -556,6 +721,17 @@ Result<FitParamsResult> fit_template_parameters(const Template& start, const ima
   }
   const double loss_scale =
       options.loss_scale_mm > 0 ? options.loss_scale_mm : seg.geometry().spacing().maxCoeff();
+  const auto* meniscus = std::get_if<MeniscusParams>(&start.params);
+  if (meniscus == nullptr || options.generic) {
+    auto generic = fit_generic(start, seg, label, box, all_points, points, loss_scale, *sdf,
+                               map_options, options);
+    if (generic) {
+      generic->seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start).count();
+    }
+    return generic;
+  }
+  VOXMESH_RETURN_IF_ERROR(meniscus->validate());
   const MeniscusFitter fitter(field, points, options, loss_scale);
 
   // A short solve per candidate; the lowest cost goes on.

@@ -73,6 +73,11 @@ struct FitParamsOptions {
   // Margin of the distance map beyond the structure (mm, distance_map.h).
   double margin_mm = 6.0;
   int threads = 1;  // Ceres threads, >= 1
+  // The generic path (every template type through shape_parameters/transformed/make_shape:
+  // rigid pose, residuals = the template's level() at the boundary points, central numeric
+  // derivatives, no principal-axes candidates) also for types with an analytic one (the
+  // meniscus): for tests. Types other than the meniscus always take it.
+  bool generic = false;
   // kInvalidArgument naming the option.
   Status validate() const;
 };
@@ -97,9 +102,10 @@ struct FitParamsResult {
 };
 
 // Fits `start` (its parameters and frame are the initial guess) to the voxels of `seg`
-// holding `label`. Errors: kEmptyLabels when the label is absent; kInvalidArgument for bad
-// options or an unsupported template type (only "meniscus" so far); kInternal when the
-// fitted parameters fail validation (the message says which).
+// holding `label`. The meniscus takes the path described above; every other type the
+// generic one (FitParamsOptions::generic), which starts from `start` as it is. Errors:
+// kEmptyLabels when the label is absent; kInvalidArgument for bad options; kInternal when
+// the fitted parameters fail validation (the message says which).
 Result<FitParamsResult> fit_template_parameters(const Template& start, const image::LabelImage& seg,
                                                 Label label, const FitParamsOptions& options = {});
 
