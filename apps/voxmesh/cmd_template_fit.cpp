@@ -6,6 +6,7 @@
 #include <ctime>
 #include <memory>
 #include <string>
+#include <variant>
 
 #include "cli_common.h"
 #include "cmd_template.h"
@@ -82,10 +83,12 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
   templates::Template fitted = fit->fitted;
   const double voxel_volume = seg->geometry().voxel_volume();
   fitted.provenance = {
-      {"method",
-       "voxmesh template fit-params (Ceres: template surface samples in the "
-       "segmentation's signed distance map + segmentation boundary points in the "
-       "template's section distance, Cauchy loss)"},
+      {"method", std::holds_alternative<templates::MeniscusParams>(start.params)
+                     ? "voxmesh template fit-params (Ceres: template surface samples in the "
+                       "segmentation's signed distance map + segmentation boundary points in "
+                       "the template's section distance, Cauchy loss)"
+                     : "voxmesh template fit-params (Ceres, generic path: the template's level "
+                       "at segmentation boundary points, Cauchy loss, numeric derivatives)"},
       {"pose", a.pose},
       {"start_template", a.input},
       {"image", a.segmentation},
