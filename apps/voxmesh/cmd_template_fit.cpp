@@ -61,10 +61,10 @@ int run_fit(const FitArgs& a, const GlobalOptions& global) {
   auto read = read_templates_cli(a.input, &exit_code);
   if (!read) return exit_code;
   if (read->size() != 1) {
-    return report_error(Status::error(ErrorCode::kInvalidArgument,
-                                      a.input + ": fit-params fits one template; this file lists " +
-                                          std::to_string(read->size()) +
-                                          " (give one of the knee's template files)"));
+    return report_input_error(Status::error(
+        ErrorCode::kInvalidArgument, a.input + ": fit-params fits one template; this file lists " +
+                                         std::to_string(read->size()) +
+                                         " (give one of the knee's template files)"));
   }
   const templates::Template& start = read->front();
   auto seg = read_label_image_cli(a.segmentation, a.frame);

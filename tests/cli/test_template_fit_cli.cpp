@@ -106,6 +106,18 @@ TEST(TemplateFitCli, ErrorsHaveTheirExitCodes) {
                          dir.file("none.nii.gz"), "--label", "10", "-o", dir.file("out.json")})
                 .exit_code,
             3);
+  // A knee file lists several templates: invalid input.
+  testutil::write_file(dir.file("knee.json"),
+                       R"({"schema": "voxmesh-template/1", "type": "knee", "name": "k",
+                           "templates": ["start.json", "other.json"]})");
+  std::string other = kStart;
+  other.replace(other.find("medial_meniscus"), 15, "other_meniscus");
+  other.replace(other.find("\"label\": 10"), 11, "\"label\": 11");
+  testutil::write_file(dir.file("other.json"), other);
+  r = run_voxmesh({"template", "fit-params", dir.file("knee.json"), "--segmentation",
+                   dir.file("seg.nii.gz"), "--label", "10", "-o", dir.file("out.json")});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("one template"), std::string::npos) << r.err;
   EXPECT_FALSE(std::ifstream(dir.file("out.json")).good());
 }
 
