@@ -58,13 +58,14 @@ voxmesh_test(quality DEPS voxmesh::quality)
 voxmesh_test(order DEPS voxmesh::order)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
+voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
+             DEPS voxmesh::templates voxmesh::io voxmesh::validate Ceres::ceres)
 voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
 # Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
 # format, and nibabel on an oblique knee.
 voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
              LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
-voxmesh_test(templates LONG_TESTS "*QuarterMillimetre*" DEPS voxmesh::templates voxmesh::io voxmesh::validate)
 voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
 # The image reader fuzzer (tests/fuzz_support/image_fuzz.h): a smoke run and the
 # regression files in the quick suite, a long run in the `long` label, and
