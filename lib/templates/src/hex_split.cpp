@@ -1,0 +1,240 @@
+#include "voxmesh/templates/hex_split.h"
+
+#include <algorithm>
+#include <array>
+#include <queue>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace voxmesh::templates {
+namespace {
+
+using mesh::CellFace;
+using mesh::CellType;
+using Tet = std::array<int, 4>;
+
+// Reference-cube corners of the VTK hexahedron (mesh/cell_type.h).
+constexpr int kRef[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
+                            {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
+
+int corner_at(int x, int y, int z) {
+  for (int c = 0; c < 8; ++c)
+    if (kRef[c][0] == x && kRef[c][1] == y && kRef[c][2] == z) return c;
+  return -1;
+}
+
+// Sign of the tet's volume in the reference cube.
+int ref_orientation(const Tet& t) {
+  int a[3], b[3], c[3];
+  for (int d = 0; d < 3; ++d) {
+    a[d] = kRef[t[1]][d] - kRef[t[0]][d];
+    b[d] = kRef[t[2]][d] - kRef[t[0]][d];
+    c[d] = kRef[t[3]][d] - kRef[t[0]][d];
+  }
+  const int det = a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) +
+                  a[2] * (b[0] * c[1] - b[1] * c[0]);
+  return det > 0 ? 1 : det < 0 ? -1 : 0;
+}
+
+Tet positive(Tet t) {
+  if (ref_orientation(t) < 0) std::swap(t[1], t[2]);
+  return t;
+}
+
+// The hex local face (0..5) that holds the three local corners, or -1.
+int hex_face_of(int a, int b, int c) {
+  const auto& hex = mesh::cell_info(CellType::kHexahedron);
+  for (int f = 0; f < hex.num_faces; ++f) {
+    int hits = 0;
+    for (int k = 0; k < 4; ++k) {
+      const int n = hex.faces[f].nodes[k];
+      hits += (n == a) + (n == b) + (n == c);
+    }
+    if (hits == 3) return f;
+  }
+  return -1;
+}
+
+// tet5 splits: central tet on corners {1, 3, 4, 6} (odd reference parity) or {0, 2, 5, 7}.
+std::array<Tet, 5> tet5_split(bool central_on_odd) {
+  const std::array<Tet, 5> odd = {Tet{1, 3, 4, 6}, Tet{0, 1, 3, 4}, Tet{2, 1, 3, 6},
+                                  Tet{5, 1, 4, 6}, Tet{7, 3, 4, 6}};
+  const std::array<Tet, 5> even = {Tet{0, 2, 5, 7}, Tet{1, 0, 2, 5}, Tet{3, 0, 2, 7},
+                                   Tet{4, 0, 5, 7}, Tet{6, 2, 5, 7}};
+  std::array<Tet, 5> out = central_on_odd ? odd : even;
+  for (auto& t : out) t = positive(t);
+  return out;
+}
+
+// Kuhn's 6 tets around the diagonal from corner c to its opposite: the monotone paths
+// along the three axes in each of the 6 orders.
+std::array<Tet, 6> kuhn_split(int c) {
+  const int opp = corner_at(1 - kRef[c][0], 1 - kRef[c][1], 1 - kRef[c][2]);
+  static constexpr int kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2},
+                                        {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  std::array<Tet, 6> out;
+  for (int o = 0; o < 6; ++o) {
+    int p[3] = {kRef[c][0], kRef[c][1], kRef[c][2]};
+    p[kOrders[o][0]] = 1 - p[kOrders[o][0]];
+    const int a = corner_at(p[0], p[1], p[2]);
+    p[kOrders[o][1]] = 1 - p[kOrders[o][1]];
+    const int b = corner_at(p[0], p[1], p[2]);
+    out[o] = positive(Tet{c, a, b, opp});
+  }
+  return out;
+}
+
+// Colours 0/1 of the nodes along hex edges; false when the graph has an odd cycle.
+bool two_colour(const mesh::Mesh& m, std::vector<signed char>* colour, Index* bad_cell) {
+  const auto& hex = mesh::cell_info(CellType::kHexahedron);
+  const std::int64_t n = m.num_points();
+  std::vector<std::vector<Index>> adj(static_cast<std::size_t>(n));
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    const Index* v = m.cell_nodes(c);
+    for (int e = 0; e < hex.num_edges; ++e) {
+      adj[v[hex.edges[e][0]]].push_back(v[hex.edges[e][1]]);
+      adj[v[hex.edges[e][1]]].push_back(v[hex.edges[e][0]]);
+    }
+  }
+  colour->assign(static_cast<std::size_t>(n), -1);
+  std::queue<Index> queue;
+  for (Index s = 0; s < n; ++s) {
+    if ((*colour)[s] >= 0) continue;
+    (*colour)[s] = 0;
+    queue.push(s);
+    while (!queue.empty()) {
+      const Index p = queue.front();
+      queue.pop();
+      for (Index q : adj[p]) {
+        if ((*colour)[q] < 0) {
+          (*colour)[q] = static_cast<signed char>(1 - (*colour)[p]);
+          queue.push(q);
+        } else if ((*colour)[q] == (*colour)[p]) {
+          *bad_cell = -1;
+          return false;
+        }
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+Result<mesh::Mesh> split_hexahedra(const mesh::Mesh& hexes, voxel::ElementType type) {
+  if (type == voxel::ElementType::kHex) return hexes;
+  for (std::int64_t c = 0; c < hexes.num_cells(); ++c)
+    if (hexes.cell_type(c) != CellType::kHexahedron)
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "split_hexahedra: cell " + std::to_string(c) + " is a " +
+                               mesh::cell_type_name(hexes.cell_type(c)) + ", not a hexahedron");
+  const bool tet5 = type == voxel::ElementType::kTet5;
+  const int per = tet5 ? 5 : 6;
+  std::vector<signed char> colour;
+  if (tet5) {
+    Index bad = -1;
+    if (!two_colour(hexes, &colour, &bad))
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "tet5 split: the hex edge graph is not bipartite (not a structured "
+                           "grid, or a closed ring with an odd cell count); use tet6");
+  }
+  const std::array<Tet, 5> split_odd = tet5_split(true), split_even = tet5_split(false);
+  std::array<std::array<Tet, 6>, 8> kuhn;
+  for (int c = 0; c < 8; ++c) kuhn[c] = kuhn_split(c);
+  const auto& hex = mesh::cell_info(CellType::kHexahedron);
+  const auto& tet = mesh::cell_info(CellType::kTetrahedron);
+
+  mesh::Mesh out;
+  out.points = hexes.points;
+  out.point_data = hexes.point_data;
+  out.label_names = hexes.label_names;
+  out.node_sets = hexes.node_sets;
+  out.set_uniform(CellType::kTetrahedron);
+  out.connectivity.reserve(static_cast<std::size_t>(hexes.num_cells() * per * 4));
+  out.labels.reserve(static_cast<std::size_t>(hexes.num_cells() * per));
+  // (hex, hex face) -> the tet faces on it, in the order of the cells.
+  std::vector<std::array<std::array<CellFace, 2>, 6>> on_face(
+      static_cast<std::size_t>(hexes.num_cells()));
+  std::vector<std::array<int, 6>> on_face_count(static_cast<std::size_t>(hexes.num_cells()),
+                                                std::array<int, 6>{});
+  for (std::int64_t c = 0; c < hexes.num_cells(); ++c) {
+    const Index* v = hexes.cell_nodes(c);
+    const Tet* tets = nullptr;
+    if (tet5) {
+      // Colour-1 corners: {1, 3, 4, 6} or {0, 2, 5, 7} in a bipartite grid.
+      tets = colour[v[1]] == 1 ? split_odd.data() : split_even.data();
+    } else {
+      // Each face cut through its smallest node id; find the Kuhn corner.
+      std::array<std::array<int, 2>, 6> diagonal;
+      for (int f = 0; f < 6; ++f) {
+        int best = 0;
+        for (int k = 1; k < 4; ++k)
+          if (v[hex.faces[f].nodes[k]] < v[hex.faces[f].nodes[best]]) best = k;
+        diagonal[f] = {hex.faces[f].nodes[best], hex.faces[f].nodes[(best + 2) % 4]};
+      }
+      int found = -1;
+      for (int corner = 0; corner < 8 && found < 0; ++corner) {
+        const int opp = corner_at(1 - kRef[corner][0], 1 - kRef[corner][1], 1 - kRef[corner][2]);
+        bool ok = true;
+        for (int f = 0; f < 6 && ok; ++f) {
+          const int want =
+              std::count(hex.faces[f].nodes, hex.faces[f].nodes + 4, corner) ? corner : opp;
+          ok = diagonal[f][0] == want || diagonal[f][1] == want;
+        }
+        if (ok) found = corner;
+      }
+      if (found < 0)
+        return Status::error(ErrorCode::kInvalidArgument,
+                             "tet6 split: hexahedron " + std::to_string(c) +
+                                 " has face diagonals (by smallest node id) that admit no Kuhn "
+                                 "split; renumber the nodes along the grid directions");
+      tets = kuhn[found].data();
+    }
+    for (int t = 0; t < per; ++t) {
+      const Index id = static_cast<Index>(out.num_cells());
+      Index nodes[4];
+      for (int k = 0; k < 4; ++k) nodes[k] = v[tets[t][k]];
+      out.add_cell(CellType::kTetrahedron, nodes, hexes.labels[c]);
+      for (int f = 0; f < tet.num_faces; ++f) {
+        const int hf = hex_face_of(tets[t][tet.faces[f].nodes[0]], tets[t][tet.faces[f].nodes[1]],
+                                   tets[t][tet.faces[f].nodes[2]]);
+        if (hf < 0) continue;
+        int& count = on_face_count[c][hf];
+        if (count < 2) on_face[c][hf][count] = CellFace{id, static_cast<std::int8_t>(f)};
+        ++count;
+      }
+    }
+  }
+  for (const auto& a : hexes.cell_data) {
+    mesh::Attribute b = a;
+    b.real.clear();
+    b.integer.clear();
+    for (std::int64_t c = 0; c < hexes.num_cells(); ++c)
+      for (int t = 0; t < per; ++t)
+        for (int k = 0; k < a.components; ++k) {
+          if (a.type == mesh::AttributeType::kFloat64)
+            b.real.push_back(a.real[c * a.components + k]);
+          else
+            b.integer.push_back(a.integer[c * a.components + k]);
+        }
+    out.cell_data.set(std::move(b));
+  }
+  for (const auto& set : hexes.face_sets) {
+    mesh::FaceSet s{set.name, {}};
+    for (const CellFace& f : set.faces) {
+      if (on_face_count[f.cell][f.local] != 2)
+        return Status::error(ErrorCode::kInternal,
+                             "split_hexahedra: a quad is not covered by two triangles");
+      s.faces.push_back(on_face[f.cell][f.local][0]);
+      s.faces.push_back(on_face[f.cell][f.local][1]);
+    }
+    std::sort(s.faces.begin(), s.faces.end(), [](const CellFace& a, const CellFace& b) {
+      return a.cell != b.cell ? a.cell < b.cell : a.local < b.local;
+    });
+    out.face_sets.push_back(std::move(s));
+  }
+  return out;
+}
+
+}  // namespace voxmesh::templates
