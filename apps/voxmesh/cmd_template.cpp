@@ -259,6 +259,7 @@ Command add_template_command(CLI::App& root, const GlobalOptions& global) {
   auto subs = std::make_shared<std::vector<TemplateSub>>(std::vector<TemplateSub>{
       add_template_info(group, global),
       add_template_voxelise(group, global),
+      add_template_mesh(group, global),
   });
   set_help_footer(group, "voxmesh template info templates/default_right_knee.json");
   return {group, [subs] {

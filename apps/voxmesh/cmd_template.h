@@ -18,6 +18,7 @@ using TemplateSub = Command;
 
 TemplateSub add_template_info(CLI::App* group, const GlobalOptions& global);
 TemplateSub add_template_voxelise(CLI::App* group, const GlobalOptions& global);
+TemplateSub add_template_mesh(CLI::App* group, const GlobalOptions& global);
 
 // The `template` group itself (registered in main.cpp).
 Command add_template_command(CLI::App& root, const GlobalOptions& global);

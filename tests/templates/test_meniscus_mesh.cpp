@@ -94,6 +94,7 @@ TEST(MeniscusMesh, PositiveConformingAndWellShaped) {
   EXPECT_GE(info.n_height, 3);
   EXPECT_GE(info.n_radial, 4);
   EXPECT_EQ(info.n_theta % 2, 0);
+  EXPECT_EQ(info.outward_view_faces, 0);
   EXPECT_EQ(hex.num_cells(),
             static_cast<std::int64_t>(info.n_theta) * info.n_radial * info.n_height);
   expect_valid(hex, 0.5, 0);

@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <queue>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "voxmesh/templates/surface_tags.h"
 
 namespace voxmesh::templates {
 namespace {
@@ -235,6 +238,75 @@ Result<mesh::Mesh> split_hexahedra(const mesh::Mesh& hexes, voxel::ElementType t
     out.face_sets.push_back(std::move(s));
   }
   return out;
+}
+
+Result<std::int64_t> align_hex_numbering(mesh::Mesh* m) {
+  for (std::int64_t c = 0; c < m->num_cells(); ++c)
+    if (m->cell_type(c) != CellType::kHexahedron)
+      return Status::error(
+          ErrorCode::kInvalidArgument,
+          "align_hex_numbering: cell " + std::to_string(c) + " is not a hexahedron");
+  // New local corner k is old corner kTurn[k] (a quarter turn about local z).
+  static constexpr int kTurn[8] = {1, 2, 3, 0, 5, 6, 7, 4};
+  static constexpr bool kViewCorner[8] = {false, true, false, true, true, false, true, false};
+  const auto& hex = mesh::cell_info(CellType::kHexahedron);
+  // Old local face -> new local face of the same corners.
+  int face_map[6] = {0, 0, 0, 0, 0, 0};
+  for (int f = 0; f < 6; ++f)
+    for (int g = 0; g < 6; ++g) {
+      int hits = 0;
+      for (int a = 0; a < 4; ++a)
+        for (int b = 0; b < 4; ++b) hits += kTurn[hex.faces[g].nodes[b]] == hex.faces[f].nodes[a];
+      if (hits == 4) face_map[f] = g;
+    }
+  // Per cell: the sum over its warped boundary faces of how far (mm, along the outward
+  // normal) the current view's diagonal lies outside the other one.
+  std::vector<double> outward(static_cast<std::size_t>(m->num_cells()), 0.0);
+  const std::vector<BoundaryFace> faces = boundary_faces(*m);
+  std::vector<double> face_outward(faces.size(), 0.0);
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const BoundaryFace& b = faces[i];
+    const Index* v = m->cell_nodes(b.face.cell);
+    const int* fn = hex.faces[b.face.local].nodes;
+    // Corners 0, 2 of the face form one diagonal, 1, 3 the other.
+    const int view_first = kViewCorner[fn[0]] ? 0 : 1;
+    double mid_view = 0, mid_other = 0, scale = 0;
+    for (int d = 0; d < 3; ++d) {
+      const double a = 0.5 * (m->point(v[fn[view_first]])[d] + m->point(v[fn[view_first + 2]])[d]);
+      const double o =
+          0.5 * (m->point(v[fn[1 - view_first]])[d] + m->point(v[fn[3 - view_first]])[d]);
+      mid_view += a * b.normal[d];
+      mid_other += o * b.normal[d];
+      const double e = m->point(v[fn[0]])[d] - m->point(v[fn[2]])[d];
+      scale += e * e;
+    }
+    const double gap = mid_view - mid_other;
+    if (std::abs(gap) <= 1e-9 * std::sqrt(scale)) continue;  // planar
+    face_outward[i] = gap;
+    outward[b.face.cell] += gap;
+  }
+  std::vector<char> turned(static_cast<std::size_t>(m->num_cells()), 0);
+  for (std::int64_t c = 0; c < m->num_cells(); ++c) {
+    if (outward[c] <= 0) continue;
+    Index* v = m->cell_nodes(c);
+    Index old[8];
+    std::copy(v, v + 8, old);
+    for (int k = 0; k < 8; ++k) v[k] = old[kTurn[k]];
+    turned[c] = 1;
+  }
+  std::int64_t left = 0;
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const double gap = turned[faces[i].face.cell] ? -face_outward[i] : face_outward[i];
+    if (gap > 0) ++left;
+  }
+  for (auto& set : m->face_sets) {
+    for (auto& f : set.faces)
+      if (turned[f.cell]) f.local = static_cast<std::int8_t>(face_map[f.local]);
+    std::sort(set.faces.begin(), set.faces.end(), [](const CellFace& a, const CellFace& b) {
+      return a.cell != b.cell ? a.cell < b.cell : a.local < b.local;
+    });
+  }
+  return left;
 }
 
 }  // namespace voxmesh::templates

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "voxmesh/templates/hex_split.h"
 #include "voxmesh/templates/surface_tags.h"
 
 namespace voxmesh::templates {
@@ -168,6 +169,9 @@ Result<mesh::Mesh> mesh_meniscus(const MeniscusParams& m, const std::string& nam
   out.point_data.set(mesh::Attribute::float64(kParamAttribute, 3, std::move(param)));
   out.label_names[label] = name;
   VOXMESH_RETURN_IF_ERROR(set_surface_tags(&out, name, meniscus_surfaces(), std::move(faces)));
+  // The common 5-tet view of the hexahedra (meshio, the referee) inside the femoral face.
+  auto outward = align_hex_numbering(&out);
+  if (!outward) return outward.status();
   if (info) {
     info->n_theta = nt;
     info->n_radial = nr;
@@ -184,6 +188,7 @@ Result<mesh::Mesh> mesh_meniscus(const MeniscusParams& m, const std::string& nam
       cut *= theta / n / 3;
     }
     info->volume_cut_mm3 = cut;
+    info->outward_view_faces = *outward;
   }
   return out;
 }

@@ -31,4 +31,17 @@ namespace voxmesh::templates {
 // finds a hex whose face diagonals admit no Kuhn split (naming the cell).
 Result<mesh::Mesh> split_hexahedra(const mesh::Mesh& hexes, voxel::ElementType type);
 
+// Hexahedra as tools that cut them into tets see them: meshio users and the shared
+// referee cut every hex into the 5 tets with the central tet on local corners 1, 3, 4, 6,
+// whose face diagonals join those corners. On a warped boundary quad (the meniscus'
+// femoral face, a curved surface) the diagonal that bulges outward puts that view's tets
+// beyond the quad, where the referee finds "boundary faces inside the mesh". Of each hex's
+// two numberings a quarter turn apart about its local z axis (both positive; they swap
+// the two diagonal classes), the one is kept whose view cuts the hex's warped boundary
+// faces along their inward diagonals (a vote when faces disagree; the voxel path does the
+// same, brick_mesher.h). Face set entries follow the renumbering. Returns the number of
+// boundary faces still cut along the outward diagonal (0 for the sweep: each of its hexes
+// has at most one warped boundary face). kInvalidArgument when a cell is not a hex.
+Result<std::int64_t> align_hex_numbering(mesh::Mesh* hexes);
+
 }  // namespace voxmesh::templates

@@ -68,6 +68,9 @@ struct MeniscusMeshInfo {
   bool closed = false;
   double rho0 = 0;            // where the radial parametrisation starts
   double volume_cut_mm3 = 0;  // of the cut-off inner tip (0 when rho0 = 0), by quadrature
+  // Boundary faces that the common 5-tet view still cuts along their outward diagonal
+  // (align_hex_numbering, hex_split.h); 0 expected.
+  std::int64_t outward_view_faces = 0;
 };
 
 // Hexahedra labelled `label`, point data "param" (tau, rho, eta) and "surface_tags",
