@@ -3,6 +3,7 @@
 // the default templates when present.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -126,6 +127,66 @@ TEST(Premesh, DefaultMenisci) {
       }
     }
   }
+}
+
+double face_set_area(const mesh::Mesh& m, const std::string& name) {
+  double area = 0;
+  for (const auto& set : m.face_sets) {
+    if (set.name != name) continue;
+    for (const auto& f : set.faces) {
+      const auto& lf = mesh::cell_info(m.cell_type(f.cell)).faces[f.local];
+      const Index* v = m.cell_nodes(f.cell);
+      Eigen::Vector3d p[4];
+      for (int k = 0; k < lf.size; ++k)
+        p[k] = Eigen::Map<const Eigen::Vector3d>(m.point(v[lf.nodes[k]]));
+      area += 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+      if (lf.size == 4) area += 0.5 * (p[2] - p[0]).cross(p[3] - p[0]).norm();
+    }
+  }
+  return area;
+}
+
+// The default knee (bones by the voxel path, cartilage layers, menisci) at a coarse 2 mm:
+// volumes, quality, tags, and the bones' cartilage interface against the cartilage's own
+// bone interface (the same surface, seen from both sides).
+TEST(Premesh, DefaultKneeAtTwoMillimetres) {
+  const std::string path = kTemplatesDir + "/default_right_knee.json";
+  if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
+  auto list = read_templates(path);
+  ASSERT_TRUE(list.is_ok()) << list.status().message();
+  TemplateMeshOptions o;
+  o.size_mm = 2;
+  o.analytic_grid_mm = 0.5;
+  auto knee = mesh_templates(*list, o);
+  ASSERT_TRUE(knee.is_ok()) << knee.status().message();
+  ASSERT_EQ(knee->reports.size(), list->size());
+  for (const auto& r : knee->reports) {
+    EXPECT_EQ(r.inverted, 0) << r.name;
+    EXPECT_EQ(r.untagged_faces + r.multiply_tagged_faces, 0) << r.name;
+    EXPECT_LT(std::abs(r.volume_error), 0.01) << r.name;
+    const double target = r.method == "voxel" ? 0.3 : 0.5;
+    EXPECT_GE(r.min_scaled_jacobian_corner, target) << r.name;
+    EXPECT_GE(r.min_scaled_jacobian_gauss, target) << r.name;
+  }
+  EXPECT_TRUE(surface_coverage(knee->mesh).ok());
+  const std::vector<std::pair<std::string, std::string>> pairs = {
+      {"DISTAL_FEMUR_CARTILAGE_INTERFACE", "FEMORAL_CARTILAGE_BONE_INTERFACE"},
+      {"PROXIMAL_TIBIA_CARTILAGE_INTERFACE", "MEDIAL_TIBIAL_CARTILAGE_BONE_INTERFACE"}};
+  const double femur = face_set_area(knee->mesh, pairs[0].first);
+  const double femoral = face_set_area(knee->mesh, pairs[0].second);
+  // A node-shifted staircase has more area than the smooth surface it follows (1.21 on the
+  // curved condyles at 2 mm, 1.0 on the flat plateau), and the probes reach up to a brick
+  // beyond the cartilage's edge.
+  EXPECT_GT(femur / femoral, 0.95) << femur << " vs " << femoral;
+  EXPECT_LT(femur / femoral, 1.35) << femur << " vs " << femoral;
+  const double tibia = face_set_area(knee->mesh, pairs[1].first);
+  const double tibial = face_set_area(knee->mesh, pairs[1].second) +
+                        face_set_area(knee->mesh, "LATERAL_TIBIAL_CARTILAGE_BONE_INTERFACE");
+  EXPECT_NEAR(tibia / tibial, 1, 0.15) << tibia << " vs " << tibial;
+  // Bones have no parametric coordinates: -1 on their nodes in the knee mesh.
+  const auto* param = knee->mesh.point_data.find(kParamAttribute);
+  ASSERT_NE(param, nullptr);
+  EXPECT_EQ(param->real[0], -1);  // the femur is listed first
 }
 
 }  // namespace

@@ -8,7 +8,9 @@
 #include <utility>
 
 #include "voxmesh/quality/report.h"
+#include "voxmesh/templates/cartilage.h"
 #include "voxmesh/templates/hex_split.h"
+#include "voxmesh/templates/layer_mesh.h"
 #include "voxmesh/templates/measure.h"
 #include "voxmesh/templates/meniscus_mesh.h"
 #include "voxmesh/templates/surface_tags.h"
@@ -199,6 +201,26 @@ Result<TemplateMesh> mesh_template(const Template& t, const TemplateMeshOptions&
     mesh = std::move(*bone);
     report.method = "voxel";
     hex_target = options.min_scaled_jacobian_bone;
+  } else if (is_cartilage(report.type)) {
+    LayerMeshOptions lo;
+    lo.size_mm = options.size_mm;
+    Result<mesh::Mesh> layer = Status::error(ErrorCode::kInternal, "no cartilage parameters");
+    if (const auto* f = std::get_if<FemoralCartilageParams>(&t.params)) {
+      layer = femoral_cartilage_layer_mesh(*f, t.name, t.label, lo);
+      auto v = femoral_cartilage_volume(*f);
+      if (!v) return v.status();
+      report.analytic_volume_mm3 = *v;
+      report.analytic_method = "quadrature of the layer";
+    } else if (const auto* b = std::get_if<TibialCartilageParams>(&t.params)) {
+      layer = tibial_cartilage_layer_mesh(*b, t.name, t.label, lo);
+      report.analytic_volume_mm3 = tibial_cartilage_volume(*b);
+      report.analytic_method = "closed form";
+    }
+    if (!layer) return layer.status();
+    auto split = split_hexahedra(*layer, options.element);
+    if (!split) return split.status();
+    mesh = std::move(*split);
+    report.method = "layer";
   } else {
     return Status::error(ErrorCode::kUnsupportedFormat,
                          "template '" + t.name + "': no pre-mesh for type '" + report.type + "'");
