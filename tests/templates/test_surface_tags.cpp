@@ -5,8 +5,11 @@
 #include <string>
 #include <vector>
 
+#include "voxmesh/mesh/operations.h"
+#include "voxmesh/quality/report.h"
 #include "voxmesh/templates/hex_split.h"
 #include "voxmesh/templates/surface_tags.h"
+#include "voxmesh/validate/conformity.h"
 
 namespace voxmesh::templates {
 namespace {
@@ -93,6 +96,24 @@ TEST(SurfaceTags, CoverageCountsMissingAndDoubleTags) {
 TEST(SurfaceTags, WrongListCountIsRefused) {
   mesh::Mesh m = cube_grid(1);
   EXPECT_FALSE(set_surface_tags(&m, "t", bone_surfaces(), {{}}).is_ok());
+}
+
+TEST(HexSplit, Tet6ConformsWhenNodeIdsAreNotMonotone) {
+  // Shuffled ids (new = 7 old mod 64): the smallest-id rule admits no Kuhn split in some
+  // hexes, so the split ranks nodes by the grid's own edge orientation instead.
+  mesh::Mesh m = cube_grid(3);
+  std::vector<Index> new_of_old(64);
+  for (Index i = 0; i < 64; ++i) new_of_old[i] = (7 * i) % 64;
+  ASSERT_TRUE(mesh::permute_nodes(m, new_of_old).is_ok());
+  ASSERT_TRUE(tag_boundary_faces(&m, "t", bone_surfaces(), top_or_rest).is_ok());
+  auto tets = split_hexahedra(m, voxel::ElementType::kTet6);
+  ASSERT_TRUE(tets.is_ok()) << tets.status().message();
+  EXPECT_TRUE(validate::check_conformity(*tets).ok());
+  const auto q = quality::measure_quality(*tets);
+  EXPECT_EQ(q.total.inverted, 0);
+  EXPECT_NEAR(q.total.volume, 27, 1e-9);
+  EXPECT_NEAR(q.total.min_dihedral_deg, 45, 1e-6);  // Kuhn simplices of a cube
+  EXPECT_TRUE(surface_coverage(*tets).ok());
 }
 
 TEST(HexSplit, NonBipartiteOrNonHexIsRefused) {

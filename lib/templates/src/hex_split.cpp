@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
+#include <map>
 #include <queue>
 #include <string>
 #include <utility>
@@ -123,6 +125,107 @@ bool two_colour(const mesh::Mesh& m, std::vector<signed char>* colour, Index* ba
   return true;
 }
 
+// A node order for tet6 when the ids are not monotone along the grid (multi-block layer
+// meshes): orient every edge so that each hex's four parallel edges of a class point the
+// same way (a sign per hex and class, solved by union-find with parity over the shared
+// edges), then rank the nodes by a topological order of the oriented edges. In each hex
+// the lowest-ranked corner then reaches every other corner along its edges, so the
+// smallest-rank diagonal rule gives Kuhn splits. Empty when the signs conflict or the
+// orientation has a cycle (a closed ring: there the ids already work).
+std::vector<Index> grid_ranks(const mesh::Mesh& m) {
+  static constexpr int kClassEdges[3][4][2] = {{{0, 1}, {3, 2}, {4, 5}, {7, 6}},
+                                               {{0, 3}, {1, 2}, {4, 7}, {5, 6}},
+                                               {{0, 4}, {1, 5}, {2, 6}, {3, 7}}};
+  const std::int64_t nc = m.num_cells();
+  // Union-find over 3 nc variables with parity (sign relative to the root).
+  std::vector<std::int64_t> parent(static_cast<std::size_t>(3 * nc));
+  std::vector<signed char> parity(static_cast<std::size_t>(3 * nc), 0);
+  for (std::int64_t i = 0; i < 3 * nc; ++i) parent[i] = i;
+  std::function<std::int64_t(std::int64_t)> find = [&](std::int64_t x) {
+    if (parent[x] == x) return x;
+    const std::int64_t r = find(parent[x]);
+    parity[x] = static_cast<signed char>(parity[x] ^ parity[parent[x]]);
+    parent[x] = r;
+    return r;
+  };
+  // First variable (and its direction) seen for each undirected edge.
+  std::map<std::pair<Index, Index>, std::pair<std::int64_t, int>> first;
+  for (std::int64_t c = 0; c < nc; ++c) {
+    const Index* v = m.cell_nodes(c);
+    for (int k = 0; k < 3; ++k)
+      for (const auto& e : kClassEdges[k]) {
+        const Index a = v[e[0]], b = v[e[1]];
+        const int dir = a < b ? 0 : 1;  // 0: local direction is a -> b with a < b
+        const auto key = std::make_pair(std::min(a, b), std::max(a, b));
+        const std::int64_t var = 3 * c + k;
+        auto it = first.find(key);
+        if (it == first.end()) {
+          first[key] = {var, dir};
+          continue;
+        }
+        // sign(var) ^ dir == sign(other) ^ other_dir
+        const std::int64_t ra = find(var), rb = find(it->second.first);
+        const int want = dir ^ it->second.second;
+        if (ra == rb) {
+          if ((parity[var] ^ parity[it->second.first]) != want) return {};
+        } else {
+          parent[ra] = rb;
+          parity[ra] = static_cast<signed char>(parity[var] ^ parity[it->second.first] ^ want);
+        }
+      }
+  }
+  // Oriented edges: local low -> high, flipped where the variable's sign is 1.
+  const std::int64_t n = m.num_points();
+  std::vector<std::vector<Index>> out(static_cast<std::size_t>(n));
+  std::vector<int> indegree(static_cast<std::size_t>(n), 0);
+  for (const auto& [key, var_dir] : first) {
+    find(var_dir.first);
+    const int sign = parity[var_dir.first];
+    // The first variable's local direction went key.first -> key.second iff dir == 0.
+    const bool forward = (var_dir.second ^ sign) == 0;
+    const Index from = forward ? key.first : key.second, to = forward ? key.second : key.first;
+    out[from].push_back(to);
+    ++indegree[to];
+  }
+  std::vector<Index> rank(static_cast<std::size_t>(n), -1);
+  std::queue<Index> ready;
+  for (Index p = 0; p < n; ++p)
+    if (indegree[p] == 0) ready.push(p);
+  Index next = 0;
+  while (!ready.empty()) {
+    const Index p = ready.front();
+    ready.pop();
+    rank[p] = next++;
+    for (Index q : out[p])
+      if (--indegree[q] == 0) ready.push(q);
+  }
+  if (next != n) return {};
+  return rank;
+}
+
+// The Kuhn corner of a hex whose quads are cut through their smallest-key corner, or -1.
+int kuhn_corner(const Index* v, const std::vector<Index>& key) {
+  const auto& hex = mesh::cell_info(CellType::kHexahedron);
+  auto k = [&](int local) { return key.empty() ? v[local] : key[v[local]]; };
+  std::array<std::array<int, 2>, 6> diagonal;
+  for (int f = 0; f < 6; ++f) {
+    int best = 0;
+    for (int j = 1; j < 4; ++j)
+      if (k(hex.faces[f].nodes[j]) < k(hex.faces[f].nodes[best])) best = j;
+    diagonal[f] = {hex.faces[f].nodes[best], hex.faces[f].nodes[(best + 2) % 4]};
+  }
+  for (int corner = 0; corner < 8; ++corner) {
+    const int opp = corner_at(1 - kRef[corner][0], 1 - kRef[corner][1], 1 - kRef[corner][2]);
+    bool ok = true;
+    for (int f = 0; f < 6 && ok; ++f) {
+      const int want =
+          std::count(hex.faces[f].nodes, hex.faces[f].nodes + 4, corner) ? corner : opp;
+      ok = diagonal[f][0] == want || diagonal[f][1] == want;
+    }
+    if (ok) return corner;
+  }
+  return -1;
+}
 }  // namespace
 
 Result<mesh::Mesh> split_hexahedra(const mesh::Mesh& hexes, voxel::ElementType type) {
@@ -145,8 +248,17 @@ Result<mesh::Mesh> split_hexahedra(const mesh::Mesh& hexes, voxel::ElementType t
   const std::array<Tet, 5> split_odd = tet5_split(true), split_even = tet5_split(false);
   std::array<std::array<Tet, 6>, 8> kuhn;
   for (int c = 0; c < 8; ++c) kuhn[c] = kuhn_split(c);
-  const auto& hex = mesh::cell_info(CellType::kHexahedron);
   const auto& tet = mesh::cell_info(CellType::kTetrahedron);
+  // tet6: quads cut through their smallest node id; where that admits no Kuhn split
+  // somewhere, through their smallest rank in the grid's edge orientation instead (both
+  // rules are the same from both sides of a quad, so the split conforms).
+  std::vector<Index> order;
+  if (!tet5)
+    for (std::int64_t c = 0; c < hexes.num_cells(); ++c)
+      if (kuhn_corner(hexes.cell_nodes(c), {}) < 0) {
+        order = grid_ranks(hexes);  // empty when it fails: the ids stay, and the error below
+        break;
+      }
 
   mesh::Mesh out;
   out.points = hexes.points;
@@ -168,30 +280,12 @@ Result<mesh::Mesh> split_hexahedra(const mesh::Mesh& hexes, voxel::ElementType t
       // Colour-1 corners: {1, 3, 4, 6} or {0, 2, 5, 7} in a bipartite grid.
       tets = colour[v[1]] == 1 ? split_odd.data() : split_even.data();
     } else {
-      // Each face cut through its smallest node id; find the Kuhn corner.
-      std::array<std::array<int, 2>, 6> diagonal;
-      for (int f = 0; f < 6; ++f) {
-        int best = 0;
-        for (int k = 1; k < 4; ++k)
-          if (v[hex.faces[f].nodes[k]] < v[hex.faces[f].nodes[best]]) best = k;
-        diagonal[f] = {hex.faces[f].nodes[best], hex.faces[f].nodes[(best + 2) % 4]};
-      }
-      int found = -1;
-      for (int corner = 0; corner < 8 && found < 0; ++corner) {
-        const int opp = corner_at(1 - kRef[corner][0], 1 - kRef[corner][1], 1 - kRef[corner][2]);
-        bool ok = true;
-        for (int f = 0; f < 6 && ok; ++f) {
-          const int want =
-              std::count(hex.faces[f].nodes, hex.faces[f].nodes + 4, corner) ? corner : opp;
-          ok = diagonal[f][0] == want || diagonal[f][1] == want;
-        }
-        if (ok) found = corner;
-      }
+      const int found = kuhn_corner(v, order);
       if (found < 0)
         return Status::error(ErrorCode::kInvalidArgument,
                              "tet6 split: hexahedron " + std::to_string(c) +
-                                 " has face diagonals (by smallest node id) that admit no Kuhn "
-                                 "split; renumber the nodes along the grid directions");
+                                 " has face diagonals that admit no Kuhn split (the node "
+                                 "numbering and the grid's edge orientation both failed)");
       tets = kuhn[found].data();
     }
     for (int t = 0; t < per; ++t) {
