@@ -64,6 +64,7 @@ voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::
 voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
              LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
+voxmesh_test(templates DEPS voxmesh::templates voxmesh::io voxmesh::validate)
 voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
 # The image reader fuzzer (tests/fuzz_support/image_fuzz.h): a smoke run and the
 # regression files in the quick suite, a long run in the `long` label, and
