@@ -254,12 +254,15 @@ TEST_P(KneePhantomTest, NoOverlapsExactLabelsAndTruthReproducesTheImage) {
   ASSERT_TRUE(def);
   std::vector<std::unique_ptr<Shape>> shapes;
   std::vector<Label> labels;
-  for (const auto& j : truth["templates"]) {
-    auto t = parse_template(j, {"truth", "templates"}, "");
-    ASSERT_TRUE(t) << t.status().message();
-    shapes.push_back(make_shape(*t));
-    labels.push_back(t->label);
+  auto posed = truth_templates(truth);
+  ASSERT_TRUE(posed) << posed.status().message();
+  ASSERT_EQ(posed->size(), ph->posed.size());
+  for (const auto& t : *posed) {
+    shapes.push_back(make_shape(t));
+    labels.push_back(t.label);
   }
+  auto assembled = truth_templates(truth, "assembled_templates");
+  ASSERT_TRUE(assembled) << assembled.status().message();
   const auto& im = ph->image;
   std::int64_t checked = 0, multiple = 0;
   for (std::int64_t f = 0; f < im.num_voxels(); f += 3) {

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <string>
@@ -531,7 +532,69 @@ Result<Voxelised> voxelise_deformed(const std::vector<Template>& posed, const De
   return out;
 }
 
+// A template's truth JSON: template_to_json, with a cartilage's "bone" file name
+// replaced by the inline JSON of the knee's bone (truth_templates reads it back).
+nlohmann::json truth_template_json(const Template& t, const std::vector<Template>& knee) {
+  nlohmann::json j = template_to_json(t);
+  const Role r = role_of(t);
+  if (r != Role::kFemoralCartilage && r != Role::kTibialCartilage) return j;
+  const std::string stem = j.contains("bone") && j["bone"].is_string()
+                               ? fs::path(j["bone"].get<std::string>()).stem().string()
+                               : "";
+  const Role bone_role = r == Role::kFemoralCartilage ? Role::kFemur : Role::kTibia;
+  const Template* bone = nullptr;
+  int count = 0;
+  for (const auto& b : knee) {
+    if (role_of(b) != bone_role) continue;
+    ++count;
+    if (b.name == stem || !bone) bone = &b;
+    if (b.name == stem) break;
+  }
+  if (bone && (count == 1 || bone->name == stem)) j["bone"] = template_to_json(*bone);
+  return j;
+}
+
 }  // namespace
+
+Result<std::vector<Template>> truth_templates(const nlohmann::json& truth, const std::string& key) {
+  auto bad = [](const std::string& m) {
+    return Status::error(ErrorCode::kInvalidArgument, "knee phantom truth: " + m);
+  };
+  if (!truth.is_object() || !truth.contains(key) || !truth[key].is_array()) {
+    return bad("expected an array \"" + key + "\"");
+  }
+  std::vector<Template> out;
+  for (std::size_t i = 0; i < truth[key].size(); ++i) {
+    nlohmann::json j = truth[key][i];
+    const JsonPath at{"truth", key + "[" + std::to_string(i) + "]"};
+    std::string base_dir;
+    fs::path tmp;
+    if (j.is_object() && j.contains("bone") && j["bone"].is_object()) {
+      // The inline bone, through a temporary file next to nothing else.
+      std::error_code ec;
+      const fs::path dir = fs::temp_directory_path(ec);
+      if (ec) return Status::error(ErrorCode::kIoError, "no temporary directory: " + ec.message());
+      std::random_device rd;
+      tmp =
+          dir / ("voxmesh_truth_bone_" + std::to_string(rd()) + "_" + std::to_string(i) + ".json");
+      {
+        std::ofstream f(tmp);
+        f << j["bone"].dump();
+        if (!f) return Status::error(ErrorCode::kIoError, tmp.string() + ": cannot write");
+      }
+      j["bone"] = tmp.filename().string();
+      base_dir = dir.string();
+    }
+    auto t = parse_template(j, at, base_dir);
+    if (!tmp.empty()) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+    }
+    if (!t) return t.status();
+    out.push_back(std::move(*t));
+  }
+  return out;
+}
 
 Status KneePhantomOptions::validate() const {
   if (templates.empty()) return bad_option("templates: no knee file or directory given");
@@ -696,8 +759,9 @@ Result<KneePhantom> make_knee_phantom(const KneePhantomOptions& options,
         {"sagittal_normal", vec_json(ml)}};
     truth["deformation"] = ph.deformation.to_json();
     nlohmann::json assembled_json = nlohmann::json::array(), posed_json = nlohmann::json::array();
-    for (const auto& t : ph.assembled) assembled_json.push_back(template_to_json(t));
-    for (const auto& t : ph.posed) posed_json.push_back(template_to_json(t));
+    for (const auto& t : ph.assembled)
+      assembled_json.push_back(truth_template_json(t, ph.assembled));
+    for (const auto& t : ph.posed) posed_json.push_back(truth_template_json(t, ph.posed));
     truth["assembled_templates"] = assembled_json;
     truth["templates"] = posed_json;
     const auto& g = ph.image.geometry();

@@ -109,6 +109,14 @@ struct KneePhantom {
 Result<KneePhantom> make_knee_phantom(const KneePhantomOptions& options,
                                       const ProgressCallback& progress = {});
 
+// The templates of a truth JSON (`key`: "templates", the posed ones, or
+// "assembled_templates"), as parse_template reads them. The truth is self-contained: a
+// cartilage's "bone" there is the inline JSON of its (perturbed, posed) bone rather than
+// a file name; it is parsed from a temporary file (the cartilage parser reads bones from
+// files) and the result is the cartilage on exactly that bone.
+Result<std::vector<Template>> truth_templates(const nlohmann::json& truth,
+                                              const std::string& key = "templates");
+
 // The label of every template type in the pymskt layout the defaults use (for messages
 // and tests): 1 femoral cartilage, 2 medial tibial cartilage, 3 lateral tibial cartilage,
 // 5 femur, 6 tibia, 9 lateral meniscus, 10 medial meniscus.
