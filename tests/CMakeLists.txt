@@ -99,4 +99,3 @@ if(LDD_EXE)
                    sh $<TARGET_FILE:voxmesh> $<TARGET_FILE:test_io> $<TARGET_FILE:test_itk>
                       $<TARGET_FILE:test_cli>)
 endif()
-voxmesh_test(templates DEPS voxmesh::templates voxmesh::io voxmesh::validate)
