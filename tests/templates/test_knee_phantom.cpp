@@ -306,9 +306,32 @@ TEST_P(KneePhantomTest, LeftIsTheMirrorOfRight) {
   ASSERT_EQ(labels_of(left->image), labels_of(right->image));
   for (const auto& [l, n] : right->voxel_counts) {
     const double nl = double(left->voxel_counts.at(l));
-    // Voxelisation noise: a few % for the thinnest structures at this voxel size.
-    EXPECT_NEAR(nl / double(n), 1.0, 0.04) << "label " << l;
+    // Voxelisation noise: a few % for the thinnest structures (2 mm plates at 1 mm).
+    EXPECT_NEAR(nl / double(n), 1.0, 0.08) << "label " << l;
   }
+  // Exactly: the left label function is the right one seen through the world mirror
+  // m = left pose * right pose^-1, at random points (not voxel centres).
+  const Eigen::Affine3d m = left->pose * right->pose.inverse();
+  EXPECT_NEAR(m.linear().determinant(), -1, 1e-12);
+  auto label_at = [](const KneePhantom& ph, const Eigen::Vector3d& x) {
+    const Eigen::Vector3d y = ph.deformation.to_template(x);
+    for (const auto& t : ph.posed) {
+      if (make_shape(t)->inside(y)) return t.label;
+    }
+    return Label(0);
+  };
+  const auto& g = right->image.geometry();
+  std::mt19937_64 pick(12);
+  int inside = 0;
+  for (int i = 0; i < 3000; ++i) {
+    Eigen::Vector3d idx;
+    for (int a = 0; a < 3; ++a) idx[a] = rng_uniform(pick, 0, double(g.size()[a] - 1));
+    const Eigen::Vector3d x = g.index_to_physical(idx);
+    const Label lr = label_at(*right, x);
+    inside += lr != 0;
+    ASSERT_EQ(lr, label_at(*left, m * x)) << "at " << x.transpose();
+  }
+  EXPECT_GT(inside, 100);
   // Medial (10) is +x of lateral (9) in the right knee (LPS), -x in the left one.
   const double right_dx = centroid(right->image, 10).x() - centroid(right->image, 9).x();
   const double left_dx = centroid(left->image, 10).x() - centroid(left->image, 9).x();
