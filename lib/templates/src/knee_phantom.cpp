@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,10 +14,7 @@
 #include <type_traits>
 #include <variant>
 
-#if __has_include("voxmesh/templates/cartilage.h")
 #include "voxmesh/templates/cartilage.h"
-#define VOXMESH_HAVE_CARTILAGE 1
-#endif
 #include "voxmesh/templates/parameters.h"
 
 namespace voxmesh::templates {
@@ -125,7 +123,6 @@ Status draw_parameters(Template* t, const KneePhantomOptions& o, double scale, s
 // copy must be the perturbed bone, or the bone-cartilage interface would open or overlap.
 // The bone is the knee's template of the bone's type named like the cartilage's bone file
 // (template names are file stems), else the knee's only bone of that type.
-#ifdef VOXMESH_HAVE_CARTILAGE
 template <class BoneParams>
 const BoneParams* find_bone(const std::vector<Template>& knee, const std::string& bone_file) {
   const std::string stem = fs::path(bone_file).stem().string();
@@ -140,12 +137,8 @@ const BoneParams* find_bone(const std::vector<Template>& knee, const std::string
   }
   return count == 1 ? only : nullptr;
 }
-#endif
 
 void sync_cartilage_bones(std::vector<Template>* knee) {
-#ifndef VOXMESH_HAVE_CARTILAGE
-  (void)knee;
-#else
   for (auto& t : *knee) {
     if (auto* c = std::get_if<FemoralCartilageParams>(&t.params)) {
       if (const auto* b = find_bone<FemurParams>(*knee, c->bone_file)) c->bone = *b;
@@ -153,7 +146,6 @@ void sync_cartilage_bones(std::vector<Template>* knee) {
       if (const auto* b = find_bone<TibiaParams>(*knee, c->bone_file)) c->bone = *b;
     }
   }
-#endif
 }
 
 // Perturbs a group in place: a template, or a bone with its cartilages (whose copies of
@@ -202,16 +194,12 @@ std::vector<std::vector<std::size_t>> perturbation_groups(const std::vector<Temp
   std::vector<std::vector<std::size_t>> groups;
   std::vector<bool> done(knee.size(), false);
   auto bone_of = [&](const Template& t) -> std::string {
-#ifndef VOXMESH_HAVE_CARTILAGE
-    (void)t;
-#else
     if (const auto* c = std::get_if<FemoralCartilageParams>(&t.params)) {
       return fs::path(c->bone_file).stem().string();
     }
     if (const auto* c = std::get_if<TibialCartilageParams>(&t.params)) {
       return fs::path(c->bone_file).stem().string();
     }
-#endif
     return "";
   };
   for (std::size_t i = 0; i < knee.size(); ++i) {
@@ -345,6 +333,101 @@ double seat_shift(const Solids& upper, const Solids& lower, const AxisFrame& f, 
   return shift == none ? 0 : shift;
 }
 
+// Boundary samples of s: grid points (spacing h) of `region` inside s with a 6-neighbour
+// outside (points on the region's border count only if a neighbour inside the region is
+// outside).
+std::vector<Eigen::Vector3d> shell_points(const Solids& s, const Box& region, double h) {
+  std::array<std::int64_t, 3> n{};
+  for (int i = 0; i < 3; ++i) {
+    n[i] = std::max<std::int64_t>(
+        1, static_cast<std::int64_t>(std::ceil((region.hi[i] - region.lo[i]) / h)) + 1);
+  }
+  if (region.lo.x() > region.hi.x() || region.lo.y() > region.hi.y() ||
+      region.lo.z() > region.hi.z()) {
+    return {};
+  }
+  auto point = [&](std::int64_t i, std::int64_t j, std::int64_t k) {
+    return Eigen::Vector3d(region.lo.x() + double(i) * h, region.lo.y() + double(j) * h,
+                           region.lo.z() + double(k) * h);
+  };
+  std::vector<char> in(static_cast<std::size_t>(n[0] * n[1] * n[2]), 0);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n[2]), [&](const auto& r) {
+    for (std::int64_t k = r.begin(); k < r.end(); ++k) {
+      for (std::int64_t j = 0; j < n[1]; ++j) {
+        for (std::int64_t i = 0; i < n[0]; ++i) {
+          in[static_cast<std::size_t>(i + n[0] * (j + n[1] * k))] = s.inside(point(i, j, k));
+        }
+      }
+    }
+  });
+  auto at = [&](std::int64_t i, std::int64_t j, std::int64_t k) -> int {
+    if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) return -1;
+    return in[static_cast<std::size_t>(i + n[0] * (j + n[1] * k))];
+  };
+  std::vector<Eigen::Vector3d> out;
+  for (std::int64_t k = 0; k < n[2]; ++k) {
+    for (std::int64_t j = 0; j < n[1]; ++j) {
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        if (at(i, j, k) != 1) continue;
+        if (at(i - 1, j, k) == 0 || at(i + 1, j, k) == 0 || at(i, j - 1, k) == 0 ||
+            at(i, j + 1, k) == 0 || at(i, j, k - 1) == 0 || at(i, j, k + 1) == 0) {
+          out.push_back(point(i, j, k));
+        }
+      }
+    }
+  }
+  return out;
+}
+
+bool any_inside(const std::vector<Eigen::Vector3d>& points, const Solids& s,
+                const Eigen::Vector3d& shift) {
+  std::atomic<bool> found{false};
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 1024), [&](const auto& r) {
+    for (std::size_t i = r.begin(); i < r.end() && !found.load(std::memory_order_relaxed); ++i) {
+      if (s.inside(points[i] + shift)) found = true;
+    }
+  });
+  return found;
+}
+
+Box grown(const Box& b, double d) {
+  return {b.lo - Eigen::Vector3d::Constant(d), b.hi + Eigen::Vector3d::Constant(d)};
+}
+
+Box intersection(const Box& a, const Box& b) { return {a.lo.cwiseMax(b.lo), a.hi.cwiseMin(b.hi)}; }
+
+constexpr double kContactSample = 0.5;  // mm, shell sampling
+constexpr double kContactStep = 0.1;    // mm, the descent
+constexpr double kContactRange = 15;    // mm, the longest descent
+
+// The seating shift: clear by the line rule (seat_shift), then moved back along -a in
+// steps of 0.1 mm while the boundary samples (0.5 mm grid) of each solid stay outside the
+// other, then `gap` added: contact up to the gap, where the line rule alone would keep a
+// solid above anything that pokes up beside it (the eminence next to a meniscus horn).
+double contact_shift(const Solids& upper, const Solids& lower, const AxisFrame& f, double gap,
+                     double column) {
+  const double clear = seat_shift(upper, lower, f, gap, column);
+  const Box ub = upper.bounds(), lb = lower.bounds();
+  const double reach = kContactRange + std::abs(clear) + 2;
+  const std::vector<Eigen::Vector3d> us =
+      shell_points(upper, intersection(ub, grown(lb, reach)), kContactSample);
+  const std::vector<Eigen::Vector3d> ls =
+      shell_points(lower, intersection(lb, grown(ub, reach)), kContactSample);
+  auto overlap = [&](double s) {
+    return any_inside(us, lower, s * f.a) || any_inside(ls, upper, -s * f.a);
+  };
+  double s = clear - gap;
+  int steps = 0;
+  if (overlap(s)) {
+    // The line rule missed an overlap between its lines: up until clear.
+    while (overlap(s) && steps++ < int(kContactRange / kContactStep)) s += kContactStep;
+  } else {
+    while (!overlap(s - kContactStep) && steps++ < int(kContactRange / kContactStep))
+      s -= kContactStep;
+  }
+  return s + gap;
+}
+
 Template translated(const Template& t, const Eigen::Vector3d& d) {
   return transformed(t, Eigen::Affine3d(Eigen::Translation3d(d)));
 }
@@ -393,7 +476,7 @@ void seat(std::vector<Template>* knee, double gap, double column, nlohmann::json
     const Solids lower(pointers(tibia_group));
     for (std::size_t m : menisci) {
       const Solids upper(pointers({m}));
-      const double s = seat_shift(upper, lower, f, gap, column);
+      const double s = contact_shift(upper, lower, f, gap, column);
       (*knee)[m] = translated((*knee)[m], s * f.a);
       shifts.push_back({{"moved", {(*knee)[m].name}}, {"shift_mm", s}});
     }
@@ -404,7 +487,7 @@ void seat(std::vector<Template>* knee, double gap, double column, nlohmann::json
     if (!lower_ids.empty()) {
       const Solids lower(pointers(lower_ids));
       const Solids upper(pointers(femur_group));
-      const double s = seat_shift(upper, lower, f, gap, column);
+      const double s = contact_shift(upper, lower, f, gap, column);
       nlohmann::json names = nlohmann::json::array();
       for (std::size_t i : femur_group) {
         (*knee)[i] = translated((*knee)[i], s * f.a);
