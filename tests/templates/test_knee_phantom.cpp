@@ -13,6 +13,8 @@
 
 #include "util/process.h"
 #include "voxmesh/image/label_image.h"
+#include "voxmesh/templates/bones.h"
+#include "voxmesh/templates/cartilage.h"
 #include "voxmesh/templates/deformation.h"
 #include "voxmesh/templates/knee_phantom.h"
 #include "voxmesh/templates/template.h"
@@ -245,6 +247,28 @@ TEST_P(KneePhantomTest, NoOverlapsExactLabelsAndTruthReproducesTheImage) {
   for (Label l : expected) EXPECT_TRUE(knee_label_layout().count(l)) << l;
   if (GetParam()) {
     EXPECT_EQ(expected, (std::set<Label>{1, 2, 3, 5, 6, 9, 10}));
+    // Each cartilage sits on the perturbed, seated, posed bone itself (its copy follows).
+    for (const auto* knee : {&ph->assembled, &ph->posed}) {
+      const FemurParams* femur = nullptr;
+      const TibiaParams* tibia = nullptr;
+      for (const auto& t : *knee) {
+        if (!femur) femur = std::get_if<FemurParams>(&t.params);
+        if (!tibia) tibia = std::get_if<TibiaParams>(&t.params);
+      }
+      ASSERT_TRUE(femur && tibia);
+      int cartilages = 0;
+      for (const auto& t : *knee) {
+        if (const auto* c = std::get_if<FemoralCartilageParams>(&t.params)) {
+          EXPECT_EQ(femur_to_json(c->bone), femur_to_json(*femur));
+          ++cartilages;
+        }
+        if (const auto* c = std::get_if<TibialCartilageParams>(&t.params)) {
+          EXPECT_EQ(tibia_to_json(c->bone), tibia_to_json(*tibia));
+          ++cartilages;
+        }
+      }
+      EXPECT_EQ(cartilages, 3);
+    }
   }
 
   // The truth alone (templates + deformation from the JSON) gives the same labels, and
