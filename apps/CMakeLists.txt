@@ -4,3 +4,6 @@ target_link_libraries(voxmesh PRIVATE voxmesh::io voxmesh::pipeline voxmesh::qua
                       voxmesh::order voxmesh::validate voxmesh::templates CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
 # `voxmesh --version` reports the project() version.
 target_compile_definitions(voxmesh PRIVATE VOXMESH_VERSION="${PROJECT_VERSION}")
+# `voxmesh phantom knee` reads the default knee templates from the source tree unless
+# --templates says otherwise.
+target_compile_definitions(voxmesh PRIVATE VOXMESH_TEMPLATES_DIR="${CMAKE_SOURCE_DIR}/templates")
