@@ -298,6 +298,43 @@ Result<mesh::Mesh> femoral_cartilage_layer_mesh(const FemoralCartilageParams& p,
   return extrude(g, p.bone.frame, name, label, options.n_layers);
 }
 
+namespace {
+
+// Laplacian smoothing of the O-grid's interior nodes (the rim nodes stay on the
+// ellipse). The blocks as built meet at the central block's corners with angles of 90,
+// 135 and 135 deg; smoothing evens them towards 120 deg, which the tet6 split needs
+// (measured on the default medial plate at 0.75 mm: min dihedral 12.9 deg unsmoothed).
+// Jacobi sweeps on a convex domain keep every quad valid.
+void smooth_interior(double a, double b, const Eigen::Vector2d& c, LayerGrid* g) {
+  const std::size_t n = g->param.size();
+  std::vector<std::vector<Index>> nbr(n);
+  for (const auto& q : g->quads) {
+    for (int k = 0; k < 4; ++k) {
+      const Index u = q[k], v = q[(k + 1) % 4];
+      nbr[u].push_back(v);
+      nbr[v].push_back(u);
+    }
+  }
+  std::vector<bool> on_rim(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d d = g->param[i] - c;
+    on_rim[i] = std::fabs((d.x() / a) * (d.x() / a) + (d.y() / b) * (d.y() / b) - 1) < 1e-9;
+  }
+  std::vector<Eigen::Vector2d> next = g->param;
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (on_rim[i] || nbr[i].empty()) continue;
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      for (Index j : nbr[i]) sum += g->param[j];
+      next[i] = sum / static_cast<double>(nbr[i].size());
+    }
+    g->param.swap(next);
+    next = g->param;
+  }
+}
+
+}  // namespace
+
 Result<mesh::Mesh> tibial_cartilage_layer_mesh(const TibialCartilageParams& p,
                                                const std::string& name, Label label,
                                                const LayerMeshOptions& options) {
@@ -366,6 +403,7 @@ Result<mesh::Mesh> tibial_cartilage_layer_mesh(const TibialCartilageParams& p,
   rim_block(
       nx, [&](int i) { return Eigen::Vector2d(c.x() - alpha + 2 * alpha * i / nx, c.y() - beta); },
       [&](int i) { return -M_PI + phi_c + (M_PI - 2 * phi_c) * i / nx; });
+  smooth_interior(a, b, c, &g);
   for (const Eigen::Vector2d& xy : g.param) {
     auto zb = p.bone_height(xy.x(), xy.y());
     if (!zb) return zb.status();

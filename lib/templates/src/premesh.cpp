@@ -1,5 +1,6 @@
 #include "voxmesh/templates/premesh.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -25,6 +26,9 @@ std::string format(const char* fmt, double a, double b) {
 }
 
 bool is_bone(const std::string& type) { return type == "femur" || type == "tibia"; }
+// Layers through the cartilage when the hexes are split into tets (see mesh_template).
+constexpr int kTetCartilageLayers = 2;
+
 bool is_cartilage(const std::string& type) { return type.find("cartilage") != std::string::npos; }
 
 // Appends `part` (points, cells, names, sets) to `out`; attributes are joined afterwards.
@@ -204,6 +208,21 @@ Result<TemplateMesh> mesh_template(const Template& t, const TemplateMeshOptions&
   } else if (is_cartilage(report.type)) {
     LayerMeshOptions lo;
     lo.size_mm = options.size_mm;
+    // Splitting a flat hexahedron gives flat tets: the dihedral angle falls with the
+    // in-plane / through-thickness aspect (measured on the default femoral cartilage,
+    // 3 layers at size 1 mm: tet5 11.5 deg, tet6 10.0 deg). For tets the layer mesh
+    // uses 2 layers and an in-plane spacing of at most the thinnest layer, so the hexes
+    // being split are near cubes where the cartilage is thinnest.
+    if (options.element != voxel::ElementType::kHex) {
+      double thinnest = 0;
+      if (const auto* f = std::get_if<FemoralCartilageParams>(&t.params)) {
+        thinnest = f->thickness_base;
+      } else if (const auto* b = std::get_if<TibialCartilageParams>(&t.params)) {
+        thinnest = b->thickness_rim;
+      }
+      lo.n_layers = kTetCartilageLayers;
+      if (thinnest > 0) lo.size_mm = std::min(lo.size_mm, thinnest / lo.n_layers);
+    }
     Result<mesh::Mesh> layer = Status::error(ErrorCode::kInternal, "no cartilage parameters");
     if (const auto* f = std::get_if<FemoralCartilageParams>(&t.params)) {
       layer = femoral_cartilage_layer_mesh(*f, t.name, t.label, lo);
