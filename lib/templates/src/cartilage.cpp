@@ -116,7 +116,8 @@ double gauss_weights[3] = {5.0 / 9.0, 8.0 / 9.0, 5.0 / 9.0};
 
 class FemoralCartilageShape : public Shape {
  public:
-  explicit FemoralCartilageShape(const FemoralCartilageParams& p) : p_(p) {
+  explicit FemoralCartilageShape(const FemoralCartilageParams& p)
+      : p_(p), bone_(make_femur_shape(p.bone)) {
     const Box b = local_box_of(*make_femur_shape(p.bone), p.bone.frame);
     const double t = p.max_thickness();
     box_ = world_box_of(p.bone.frame, b.lo - Eigen::Vector3d::Constant(t),
@@ -131,6 +132,12 @@ class FemoralCartilageShape : public Shape {
     if (below <= 0) return false;
     return femur_inside_local(p_.bone, FemoralCartilageParams::local_point(s[0], s[1], below));
   }
+  // Zero exactly where inside() changes: outside the bone (-bone level) and the point
+  // one thickness further in along the ray inside it (bone level there), plus the
+  // domain's walls. No root finding (the bone distance along the ray is not needed), so
+  // quadrature and voxelisation, which call level() for step sizes and normals, stay
+  // as fast as on the bone itself (a level by root finding made `template info` take
+  // 78 s on the default). The gradient is normal to the zero set, as measure_shape needs.
   double level(const Eigen::Vector3d& world) const override {
     const Eigen::Vector3d q = p_.bone.frame.to_local(world);
     const Eigen::Vector3d s = FemoralCartilageParams::ray_coordinates(q);
@@ -138,9 +145,9 @@ class FemoralCartilageShape : public Shape {
     const double deg = M_PI / 180.0 * rho;  // mm per degree at this radius
     const double s1 = std::clamp(s[0], p_.s1[0], p_.s1[1]);
     const double s2 = std::clamp(s[1], p_.s2_deg[0], p_.s2_deg[1]);
-    auto rb = p_.bone_distance(s1, s2);
-    const double rho_b = rb ? *rb : 0.0;
-    double l = std::max(rho_b - rho, rho - rho_b - p_.thickness(s1, s2));
+    const Eigen::Vector3d below = p_.bone.frame.to_world(
+        FemoralCartilageParams::local_point(s[0], s[1], rho - p_.thickness(s1, s2)));
+    double l = std::max(-bone_->level(world), bone_->level(below));
     l = std::max({l, p_.s1[0] - s[0], s[0] - p_.s1[1], (p_.s2_deg[0] - s[1]) * deg,
                   (s[1] - p_.s2_deg[1]) * deg});
     const double notch =
@@ -151,12 +158,14 @@ class FemoralCartilageShape : public Shape {
 
  private:
   FemoralCartilageParams p_;
+  std::unique_ptr<Shape> bone_;
   Box box_;
 };
 
 class TibialCartilageShape : public Shape {
  public:
-  explicit TibialCartilageShape(const TibialCartilageParams& p) : p_(p) {
+  explicit TibialCartilageShape(const TibialCartilageParams& p)
+      : p_(p), bone_(make_tibia_shape(p.bone)) {
     const Box b = local_box_of(*make_tibia_shape(p.bone), p.bone.frame);
     box_ = world_box_of(
         p.bone.frame, Eigen::Vector3d(p.center[0] - p.radii[0], p.center[1] - p.radii[1], b.lo.z()),
@@ -170,24 +179,26 @@ class TibialCartilageShape : public Shape {
     const Eigen::Vector3d below(q.x(), q.y(), q.z() - p_.thickness(q.x(), q.y()));
     return tibia_inside_local(p_.bone, below);
   }
+  // As the femoral level: zero exactly where inside() changes, without root finding.
   double level(const Eigen::Vector3d& world) const override {
     const Eigen::Vector3d q = p_.bone.frame.to_local(world);
     const double dx = (q.x() - p_.center[0]) / p_.radii[0];
     const double dy = (q.y() - p_.center[1]) / p_.radii[1];
     const double qn = std::sqrt(dx * dx + dy * dy);
     const double foot = (qn - 1.0) * std::min(p_.radii[0], p_.radii[1]);
-    // The vertical interval at the nearest footprint point.
+    // The thickness at the nearest footprint point (it falls below the rim value outside).
     const double s = qn > 1.0 ? 1.0 / qn : 1.0;
     const double x = p_.center[0] + s * (q.x() - p_.center[0]);
     const double y = p_.center[1] + s * (q.y() - p_.center[1]);
-    auto zb = p_.bone_height(x, y);
-    const double z_b = zb ? *zb : 0.0;
-    return std::max({foot, z_b - q.z(), q.z() - z_b - p_.thickness(x, y)});
+    const Eigen::Vector3d below =
+        p_.bone.frame.to_world(Eigen::Vector3d(q.x(), q.y(), q.z() - p_.thickness(x, y)));
+    return std::max({foot, -bone_->level(world), bone_->level(below)});
   }
   Box bounds() const override { return box_; }
 
  private:
   TibialCartilageParams p_;
+  std::unique_ptr<Shape> bone_;
   Box box_;
 };
 
