@@ -83,8 +83,9 @@ int run_template_mesh(const TemplateMeshArgs& a) {
 
 TemplateSub add_template_mesh(CLI::App* group, const GlobalOptions&) {
   auto args = std::make_shared<TemplateMeshArgs>();
-  CLI::App* app = group->add_subcommand(
-      "mesh", "Pre-mesh a template or a knee file (meniscus sweep, bones by the voxel path)");
+  CLI::App* app = group->add_subcommand("mesh",
+                                        "Pre-mesh a template or a knee file (meniscus sweep, bones "
+                                        "by the voxel path, cartilage layers)");
   app->add_option("template", args->input, "Template or knee file (.json)")->required();
   app->add_option("-o,--output", args->output, "Volume mesh file (.vtu .vtk .msh .inp .mesh .v)")
       ->required();
