@@ -5,34 +5,15 @@
 #include <limits>
 #include <sstream>
 
+#include "shape_support.h"
+
 namespace voxmesh::templates {
 
 namespace {
 
-std::string num(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
-
-Status key_error(const JsonPath& at, const std::string& what) {
-  return Status::error(ErrorCode::kInvalidArgument, at.prefix() + what);
-}
-
-// A local box (lo, hi) as world bounds: the frame's image of its 8 corners.
-Box world_box(const Frame& f, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Box b;
-  b.lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::max());
-  b.hi = -b.lo;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d c((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
-                            (i & 4) ? hi.z() : lo.z());
-    const Eigen::Vector3d w = f.to_world(c);
-    b.lo = b.lo.cwiseMin(w);
-    b.hi = b.hi.cwiseMax(w);
-  }
-  return b;
-}
+using support::key_error;
+using support::num;
+using support::world_box;
 
 void grow(Eigen::Vector3d* lo, Eigen::Vector3d* hi, const Superellipsoid& e) {
   for (int k = 0; k < 3; ++k) {

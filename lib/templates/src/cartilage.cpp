@@ -7,19 +7,15 @@
 #include <limits>
 #include <sstream>
 
+#include "shape_support.h"
+
 namespace voxmesh::templates {
 
 namespace {
 
-std::string num(double x) {
-  std::ostringstream s;
-  s << x;
-  return s.str();
-}
-
-Status key_error(const JsonPath& at, const std::string& what) {
-  return Status::error(ErrorCode::kInvalidArgument, at.prefix() + what);
-}
+using support::key_error;
+using support::num;
+using support::world_box;
 
 constexpr double kRootTolerance = 1e-10;  // mm
 constexpr double kMarchStep = 0.5;        // mm; thinner bone features along a ray are missed
@@ -36,19 +32,6 @@ Box local_box_of(const Shape& s, const Frame& f) {
     const Eigen::Vector3d l = f.to_local(c);
     b.lo = b.lo.cwiseMin(l);
     b.hi = b.hi.cwiseMax(l);
-  }
-  return b;
-}
-
-Box world_box_of(const Frame& f, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
-  Box b;
-  b.lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::max());
-  b.hi = -b.lo;
-  for (int i = 0; i < 8; ++i) {
-    const Eigen::Vector3d c((i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
-                            (i & 4) ? hi.z() : lo.z());
-    b.lo = b.lo.cwiseMin(f.to_world(c));
-    b.hi = b.hi.cwiseMax(f.to_world(c));
   }
   return b;
 }
@@ -76,16 +59,6 @@ Result<double> outermost_exit(const Inside& inside, double reach, double lowest)
     (inside(mid) ? lo : hi) = mid;
   }
   return lo;
-}
-
-Result<nlohmann::json> read_json_file(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) return Status::error(ErrorCode::kFileNotFound, path + ": cannot open");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  nlohmann::json j = nlohmann::json::parse(ss.str(), nullptr, /*allow_exceptions=*/false);
-  if (j.is_discarded()) return Status::error(ErrorCode::kCorruptFile, path + ": not valid JSON");
-  return j;
 }
 
 // Reads the bone file named by "bone" and checks its type.
@@ -120,8 +93,8 @@ class FemoralCartilageShape : public Shape {
       : p_(p), bone_(make_femur_shape(p.bone)) {
     const Box b = local_box_of(*make_femur_shape(p.bone), p.bone.frame);
     const double t = p.max_thickness();
-    box_ = world_box_of(p.bone.frame, b.lo - Eigen::Vector3d::Constant(t),
-                        b.hi + Eigen::Vector3d::Constant(t));
+    box_ = world_box(p.bone.frame, b.lo - Eigen::Vector3d::Constant(t),
+                     b.hi + Eigen::Vector3d::Constant(t));
   }
   bool inside(const Eigen::Vector3d& world) const override {
     const Eigen::Vector3d q = p_.bone.frame.to_local(world);
@@ -167,10 +140,10 @@ class TibialCartilageShape : public Shape {
   explicit TibialCartilageShape(const TibialCartilageParams& p)
       : p_(p), bone_(make_tibia_shape(p.bone)) {
     const Box b = local_box_of(*make_tibia_shape(p.bone), p.bone.frame);
-    box_ = world_box_of(
-        p.bone.frame, Eigen::Vector3d(p.center[0] - p.radii[0], p.center[1] - p.radii[1], b.lo.z()),
-        Eigen::Vector3d(p.center[0] + p.radii[0], p.center[1] + p.radii[1],
-                        b.hi.z() + std::max(p.thickness_center, p.thickness_rim)));
+    box_ = world_box(p.bone.frame,
+                     Eigen::Vector3d(p.center[0] - p.radii[0], p.center[1] - p.radii[1], b.lo.z()),
+                     Eigen::Vector3d(p.center[0] + p.radii[0], p.center[1] + p.radii[1],
+                                     b.hi.z() + std::max(p.thickness_center, p.thickness_rim)));
   }
   bool inside(const Eigen::Vector3d& world) const override {
     const Eigen::Vector3d q = p_.bone.frame.to_local(world);

@@ -381,6 +381,31 @@ SurfaceDistance surface_distance(const TrilinearField& seg_field,
   return d;
 }
 
+// Grows the voxel index box [lo, hi] to hold the continuous index c plus one voxel.
+void grow_index_box(const Vec3& c, std::array<std::int64_t, 3>* lo,
+                    std::array<std::int64_t, 3>* hi) {
+  for (int a = 0; a < 3; ++a) {
+    (*lo)[a] = std::min((*lo)[a], static_cast<std::int64_t>(std::floor(c[a])) - 1);
+    (*hi)[a] = std::max((*hi)[a], static_cast<std::int64_t>(std::ceil(c[a])) + 1);
+  }
+}
+
+// The voxels [lo, hi] of grid g, clipped to g (lo, hi updated), as a grid of their own
+// (same spacing and direction); `size` receives its size.
+Result<image::ImageGeometry> clipped_sub_grid(const image::ImageGeometry& g,
+                                              std::array<std::int64_t, 3>* lo,
+                                              std::array<std::int64_t, 3>* hi,
+                                              std::array<std::int64_t, 3>* size) {
+  for (int a = 0; a < 3; ++a) {
+    (*lo)[a] = std::max<std::int64_t>((*lo)[a], 0);
+    (*hi)[a] = std::min<std::int64_t>((*hi)[a], g.size()[a] - 1);
+    (*size)[a] = (*hi)[a] - (*lo)[a] + 1;
+  }
+  const Vec3 origin = g.index_to_physical(Vec3(
+      static_cast<double>((*lo)[0]), static_cast<double>((*lo)[1]), static_cast<double>((*lo)[2])));
+  return image::ImageGeometry::create(*size, g.spacing(), origin, g.direction());
+}
+
 // Dice of the template voxelised on the segmentation's grid (voxel centre inside) against
 // the label, over the union of the label's box and the template's index box (from dense
 // surface samples, one voxel added), clipped to the image. `template_mask` (optional)
@@ -394,21 +419,12 @@ Result<double> dice_on_grid(const image::LabelImage& seg, Label label, const Lab
   for (const Sample& q : surface_samples(240, 8)) {
     const Vec3 c =
         g.physical_to_index(frame.to_world(meniscus_local_point(p.data(), q.tau, q.rho, q.eta)));
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], static_cast<std::int64_t>(std::floor(c[a])) - 1);
-      hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(c[a])) + 1);
-    }
+    grow_index_box(c, &lo, &hi);
   }
   std::array<std::int64_t, 3> size{};
-  for (int a = 0; a < 3; ++a) {
-    lo[a] = std::max<std::int64_t>(lo[a], 0);
-    hi[a] = std::min<std::int64_t>(hi[a], seg.size()[a] - 1);
-    size[a] = hi[a] - lo[a] + 1;
-  }
-  const Vec3 origin = g.index_to_physical(
-      Vec3(static_cast<double>(lo[0]), static_cast<double>(lo[1]), static_cast<double>(lo[2])));
-  const image::ImageGeometry grid =
-      image::ImageGeometry::create(size, g.spacing(), origin, g.direction()).value();
+  auto sub = clipped_sub_grid(g, &lo, &hi, &size);
+  if (!sub) return sub.status();
+  const image::ImageGeometry grid = *sub;
   Template t;
   t.name = "fitted";
   t.label = 1;
@@ -604,20 +620,10 @@ Result<FitParamsResult> fit_generic(const Template& start, const image::LabelIma
       const Vec3 x((corner & 1) ? b.hi.x() : b.lo.x(), (corner & 2) ? b.hi.y() : b.lo.y(),
                    (corner & 4) ? b.hi.z() : b.lo.z());
       const Vec3 c = g.physical_to_index(x);
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = std::min(lo[a], static_cast<std::int64_t>(std::floor(c[a])) - 1);
-        hi[a] = std::max(hi[a], static_cast<std::int64_t>(std::ceil(c[a])) + 1);
-      }
+      grow_index_box(c, &lo, &hi);
     }
     std::array<std::int64_t, 3> size{};
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::max<std::int64_t>(lo[a], 0);
-      hi[a] = std::min<std::int64_t>(hi[a], seg.size()[a] - 1);
-      size[a] = hi[a] - lo[a] + 1;
-    }
-    const Vec3 origin = g.index_to_physical(
-        Vec3(static_cast<double>(lo[0]), static_cast<double>(lo[1]), static_cast<double>(lo[2])));
-    auto grid = image::ImageGeometry::create(size, g.spacing(), origin, g.direction());
+    auto grid = clipped_sub_grid(g, &lo, &hi, &size);
     if (!grid) return grid.status();
     Template one = tt;
     one.label = 1;

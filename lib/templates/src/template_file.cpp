@@ -77,42 +77,6 @@ std::string known_type_list() {
   return s + ", \"knee\"";
 }
 
-Result<nlohmann::json> read_json_file(const std::string& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) {
-    return Status::error(ErrorCode::kFileNotFound,
-                         path + ": cannot open template file (no such regular file)");
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::error(ErrorCode::kFileNotFound, path + ": cannot open template file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string text = ss.str();
-  try {
-    return nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    // Line and column of the byte the parser stopped at (e.byte is 1-based).
-    std::size_t line = 1, column = 1;
-    const std::size_t stop = e.byte == 0 ? 0 : std::min<std::size_t>(e.byte - 1, text.size());
-    for (std::size_t i = 0; i < stop; ++i) {
-      if (text[i] == '\n') {
-        ++line;
-        column = 1;
-      } else {
-        ++column;
-      }
-    }
-    std::string what = e.what();
-    // nlohmann's message: "[json.exception.parse_error.101] parse error at line 3, column 5:
-    // syntax error while parsing ..."; keep the part after the last ": " prefix tag.
-    const auto colon = what.find("syntax error");
-    if (colon != std::string::npos) what = what.substr(colon);
-    return Status::error(ErrorCode::kCorruptFile, path + ": not valid JSON at line " +
-                                                      std::to_string(line) + ", column " +
-                                                      std::to_string(column) + ": " + what);
-  }
-}
-
 Status check_schema(const nlohmann::json& object, const JsonPath& at) {
   if (!object.is_object()) {
     return invalid(at, "expected a template object, got " + json_type_phrase(object));

@@ -23,6 +23,10 @@ struct JsonPath {
   std::string prefix() const;
 };
 
+// The JSON document of a template file. kFileNotFound (no such regular file, or
+// unreadable), kCorruptFile ("not valid JSON at line L, column C: ...").
+Result<nlohmann::json> read_json_file(const std::string& path);
+
 // The JSON type's name as a user reads it: "a number", "a string", "an array", ...
 std::string json_type_phrase(const nlohmann::json& value);
 
