@@ -406,6 +406,41 @@ Result<image::ImageGeometry> clipped_sub_grid(const image::ImageGeometry& g,
   return image::ImageGeometry::create(*size, g.spacing(), origin, g.direction());
 }
 
+// Dice of `t` voxelised (voxel centre inside) on the voxels [lo, hi] of the segmentation's
+// grid, clipped to it, against `label`; the voxel counts of both sets, and optionally the
+// template's voxels on that sub-grid.
+Result<double> dice_in_box(const Template& t, const image::LabelImage& seg, Label label,
+                           std::array<std::int64_t, 3> lo, std::array<std::int64_t, 3> hi,
+                           long long* n_seg, long long* n_template,
+                           image::LabelImage* template_mask) {
+  std::array<std::int64_t, 3> size{};
+  auto grid = clipped_sub_grid(seg.geometry(), &lo, &hi, &size);
+  if (!grid) return grid.status();
+  Template one = t;
+  one.label = 1;
+  auto voxels = voxelise({one}, *grid, VoxeliseOptions{});
+  if (!voxels) return voxels.status();
+  long long both = 0;
+  *n_seg = 0;
+  *n_template = 0;
+  std::int64_t flat = 0;
+  for (std::int64_t k = 0; k < size[2]; ++k) {
+    for (std::int64_t j = 0; j < size[1]; ++j) {
+      for (std::int64_t i = 0; i < size[0]; ++i, ++flat) {
+        const bool x = seg.at(lo[0] + i, lo[1] + j, lo[2] + k) == label;
+        const bool y = voxels->image.labels()[flat] != 0;
+        *n_seg += x;
+        *n_template += y;
+        both += x && y;
+      }
+    }
+  }
+  if (template_mask != nullptr) *template_mask = std::move(voxels->image);
+  return *n_seg + *n_template == 0
+             ? 0.0
+             : 2.0 * static_cast<double>(both) / static_cast<double>(*n_seg + *n_template);
+}
+
 // Dice of the template voxelised on the segmentation's grid (voxel centre inside) against
 // the label, over the union of the label's box and the template's index box (from dense
 // surface samples, one voxel added), clipped to the image. `template_mask` (optional)
@@ -421,10 +456,6 @@ Result<double> dice_on_grid(const image::LabelImage& seg, Label label, const Lab
         g.physical_to_index(frame.to_world(meniscus_local_point(p.data(), q.tau, q.rho, q.eta)));
     grow_index_box(c, &lo, &hi);
   }
-  std::array<std::int64_t, 3> size{};
-  auto sub = clipped_sub_grid(g, &lo, &hi, &size);
-  if (!sub) return sub.status();
-  const image::ImageGeometry grid = *sub;
   Template t;
   t.name = "fitted";
   t.label = 1;
@@ -432,28 +463,7 @@ Result<double> dice_on_grid(const image::LabelImage& seg, Label label, const Lab
   m.frame = frame;
   set_meniscus_parameter_vector(p, &m);
   t.params = m;
-  auto voxels = voxelise({t}, grid, VoxeliseOptions{});
-  if (!voxels) return voxels.status();
-  image::LabelImage mask = std::move(voxels->image);
-  long long both = 0;
-  *n_seg = 0;
-  *n_template = 0;
-  std::int64_t flat = 0;
-  for (std::int64_t k = 0; k < size[2]; ++k) {
-    for (std::int64_t j = 0; j < size[1]; ++j) {
-      for (std::int64_t i = 0; i < size[0]; ++i, ++flat) {
-        const bool x = seg.at(lo[0] + i, lo[1] + j, lo[2] + k) == label;
-        const bool y = mask.labels()[flat] != 0;
-        *n_seg += x;
-        *n_template += y;
-        both += x && y;
-      }
-    }
-  }
-  if (template_mask != nullptr) *template_mask = std::move(mask);
-  return *n_seg + *n_template == 0
-             ? 0.0
-             : 2.0 * static_cast<double>(both) / static_cast<double>(*n_seg + *n_template);
+  return dice_in_box(t, seg, label, lo, hi, n_seg, n_template, template_mask);
 }
 
 // The start candidates: the start as it is, then the principal-axes ones.
@@ -622,32 +632,7 @@ Result<FitParamsResult> fit_generic(const Template& start, const image::LabelIma
       const Vec3 c = g.physical_to_index(x);
       grow_index_box(c, &lo, &hi);
     }
-    std::array<std::int64_t, 3> size{};
-    auto grid = clipped_sub_grid(g, &lo, &hi, &size);
-    if (!grid) return grid.status();
-    Template one = tt;
-    one.label = 1;
-    auto voxels = voxelise({one}, grid.value(), VoxeliseOptions{});
-    if (!voxels) return voxels.status();
-    long long both = 0;
-    *n_seg = 0;
-    *n_tpl = 0;
-    std::int64_t flat = 0;
-    for (std::int64_t k = 0; k < size[2]; ++k) {
-      for (std::int64_t j = 0; j < size[1]; ++j) {
-        for (std::int64_t i = 0; i < size[0]; ++i, ++flat) {
-          const bool x = seg.at(lo[0] + i, lo[1] + j, lo[2] + k) == label;
-          const bool y = voxels->image.labels()[flat] != 0;
-          *n_seg += x;
-          *n_tpl += y;
-          both += x && y;
-        }
-      }
-    }
-    if (mask_out != nullptr) *mask_out = std::move(voxels->image);
-    return *n_seg + *n_tpl == 0
-               ? 0.0
-               : 2.0 * static_cast<double>(both) / static_cast<double>(*n_seg + *n_tpl);
+    return dice_in_box(tt, seg, label, lo, hi, n_seg, n_tpl, mask_out);
   };
   image::LabelImage mask;
   auto dice =
