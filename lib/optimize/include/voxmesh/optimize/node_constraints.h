@@ -1,0 +1,84 @@
+// What each node may do while the optimiser moves the mesh: stay fixed, move freely, or
+// slide on one or two implicit surfaces; optionally with an anchor pulling it towards a
+// target position. And the rules that derive those roles from a mesh's own topology.
+//
+// Classification (classify_nodes). Each node is looked at through the cells around it:
+//   * its material pairs: the distinct label pairs (a, b), a < b, of the faces it lies on
+//     that are boundary faces (b's side is outside: pair (0, a), label 0 = outside) or
+//     interface faces (two cells of different labels);
+//   * no pair: an interior node, kFree;
+//   * one pair: a surface node (on the outer boundary of label a, or on the interface a|b),
+//     kOnSurface with that pair;
+//   * two or three pairs sharing one common label set of exactly three materials (a curve
+//     where three materials meet, outside counting as a material): kOnCurve with its two
+//     pairs of smallest labels, held on both surfaces (so it slides along their
+//     intersection);
+//   * four or more materials, or pairs that do not form such a curve: a corner, kFixed.
+// Sharp feature curves of the boundary itself (no material change) are not detected: a
+// surface given by a field is smooth or its own nodes say where its creases are; with
+// fix_boundary every boundary and interface node is fixed anyway.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/core/types.h"
+#include "voxmesh/mesh/mesh.h"
+#include "voxmesh/optimize/surface_field.h"
+
+namespace voxmesh::optimize {
+
+enum class NodeRole : std::uint8_t {
+  kFree,       // moves in 3-D
+  kFixed,      // never moves
+  kOnSurface,  // held on one surface (NodeConstraints::surface[node][0])
+  kOnCurve,    // held on two surfaces (both entries of surface[node]): their intersection
+};
+
+// A material pair: labels a < b; a = 0 means the outside of the mesh.
+using LabelPair = std::array<Label, 2>;
+
+struct NodeClassification {
+  std::vector<NodeRole> role;               // #points
+  std::vector<LabelPair> pairs;             // the distinct pairs used, ascending
+  std::vector<std::array<int, 2>> pair_of;  // #points: indices into `pairs`, -1 unused
+  std::int64_t interior = 0, surface = 0, curve = 0, corner = 0;  // node counts by role
+};
+
+// Roles from the mesh's labels and boundary as described at the top. Needs a volume mesh
+// (kInvalidArgument otherwise). Nodes no cell uses are kFixed.
+Result<NodeClassification> classify_nodes(const mesh::Mesh& mesh);
+
+struct Anchor {
+  Index node = 0;
+  std::array<double, 3> target{0, 0, 0};  // mm
+  double weight = 1.0;                    // residual weight x |x - target| / h
+};
+
+// Input of optimize_mesh: one role per node and, for kOnSurface / kOnCurve nodes, the
+// surfaces they are held on (indices into `surfaces`; the second is -1 for kOnSurface).
+struct NodeConstraints {
+  std::vector<NodeRole> role;               // #points
+  std::vector<std::array<int, 2>> surface;  // #points
+  std::vector<std::shared_ptr<const SurfaceField>> surfaces;
+  std::vector<Anchor> anchors;  // any nodes, at most one anchor each
+  // kInvalidArgument naming the first problem: sizes not #points, a surface index out of
+  // range or missing for a held node, an anchor node out of range or repeated, a weight
+  // that is not finite and positive.
+  Status validate(std::int64_t num_points) const;
+};
+
+// Every boundary and interface node (any pair) fixed, interior nodes free.
+NodeConstraints fix_boundary_constraints(const NodeClassification& classes);
+
+// Surface and curve nodes held on the fields of their pairs: `field_of_pair[i]` is the
+// field of classes.pairs[i] (null: the nodes of that pair are fixed instead); corners
+// fixed, interior nodes free. kInvalidArgument when the sizes differ.
+Result<NodeConstraints> surface_constraints(
+    const NodeClassification& classes,
+    const std::vector<std::shared_ptr<const SurfaceField>>& field_of_pair);
+
+}  // namespace voxmesh::optimize
