@@ -1,0 +1,187 @@
+#include "costs.h"
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/sized_cost_function.h>
+
+#include <array>
+
+#include "element_jacobians.h"
+
+namespace voxmesh::optimize::detail {
+
+namespace {
+
+using mesh::CellType;
+
+// Adapts Ceres' one-argument-per-block call to a node array. N is the node count of the
+// cell type; Ceres calls the overload with N + 1 arguments.
+template <class Derived>
+struct NodeArrayFunctor {
+  template <class T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, T* r) const {
+    const T* x[] = {a, b, c, d};
+    return static_cast<const Derived&>(*this).eval(x, r);
+  }
+  template <class T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, const T* e, T* r) const {
+    const T* x[] = {a, b, c, d, e};
+    return static_cast<const Derived&>(*this).eval(x, r);
+  }
+  template <class T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, const T* e, const T* f,
+                  T* r) const {
+    const T* x[] = {a, b, c, d, e, f};
+    return static_cast<const Derived&>(*this).eval(x, r);
+  }
+  template <class T>
+  bool operator()(const T* a, const T* b, const T* c, const T* d, const T* e, const T* f,
+                  const T* g, const T* h, T* r) const {
+    const T* x[] = {a, b, c, d, e, f, g, h};
+    return static_cast<const Derived&>(*this).eval(x, r);
+  }
+};
+
+template <CellType kType>
+struct UntangleFunctor : NodeArrayFunctor<UntangleFunctor<kType>> {
+  explicit UntangleFunctor(double beta) : beta(beta) {}
+  double beta;
+  template <class T>
+  bool eval(const T* const* x, T* r) const {
+    constexpr int kCorners = num_corner_samples(kType);
+    for (int i = 0; i < kCorners; ++i) r[i] = hinge(det3(corner_sample<T>(kType, x, i)));
+    for (int g = 0; g < num_gauss_samples(kType); ++g) {
+      r[kCorners + g] = hinge(det3(hex_gauss_sample<T>(x, g)));
+    }
+    return true;
+  }
+  template <class T>
+  T hinge(const T& det) const {
+    return det < T(beta) ? (T(beta) - det) / beta : T(0);
+  }
+};
+
+template <CellType kType>
+struct ShapeFunctor : NodeArrayFunctor<ShapeFunctor<kType>> {
+  ShapeFunctor() : winv(ideal_corner_inverse(kType)) {}
+  Mat3<double> winv;
+  template <class T>
+  bool eval(const T* const* x, T* r) const {
+    for (int g = 0; g < num_gauss_samples(kType); ++g) {
+      if (!(det3(hex_gauss_sample<T>(x, g)) > T(0))) return false;
+    }
+    const Mat3<T> w = winv.template cast<T>();
+    for (int i = 0; i < num_corner_samples(kType); ++i) {
+      const Mat3<T> a = corner_sample<T>(kType, x, i);
+      if (!(det3(a) > T(0))) return false;
+      r[i] = inverse_mean_ratio<T>(a * w) - 1.0;
+    }
+    return true;
+  }
+};
+
+// Block size 3 per node, one per element of the index pack.
+template <int>
+constexpr int kThree = 3;
+
+template <CellType kType, int... kBlocks>
+ceres::CostFunction* untangle_with(double beta, std::integer_sequence<int, kBlocks...>) {
+  constexpr int kResiduals = num_corner_samples(kType) + num_gauss_samples(kType);
+  return new ceres::AutoDiffCostFunction<UntangleFunctor<kType>, kResiduals, kThree<kBlocks>...>(
+      new UntangleFunctor<kType>(beta));
+}
+
+template <CellType kType, int... kBlocks>
+ceres::CostFunction* shape_with(std::integer_sequence<int, kBlocks...>) {
+  constexpr int kResiduals = num_corner_samples(kType);
+  return new ceres::AutoDiffCostFunction<ShapeFunctor<kType>, kResiduals, kThree<kBlocks>...>(
+      new ShapeFunctor<kType>());
+}
+
+template <CellType kType>
+using Blocks = std::make_integer_sequence<int, mesh::num_cell_nodes(kType)>;
+
+class SurfaceCost final : public ceres::SizedCostFunction<1, 3> {
+ public:
+  SurfaceCost(const SurfaceField* field, double scale) : field_(field), scale_(scale) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    double g[3];
+    const bool want = jacobians != nullptr && jacobians[0] != nullptr;
+    residuals[0] = scale_ * field_->value(parameters[0], want ? g : nullptr);
+    if (want) {
+      for (int d = 0; d < 3; ++d) jacobians[0][d] = scale_ * g[d];
+    }
+    return true;
+  }
+
+ private:
+  const SurfaceField* field_;
+  double scale_;  // w / h
+};
+
+class AnchorCost final : public ceres::SizedCostFunction<3, 3> {
+ public:
+  AnchorCost(const double* target, double scale)
+      : target_{target[0], target[1], target[2]}, scale_(scale) {}
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    for (int d = 0; d < 3; ++d) residuals[d] = scale_ * (parameters[0][d] - target_[d]);
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      for (int i = 0; i < 9; ++i) jacobians[0][i] = (i % 4 == 0) ? scale_ : 0.0;
+    }
+    return true;
+  }
+
+ private:
+  std::array<double, 3> target_;
+  double scale_;
+};
+
+}  // namespace
+
+ceres::CostFunction* make_untangle_cost(CellType type, double beta) {
+  switch (type) {
+    case CellType::kTetrahedron:
+      return untangle_with<CellType::kTetrahedron>(beta, Blocks<CellType::kTetrahedron>{});
+    case CellType::kHexahedron:
+      return untangle_with<CellType::kHexahedron>(beta, Blocks<CellType::kHexahedron>{});
+    case CellType::kWedge:
+      return untangle_with<CellType::kWedge>(beta, Blocks<CellType::kWedge>{});
+    case CellType::kPyramid:
+      return untangle_with<CellType::kPyramid>(beta, Blocks<CellType::kPyramid>{});
+    default:
+      return nullptr;
+  }
+}
+
+ceres::CostFunction* make_shape_cost(CellType type) {
+  switch (type) {
+    case CellType::kTetrahedron:
+      return shape_with<CellType::kTetrahedron>(Blocks<CellType::kTetrahedron>{});
+    case CellType::kHexahedron:
+      return shape_with<CellType::kHexahedron>(Blocks<CellType::kHexahedron>{});
+    case CellType::kWedge:
+      return shape_with<CellType::kWedge>(Blocks<CellType::kWedge>{});
+    case CellType::kPyramid:
+      return shape_with<CellType::kPyramid>(Blocks<CellType::kPyramid>{});
+    default:
+      return nullptr;
+  }
+}
+
+ceres::CostFunction* make_surface_cost(const SurfaceField* field, double weight, double h) {
+  return new SurfaceCost(field, weight / h);
+}
+
+ceres::CostFunction* make_anchor_cost(const double* target, double weight, double h) {
+  return new AnchorCost(target, weight / h);
+}
+
+int untangle_residuals(CellType type) {
+  return mesh::cell_dimension(type) == 3 ? num_corner_samples(type) + num_gauss_samples(type) : 0;
+}
+int shape_residuals(CellType type) {
+  return mesh::cell_dimension(type) == 3 ? num_corner_samples(type) : 0;
+}
+
+}  // namespace voxmesh::optimize::detail

@@ -1,0 +1,40 @@
+// Cost functions of the optimiser (optimize.h): per element an AutoDiff untangle or shape
+// cost with one parameter block of 3 per node (the node count is a template parameter),
+// per held node the analytic surface residual, per anchor the analytic anchor residual.
+//
+// Nodes of an element that do not move are parameter blocks set constant rather than
+// constants baked into the functor: the fixed-size AutoDiff functor stays one type per
+// cell type (no DynamicAutoDiff, no per-pattern templates), and the constant blocks are
+// only the one ring of nodes around the free region, so their number scales with the
+// problem, not with the mesh (Ceres drops them from the reduced program).
+#pragma once
+
+#include <ceres/cost_function.h>
+
+#include "voxmesh/mesh/cell_type.h"
+#include "voxmesh/optimize/surface_field.h"
+
+namespace voxmesh::optimize::detail {
+
+// Residual per sample (corner; hexahedra also Gauss point) max(0, beta - det) / beta: a
+// squared hinge in the cost, zero once every det >= beta. `beta` > 0 is in mm^3 for the
+// samples of element_jacobians.h (a cube of edge h: det h^3 at corners and Gauss points).
+// Null for a type without corner frames (2-D cells).
+ceres::CostFunction* make_untangle_cost(mesh::CellType type, double beta);
+
+// Residual per corner mu - 1, mu the inverse mean ratio of T = A W^-1. The evaluation fails
+// (returns false) when det <= 0 at any corner or (hexahedra) Gauss point: a barrier, so
+// Ceres rejects every step that would invert the element. Null for 2-D cells.
+ceres::CostFunction* make_shape_cost(mesh::CellType type);
+
+// w phi(x) / h (one residual, one block of 3), phi's gradient from the field.
+ceres::CostFunction* make_surface_cost(const SurfaceField* field, double weight, double h);
+
+// w (x - target) / h (three residuals, one block of 3).
+ceres::CostFunction* make_anchor_cost(const double* target, double weight, double h);
+
+// Residuals per element of the two costs.
+int untangle_residuals(mesh::CellType type);
+int shape_residuals(mesh::CellType type);
+
+}  // namespace voxmesh::optimize::detail

@@ -1,0 +1,851 @@
+#include "voxmesh/optimize/optimize.h"
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <unordered_map>
+
+#include "cell_eval.h"
+#include "costs.h"
+#include "voxmesh/mesh/topology.h"
+
+namespace voxmesh::optimize {
+
+namespace {
+
+using detail::CellEval;
+using detail::evaluate_cell;
+using detail::is_bad;
+using mesh::CellType;
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string fmt(double v) {
+  std::ostringstream s;
+  s.precision(4);
+  s << v;
+  return s.str();
+}
+
+bool is_volume(const mesh::Mesh& mesh, std::int64_t c) {
+  return mesh::cell_dimension(mesh.cell_type(c)) == 3;
+}
+
+bool is_held(NodeRole r) { return r == NodeRole::kOnSurface || r == NodeRole::kOnCurve; }
+
+// NodeConstraints::validate's rules, checked here so the optimiser does not depend on
+// where that function is implemented.
+Status check_constraints(const NodeConstraints& c, std::int64_t n) {
+  auto bad = [](const std::string& m) {
+    return Status::error(ErrorCode::kInvalidArgument, "node constraints: " + m);
+  };
+  if (static_cast<std::int64_t>(c.role.size()) != n) return bad("role size is not #points");
+  if (static_cast<std::int64_t>(c.surface.size()) != n) {
+    return bad("surface size is not #points");
+  }
+  const int ns = static_cast<int>(c.surfaces.size());
+  for (std::int64_t p = 0; p < n; ++p) {
+    const int need = c.role[p] == NodeRole::kOnSurface ? 1
+                     : c.role[p] == NodeRole::kOnCurve ? 2
+                                                       : 0;
+    for (int k = 0; k < need; ++k) {
+      const int s = c.surface[p][k];
+      if (s < 0 || s >= ns || !c.surfaces[s]) {
+        return bad("node " + std::to_string(p) + " has no valid surface " + std::to_string(k));
+      }
+    }
+  }
+  std::vector<Index> nodes;
+  for (const Anchor& a : c.anchors) {
+    if (a.node < 0 || a.node >= n) return bad("anchor node out of range");
+    if (!std::isfinite(a.weight) || a.weight <= 0) return bad("anchor weight not positive");
+    for (double t : a.target) {
+      if (!std::isfinite(t)) return bad("anchor target not finite");
+    }
+    nodes.push_back(a.node);
+  }
+  std::sort(nodes.begin(), nodes.end());
+  if (std::adjacent_find(nodes.begin(), nodes.end()) != nodes.end()) {
+    return bad("a node has two anchors");
+  }
+  return Status::ok();
+}
+
+int surface_count(NodeRole r) {
+  return r == NodeRole::kOnSurface ? 1 : r == NodeRole::kOnCurve ? 2 : 0;
+}
+
+// Largest |phi| over the node's surfaces.
+double surface_distance(const NodeConstraints& c, Index p, const double* x) {
+  double d = 0;
+  for (int k = 0; k < surface_count(c.role[p]); ++k) {
+    d = std::max(d, std::abs(c.surfaces[c.surface[p][k]]->value(x, nullptr)));
+  }
+  return d;
+}
+
+// Mean edge length of the cells around a node.
+double node_size(const mesh::Mesh& mesh, const mesh::NodeCells& inc, Index p) {
+  double s = 0;
+  int n = 0;
+  for (const Index* c = inc.begin(p); c != inc.end(p); ++c) {
+    if (!is_volume(mesh, *c)) continue;
+    s += detail::mean_edge_length(mesh, *c);
+    ++n;
+  }
+  return n > 0 ? s / n : 1.0;
+}
+
+// glog (under Ceres) prints warnings about failed evaluations, which the shape barrier
+// produces on purpose: raise its threshold while a solve runs.
+class QuietGlog {
+ public:
+  QuietGlog() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (depth()++ == 0) {
+      saved() = FLAGS_minloglevel;
+      FLAGS_minloglevel = std::max(FLAGS_minloglevel, google::GLOG_FATAL);
+    }
+  }
+  ~QuietGlog() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (--depth() == 0) FLAGS_minloglevel = saved();
+  }
+  QuietGlog(const QuietGlog&) = delete;
+  QuietGlog& operator=(const QuietGlog&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static int& depth() {
+    static int d = 0;
+    return d;
+  }
+  static int& saved() {
+    static int s = 0;
+    return s;
+  }
+};
+
+struct FreeRegion {
+  std::vector<Index> free_nodes;  // parameter blocks that may move
+  std::vector<Index> cells;       // volume cells with a free node
+  std::vector<char> is_free;      // #points
+  std::vector<double> cell_size;  // mean edge length per entry of `cells`
+  std::int64_t seeds = 0;         // bad cells + held nodes off their surfaces
+};
+
+class Optimizer {
+ public:
+  Optimizer(mesh::Mesh& mesh, const NodeConstraints& cons, const OptimizeOptions& opt,
+            OptimizeReport& report)
+      : mesh_(mesh), cons_(cons), opt_(opt), report_(report), inc_(mesh::node_cells(mesh)) {
+    threads_ = opt.num_threads > 0
+                   ? opt.num_threads
+                   : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+    for (std::size_t i = 0; i < cons.anchors.size(); ++i) anchor_of_[cons.anchors[i].node] = i;
+    for (Index p = 0; p < static_cast<Index>(mesh.num_points()); ++p) {
+      if (is_held(cons.role[p])) held_.push_back(p);
+    }
+  }
+
+  void run() {
+    std::int64_t last_bad = std::numeric_limits<std::int64_t>::max();
+    for (int round = 0; round < opt_.max_rounds; ++round) {
+      FreeRegion region = build_region(round);
+      if (region.free_nodes.empty()) {
+        if (round == 0 && region.seeds > 0) {
+          report_.notes.push_back("no node near the bad elements may move (all fixed)");
+        }
+        break;
+      }
+      report_.free_nodes = static_cast<std::int64_t>(region.free_nodes.size());
+      report_.problem_cells = static_cast<std::int64_t>(region.cells.size());
+      ++report_.rounds;
+      // Positions to restore if the round makes things worse.
+      std::vector<double> saved(3 * region.free_nodes.size());
+      for (std::size_t i = 0; i < region.free_nodes.size(); ++i) {
+        std::copy_n(mesh_.point(region.free_nodes[i]), 3, saved.data() + 3 * i);
+      }
+      const std::vector<CellEval> before = evaluate(region.cells);
+      std::vector<char> frozen(mesh_.num_points(), 0);
+      untangle(region, frozen);
+      shape(region, frozen);
+      project(region, frozen);
+      const std::vector<CellEval> after = evaluate(region.cells);
+      std::string why;
+      if (worse(region, before, after, &why)) {
+        for (std::size_t i = 0; i < region.free_nodes.size(); ++i) {
+          std::copy_n(saved.data() + 3 * i, 3, mesh_.points.data() + 3 * region.free_nodes[i]);
+        }
+        report_.notes.push_back("round " + std::to_string(round + 1) + " restored: " + why);
+        break;
+      }
+      std::int64_t bad = 0;
+      for (std::size_t i = 0; i < region.cells.size(); ++i) {
+        bad += is_bad(after[i], mesh_.cell_type(region.cells[i]), opt_) ? 1 : 0;
+      }
+      for (Index p : region.free_nodes) {  // held nodes still off their surfaces
+        if (!is_held(cons_.role[p])) continue;
+        bad += surface_distance(cons_, p, mesh_.point(p)) >
+               opt_.surface_tolerance * node_size(mesh_, inc_, p);
+      }
+      if (bad == 0 || bad >= last_bad) break;  // done here, or no progress
+      last_bad = bad;
+    }
+  }
+
+ private:
+  std::vector<CellEval> evaluate(const std::vector<Index>& cells) const {
+    std::vector<CellEval> out(cells.size());
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, cells.size(), 256), [&](auto r) {
+      for (std::size_t i = r.begin(); i != r.end(); ++i) out[i] = evaluate_cell(mesh_, cells[i]);
+    });
+    return out;
+  }
+
+  double target(Index c) const { return detail::quality_target(mesh_.cell_type(c), opt_); }
+
+  // A round is worse when more of its cells are inverted, or when a cell valid before
+  // ends lower than both its own start and its type's target.
+  bool worse(const FreeRegion& region, const std::vector<CellEval>& before,
+             const std::vector<CellEval>& after, std::string* why) const {
+    std::int64_t inv0 = 0, inv1 = 0, lowered = 0;
+    for (std::size_t i = 0; i < before.size(); ++i) {
+      inv0 += before[i].inverted() ? 1 : 0;
+      inv1 += after[i].inverted() ? 1 : 0;
+      if (!before[i].inverted() && !after[i].inverted()) {
+        const double floor = std::min(before[i].quality, target(region.cells[i]));
+        if (after[i].quality < floor - 1e-9) ++lowered;
+      } else if (!before[i].inverted() && after[i].inverted()) {
+        ++lowered;
+      }
+    }
+    if (inv1 > inv0) {
+      *why = std::to_string(inv1) + " inverted elements instead of " + std::to_string(inv0);
+      return true;
+    }
+    if (inv1 == inv0 && lowered > 0) {
+      *why = std::to_string(lowered) + " valid elements would end below their start and target";
+      return true;
+    }
+    return false;
+  }
+
+  FreeRegion build_region(int round) const {
+    const std::int64_t np = mesh_.num_points(), nc = mesh_.num_cells();
+    FreeRegion reg;
+    reg.is_free.assign(np, 0);
+    std::vector<char> in(np, 0);
+    if (opt_.region == Region::kAll && round == 0) {
+      std::fill(in.begin(), in.end(), 1);
+    } else {
+      std::vector<char> bad(nc, 0);
+      tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nc, 4096), [&](auto r) {
+        for (std::int64_t c = r.begin(); c != r.end(); ++c) {
+          if (is_volume(mesh_, c) && is_bad(evaluate_cell(mesh_, c), mesh_.cell_type(c), opt_)) {
+            bad[c] = 1;
+          }
+        }
+      });
+      std::vector<char> off(held_.size(), 0);
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, held_.size(), 256), [&](auto r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const Index p = held_[i];
+          const double tol = opt_.surface_tolerance * node_size(mesh_, inc_, p);
+          off[i] = surface_distance(cons_, p, mesh_.point(p)) > tol ? 1 : 0;
+        }
+      });
+      std::vector<Index> layer;
+      for (std::int64_t c = 0; c < nc; ++c) {
+        if (!bad[c]) continue;
+        ++reg.seeds;
+        const Index* nodes = mesh_.cell_nodes(c);
+        for (int k = 0; k < mesh_.cell_size(c); ++k) {
+          if (!in[nodes[k]]) {
+            in[nodes[k]] = 1;
+            layer.push_back(nodes[k]);
+          }
+        }
+      }
+      for (std::size_t i = 0; i < held_.size(); ++i) {
+        if (!off[i]) continue;
+        ++reg.seeds;
+        if (!in[held_[i]]) {
+          in[held_[i]] = 1;
+          layer.push_back(held_[i]);
+        }
+      }
+      // Grow by rings of neighbours (nodes sharing a cell).
+      for (int ring = 0; ring < opt_.rings && !layer.empty(); ++ring) {
+        std::vector<Index> next;
+        for (Index p : layer) {
+          for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+            const Index* nodes = mesh_.cell_nodes(*c);
+            for (int k = 0; k < mesh_.cell_size(*c); ++k) {
+              if (!in[nodes[k]]) {
+                in[nodes[k]] = 1;
+                next.push_back(nodes[k]);
+              }
+            }
+          }
+        }
+        layer.swap(next);
+      }
+    }
+    std::vector<Index> cells;
+    for (std::int64_t p = 0; p < np; ++p) {
+      if (!in[p] || cons_.role[p] == NodeRole::kFixed || inc_.degree(static_cast<Index>(p)) == 0) {
+        continue;
+      }
+      reg.is_free[p] = 1;
+      reg.free_nodes.push_back(static_cast<Index>(p));
+      for (const Index* c = inc_.begin(static_cast<Index>(p)); c != inc_.end(static_cast<Index>(p));
+           ++c) {
+        if (is_volume(mesh_, *c)) cells.push_back(*c);
+      }
+    }
+    std::sort(cells.begin(), cells.end());
+    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+    reg.cells = std::move(cells);
+    reg.cell_size.resize(reg.cells.size());
+    for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+      reg.cell_size[i] = detail::mean_edge_length(mesh_, reg.cells[i]);
+    }
+    return reg;
+  }
+
+  // The untangle threshold of a cell: beta x the ideal det of its size.
+  double beta(Index c, double h) const {
+    const double ideal =
+        mesh_.cell_type(c) == CellType::kTetrahedron ? h * h * h / std::sqrt(2.0) : h * h * h;
+    return std::max(opt_.untangle_beta * ideal, std::numeric_limits<double>::min());
+  }
+
+  std::vector<double*> blocks(Index c) {
+    std::vector<double*> b(mesh_.cell_size(c));
+    const Index* nodes = mesh_.cell_nodes(c);
+    for (std::size_t k = 0; k < b.size(); ++k) b[k] = mesh_.points.data() + 3 * nodes[k];
+    return b;
+  }
+
+  bool movable(const FreeRegion& reg, const std::vector<char>& frozen, Index p) const {
+    return reg.is_free[p] && !frozen[p];
+  }
+
+  bool has_movable(const FreeRegion& reg, const std::vector<char>& frozen, Index c) const {
+    const Index* nodes = mesh_.cell_nodes(c);
+    for (int k = 0; k < mesh_.cell_size(c); ++k) {
+      if (movable(reg, frozen, nodes[k])) return true;
+    }
+    return false;
+  }
+
+  // Surface and anchor residuals of the movable nodes.
+  void add_node_residuals(ceres::Problem& problem, const FreeRegion& reg,
+                          const std::vector<char>& frozen) {
+    for (Index p : reg.free_nodes) {
+      if (frozen[p]) continue;
+      double* x = mesh_.points.data() + 3 * p;
+      const int ns = surface_count(cons_.role[p]);
+      const auto a = anchor_of_.find(p);
+      if (ns == 0 && a == anchor_of_.end()) continue;
+      const double h = node_size(mesh_, inc_, p);
+      for (int k = 0; k < ns; ++k) {
+        problem.AddResidualBlock(
+            detail::make_surface_cost(cons_.surfaces[cons_.surface[p][k]].get(),
+                                      opt_.surface_weight, h),
+            nullptr, x);
+      }
+      if (a != anchor_of_.end()) {
+        const Anchor& an = cons_.anchors[a->second];
+        problem.AddResidualBlock(detail::make_anchor_cost(an.target.data(), an.weight, h), nullptr,
+                                 x);
+      }
+    }
+  }
+
+  // Every parameter block of the problem that may not move is set constant.
+  void set_constant_blocks(ceres::Problem& problem, const FreeRegion& reg,
+                           const std::vector<char>& frozen) {
+    std::vector<double*> params;
+    problem.GetParameterBlocks(&params);
+    for (double* x : params) {
+      const Index p = static_cast<Index>((x - mesh_.points.data()) / 3);
+      if (!movable(reg, frozen, p)) problem.SetParameterBlockConstant(x);
+    }
+  }
+
+  // Untangling is a zero-residual problem (every hinge can vanish): Levenberg-Marquardt
+  // with sparse normal Cholesky converges fast. The shape residuals mu - 1 cannot all
+  // vanish (a large-residual problem): the Gauss-Newton model then promises a reduction
+  // to zero, and LM crawls with tiny trust regions (measured: a single tet 200
+  // iterations from mu 7 to 3.9). L-BFGS on the same cost reaches the optimum in about 10
+  // iterations, its Wolfe line search backs off from steps where the barrier fails, and
+  // it needs O(n) memory.
+  StageReport solve(const std::string& name, ceres::Problem& problem, bool line_search) {
+    StageReport st;
+    st.name = name;
+    const auto t0 = Clock::now();
+    ceres::Solver::Options so;
+    if (line_search) {
+      so.minimizer_type = ceres::LINE_SEARCH;
+      so.line_search_direction_type = ceres::LBFGS;
+    } else {
+      so.minimizer_type = ceres::TRUST_REGION;
+      so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+      so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    }
+    so.num_threads = threads_;
+    so.max_num_iterations = opt_.max_iterations;
+    so.logging_type = ceres::SILENT;
+    so.minimizer_progress_to_stdout = std::getenv("VOXMESH_OPT_DEBUG") != nullptr;
+    so.function_tolerance = 1e-8;
+    ceres::Solver::Summary sum;
+    {
+      QuietGlog quiet;
+      ceres::Solve(so, &problem, &sum);
+    }
+    st.iterations = sum.num_successful_steps + sum.num_unsuccessful_steps;
+    st.initial_cost = sum.initial_cost;
+    st.final_cost = sum.final_cost;
+    st.termination =
+        std::string(ceres::TerminationTypeToString(sum.termination_type)) + ": " + sum.message;
+    st.seconds = seconds_since(t0);
+    return st;
+  }
+
+  // Stage 1: only when a problem cell has a sample below its threshold.
+  void untangle(const FreeRegion& reg, const std::vector<char>& frozen) {
+    StageReport st;
+    st.name = "untangle";
+    const auto t0 = Clock::now();
+    auto below = [&]() {
+      std::int64_t n = 0;
+      for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+        n += evaluate_cell(mesh_, reg.cells[i]).min_det < beta(reg.cells[i], reg.cell_size[i]);
+      }
+      return n;
+    };
+    std::int64_t count = below();
+    if (count == 0) {
+      st.termination = "skipped: no determinant below the threshold";
+      st.seconds = seconds_since(t0);
+      report_.stages.push_back(st);
+      return;
+    }
+    count = smooth_start(reg, frozen, count, below);
+    // A few solves: each restarts the trust region from the last state.
+    for (int solve_no = 0; solve_no < 3 && count > 0; ++solve_no) {
+      ceres::Problem problem;
+      for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+        const Index c = reg.cells[i];
+        if (!has_movable(reg, frozen, c)) continue;
+        problem.AddResidualBlock(
+            detail::make_untangle_cost(mesh_.cell_type(c), beta(c, reg.cell_size[i])), nullptr,
+            blocks(c));
+      }
+      add_node_residuals(problem, reg, frozen);
+      set_constant_blocks(problem, reg, frozen);
+      StageReport s = solve("untangle", problem, false);
+      if (solve_no == 0) {
+        st = s;
+      } else {
+        st.iterations += s.iterations;
+        st.final_cost = s.final_cost;
+        st.termination = s.termination;
+      }
+      const std::int64_t now = below();
+      const bool progress = now < count;
+      count = now;
+      if (!progress) break;
+    }
+    st.termination += " (" + std::to_string(count) + " elements below the threshold)";
+    st.seconds = seconds_since(t0);
+    report_.stages.push_back(st);
+  }
+
+  // A starting point for untangling: Laplacian smoothing (Jacobi, edge neighbours) of the
+  // free interior nodes, kept only if fewer cells end below the threshold. Folds a node
+  // moved past its neighbours are local minima of the hinge; the average of the
+  // neighbours is usually on the right side again.
+  template <class Below>
+  std::int64_t smooth_start(const FreeRegion& reg, const std::vector<char>& frozen,
+                            std::int64_t count, const Below& below) {
+    std::vector<Index> nodes;
+    for (Index p : reg.free_nodes) {
+      if (cons_.role[p] == NodeRole::kFree && !frozen[p] && anchor_of_.count(p) == 0) {
+        nodes.push_back(p);
+      }
+    }
+    if (nodes.empty()) return count;
+    std::vector<double> saved(3 * nodes.size()), next(3 * nodes.size());
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      std::copy_n(mesh_.point(nodes[i]), 3, saved.data() + 3 * i);
+    }
+    for (int it = 0; it < 10; ++it) {
+      tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nodes.size(), 256), [&](auto r) {
+        for (std::size_t i = r.begin(); i != r.end(); ++i) {
+          const Index p = nodes[i];
+          double sum[3] = {0, 0, 0};
+          int n = 0;
+          for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+            const mesh::CellTypeInfo& info = mesh::cell_info(mesh_.cell_type(*c));
+            const Index* v = mesh_.cell_nodes(*c);
+            for (int e = 0; e < info.num_edges; ++e) {
+              const Index a = v[info.edges[e][0]], b = v[info.edges[e][1]];
+              if (a != p && b != p) continue;
+              const double* q = mesh_.point(a == p ? b : a);
+              for (int d = 0; d < 3; ++d) sum[d] += q[d];
+              ++n;
+            }
+          }
+          for (int d = 0; d < 3; ++d) next[3 * i + d] = n > 0 ? sum[d] / n : mesh_.point(p)[d];
+        }
+      });
+      for (std::size_t i = 0; i < nodes.size(); ++i) {
+        std::copy_n(next.data() + 3 * i, 3, mesh_.points.data() + 3 * nodes[i]);
+      }
+    }
+    const std::int64_t now = below();
+    if (now < count) return now;
+    for (std::size_t i = 0; i < nodes.size(); ++i) {
+      std::copy_n(saved.data() + 3 * i, 3, mesh_.points.data() + 3 * nodes[i]);
+    }
+    return count;
+  }
+
+  // Stage 2: the barrier. Cells still inverted keep their nodes (frozen), so every cell
+  // with a moving node starts valid.
+  void shape(const FreeRegion& reg, std::vector<char>& frozen) {
+    const auto t0 = Clock::now();
+    for (Index c : reg.cells) {
+      if (evaluate_cell(mesh_, c).inverted()) {
+        const Index* nodes = mesh_.cell_nodes(c);
+        for (int k = 0; k < mesh_.cell_size(c); ++k) frozen[nodes[k]] = 1;
+      }
+    }
+    ceres::Problem problem;
+    for (Index c : reg.cells) {
+      if (!has_movable(reg, frozen, c)) continue;
+      problem.AddResidualBlock(detail::make_shape_cost(mesh_.cell_type(c)), nullptr, blocks(c));
+    }
+    add_node_residuals(problem, reg, frozen);
+    StageReport st;
+    if (problem.NumResidualBlocks() == 0) {
+      st.name = "shape";
+      st.termination = "skipped: no valid element with a moving node";
+    } else {
+      set_constant_blocks(problem, reg, frozen);
+      st = solve("shape", problem, true);
+    }
+    st.seconds = seconds_since(t0);
+    report_.stages.push_back(st);
+  }
+
+  // Quality acceptance of a node move: every cell around it valid and not below the lower
+  // of its previous quality and its target.
+  bool acceptable(Index p, const std::vector<double>& floor) const {
+    std::size_t i = 0;
+    for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+      if (!is_volume(mesh_, *c)) continue;
+      const CellEval e = evaluate_cell(mesh_, *c);
+      if (e.inverted() || e.quality < floor[i++] - 1e-12) return false;
+    }
+    return true;
+  }
+
+  // Stage 3: Newton steps of held nodes onto phi = 0 (minimum-norm step for the two
+  // surfaces of a curve node), halved until acceptable, else left where the solve put them.
+  void project(const FreeRegion& reg, const std::vector<char>& frozen) {
+    StageReport st;
+    st.name = "project";
+    const auto t0 = Clock::now();
+    std::int64_t nodes = 0, moved = 0, remaining = 0;
+    std::vector<double> floor;
+    for (Index p : reg.free_nodes) {
+      const int ns = surface_count(cons_.role[p]);
+      if (ns == 0 || frozen[p]) continue;
+      ++nodes;
+      double* x = mesh_.points.data() + 3 * p;
+      const double tol = opt_.surface_tolerance * node_size(mesh_, inc_, p);
+      bool any = false;
+      for (int it = 0; it < 8; ++it) {
+        Eigen::Matrix<double, 2, 3, Eigen::RowMajor> g;
+        g.setZero();
+        Eigen::Vector2d phi = Eigen::Vector2d::Zero();
+        for (int k = 0; k < ns; ++k) {
+          phi[k] = cons_.surfaces[cons_.surface[p][k]]->value(x, g.row(k).data());
+        }
+        if (phi.head(ns).cwiseAbs().maxCoeff() <= 0.5 * tol) break;
+        Eigen::Vector3d dx;
+        if (ns == 1) {
+          const double g2 = g.row(0).squaredNorm();
+          if (g2 <= 0) break;
+          dx = -phi[0] * g.row(0).transpose() / g2;
+        } else {
+          const Eigen::Matrix2d gg = g * g.transpose();
+          if (std::abs(gg.determinant()) <= 1e-12 * gg.squaredNorm()) break;
+          dx = -g.transpose() * gg.inverse() * phi;
+        }
+        floor.clear();
+        for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+          if (!is_volume(mesh_, *c)) continue;
+          const CellEval e = evaluate_cell(mesh_, *c);
+          floor.push_back(std::min(e.quality, target(*c)));
+        }
+        const Eigen::Vector3d x0(x[0], x[1], x[2]);
+        bool ok = false;
+        for (double a = 1; a >= 0.125 && !ok; a *= 0.5) {
+          for (int d = 0; d < 3; ++d) x[d] = x0[d] + a * dx[d];
+          ok = acceptable(p, floor);
+        }
+        if (!ok) {
+          for (int d = 0; d < 3; ++d) x[d] = x0[d];
+          break;
+        }
+        any = true;
+      }
+      moved += any ? 1 : 0;
+      remaining += surface_distance(cons_, p, x) > tol ? 1 : 0;
+    }
+    if (nodes == 0) {
+      st.termination = "skipped: no moving node on a surface";
+    } else {
+      st.termination = std::to_string(moved) + " of " + std::to_string(nodes) +
+                       " held nodes moved, " + std::to_string(remaining) + " beyond the tolerance";
+    }
+    st.seconds = seconds_since(t0);
+    report_.stages.push_back(st);
+  }
+
+  mesh::Mesh& mesh_;
+  const NodeConstraints& cons_;
+  const OptimizeOptions& opt_;
+  OptimizeReport& report_;
+  const mesh::NodeCells inc_;
+  int threads_ = 1;
+  std::unordered_map<Index, std::size_t> anchor_of_;
+  std::vector<Index> held_;
+};
+
+// Fewer inverted or bad elements; or as many, and a better worst quality or surface fit.
+bool improved(const QualitySnapshot& b, const QualitySnapshot& a) {
+  if (a.inverted_cells != b.inverted_cells) return a.inverted_cells < b.inverted_cells;
+  if (a.below_targets != b.below_targets) return a.below_targets < b.below_targets;
+  if (a.inverted_corners + a.inverted_gauss_points !=
+      b.inverted_corners + b.inverted_gauss_points) {
+    return a.inverted_corners + a.inverted_gauss_points <
+           b.inverted_corners + b.inverted_gauss_points;
+  }
+  return (a.hexes > 0 && a.min_scaled_jacobian > b.min_scaled_jacobian + 1e-9) ||
+         (a.hexes > 0 && a.p1_scaled_jacobian > b.p1_scaled_jacobian + 1e-9) ||
+         (a.tets > 0 && a.min_dihedral_deg > b.min_dihedral_deg + 1e-9) ||
+         a.surface_distance_mean < b.surface_distance_mean * (1 - 1e-6);
+}
+
+}  // namespace
+
+const char* region_name(Region r) { return r == Region::kAll ? "all" : "bad"; }
+
+Result<Region> parse_region(const std::string& name) {
+  if (name == "bad") return Region::kBad;
+  if (name == "all") return Region::kAll;
+  return Status::error(ErrorCode::kInvalidArgument,
+                       "region must be 'bad' or 'all', got '" + name + "'");
+}
+
+const char* optimize_outcome_name(OptimizeOutcome o) {
+  switch (o) {
+    case OptimizeOutcome::kDone:
+      return "done";
+    case OptimizeOutcome::kTargetMissed:
+      return "target missed";
+    case OptimizeOutcome::kUnchanged:
+      return "unchanged";
+  }
+  return "unknown";
+}
+
+Status OptimizeOptions::validate() const {
+  auto bad = [](const std::string& m) {
+    return Status::error(ErrorCode::kInvalidArgument, "optimize options: " + m);
+  };
+  if (rings < 0) return bad("rings must be >= 0");
+  if (!(target_scaled_jacobian >= 0 && target_scaled_jacobian <= 1)) {
+    return bad("target scaled Jacobian must be in [0, 1]");
+  }
+  if (!(target_dihedral_deg >= 0 && target_dihedral_deg < 70.53)) {
+    return bad("target dihedral angle must be in [0, 70.5) degrees");
+  }
+  if (!(untangle_beta > 0 && untangle_beta <= 1)) return bad("untangle beta must be in (0, 1]");
+  if (max_iterations < 1) return bad("max iterations must be >= 1");
+  if (max_rounds < 1) return bad("max rounds must be >= 1");
+  if (!(surface_weight > 0 && std::isfinite(surface_weight))) {
+    return bad("surface weight must be positive");
+  }
+  if (!(surface_tolerance > 0 && std::isfinite(surface_tolerance))) {
+    return bad("surface tolerance must be positive");
+  }
+  if (num_threads < 0) return bad("num threads must be >= 0 (0: all)");
+  return Status::ok();
+}
+
+QualitySnapshot measure_snapshot(const mesh::Mesh& mesh, const NodeConstraints& constraints,
+                                 const OptimizeOptions& options) {
+  const std::int64_t nc = mesh.num_cells();
+  struct Acc {
+    std::int64_t cells = 0, inv = 0, invc = 0, invg = 0, hexes = 0, tets = 0, below = 0;
+    double min_tet = std::numeric_limits<double>::infinity();
+  };
+  std::vector<double> hex_q(nc, std::numeric_limits<double>::quiet_NaN());
+  const Acc acc = tbb::parallel_reduce(
+      tbb::blocked_range<std::int64_t>(0, nc, 4096), Acc{},
+      [&](const tbb::blocked_range<std::int64_t>& r, Acc a) {
+        for (std::int64_t c = r.begin(); c != r.end(); ++c) {
+          if (!is_volume(mesh, c)) continue;
+          const CellType t = mesh.cell_type(c);
+          const CellEval e = evaluate_cell(mesh, c);
+          ++a.cells;
+          a.inv += e.inverted() ? 1 : 0;
+          a.invc += e.inverted_corners;
+          a.invg += e.inverted_gauss;
+          a.below += is_bad(e, t, options) ? 1 : 0;
+          if (t == CellType::kHexahedron) {
+            ++a.hexes;
+            hex_q[c] = e.quality;
+          } else if (t == CellType::kTetrahedron) {
+            ++a.tets;
+            a.min_tet = std::min(a.min_tet, e.quality);
+          }
+        }
+        return a;
+      },
+      [](Acc a, const Acc& b) {
+        a.cells += b.cells;
+        a.inv += b.inv;
+        a.invc += b.invc;
+        a.invg += b.invg;
+        a.hexes += b.hexes;
+        a.tets += b.tets;
+        a.below += b.below;
+        a.min_tet = std::min(a.min_tet, b.min_tet);
+        return a;
+      });
+  QualitySnapshot s;
+  s.cells = acc.cells;
+  s.inverted_cells = acc.inv;
+  s.inverted_corners = acc.invc;
+  s.inverted_gauss_points = acc.invg;
+  s.hexes = acc.hexes;
+  s.tets = acc.tets;
+  s.below_targets = acc.below;
+  s.min_dihedral_deg = acc.tets > 0 ? acc.min_tet : 0;
+  if (acc.hexes > 0) {
+    hex_q.erase(std::remove_if(hex_q.begin(), hex_q.end(), [](double v) { return std::isnan(v); }),
+                hex_q.end());
+    auto at = [&](double f) {
+      const std::size_t k = static_cast<std::size_t>(f * static_cast<double>(hex_q.size() - 1));
+      std::nth_element(hex_q.begin(), hex_q.begin() + k, hex_q.end());
+      return hex_q[k];
+    };
+    s.p5_scaled_jacobian = at(0.05);
+    s.p1_scaled_jacobian = at(0.01);
+    s.min_scaled_jacobian = *std::min_element(hex_q.begin(), hex_q.end());
+  }
+  const std::int64_t np = mesh.num_points();
+  if (static_cast<std::int64_t>(constraints.role.size()) == np &&
+      static_cast<std::int64_t>(constraints.surface.size()) == np) {
+    double sum = 0, mx = 0;
+    std::int64_t n = 0;
+    for (std::int64_t p = 0; p < np; ++p) {
+      if (!is_held(constraints.role[p])) continue;
+      const double d = surface_distance(constraints, static_cast<Index>(p), mesh.point(p));
+      sum += d;
+      mx = std::max(mx, d);
+      ++n;
+    }
+    s.held_nodes = n;
+    s.surface_distance_mean = n > 0 ? sum / n : 0;
+    s.surface_distance_max = mx;
+  }
+  return s;
+}
+
+Result<OptimizeReport> optimize_mesh(mesh::Mesh& mesh, const NodeConstraints& constraints,
+                                     const OptimizeOptions& options) {
+  const auto t0 = Clock::now();
+  if (Status s = options.validate(); !s) return s;
+  if (mesh.dimension() != 3) {
+    return Status::error(ErrorCode::kInvalidArgument, "optimize: the mesh has no volume cells");
+  }
+  if (mesh.num_cells() > kMaxIndex || mesh.num_points() > kMaxIndex) {
+    return Status::error(ErrorCode::kTooLarge, "optimize: more than 2^31 cells or points");
+  }
+  if (Status s = check_constraints(constraints, mesh.num_points()); !s) return s;
+
+  OptimizeReport report;
+  report.before = measure_snapshot(mesh, constraints, options);
+  const std::vector<double> input = mesh.points;
+  const bool needed = report.before.below_targets > 0 || options.region == Region::kAll ||
+                      report.before.surface_distance_max > 0;
+  if (needed) {
+    Optimizer(mesh, constraints, options, report).run();
+  }
+  report.after = measure_snapshot(mesh, constraints, options);
+  const QualitySnapshot& b = report.before;
+  if (report.after.inverted_cells > b.inverted_cells) {
+    mesh.points = input;
+    report.notes.push_back("the result had " + std::to_string(report.after.inverted_cells) +
+                           " inverted elements: input positions restored");
+    report.after = b;
+  } else if (mesh.points != input && !improved(b, report.after)) {
+    // Moved but no better (e.g. inverted elements whose nodes are all fixed): keep the
+    // input, so a mesh that cannot be repaired comes back as it was.
+    mesh.points = input;
+    report.notes.push_back("no improvement: input positions restored");
+    report.after = b;
+  }
+  const bool changed = mesh.points != input;
+  const QualitySnapshot& a = report.after;
+  if (a.inverted_cells == 0 && a.below_targets == 0) {
+    report.outcome = OptimizeOutcome::kDone;
+  } else {
+    report.outcome = changed ? OptimizeOutcome::kTargetMissed : OptimizeOutcome::kUnchanged;
+    if (a.inverted_cells > 0) {
+      report.notes.push_back(std::to_string(a.inverted_cells) + " elements stay inverted");
+    }
+    if (a.hexes > 0 && a.min_scaled_jacobian < options.target_scaled_jacobian) {
+      report.notes.push_back("min hex scaled Jacobian " + fmt(a.min_scaled_jacobian) +
+                             " below the target " + fmt(options.target_scaled_jacobian));
+    }
+    if (a.tets > 0 && a.min_dihedral_deg < options.target_dihedral_deg) {
+      report.notes.push_back("min tet dihedral angle " + fmt(a.min_dihedral_deg) +
+                             " deg below the target " + fmt(options.target_dihedral_deg));
+    }
+  }
+  if (!changed && needed && report.outcome == OptimizeOutcome::kUnchanged) {
+    report.notes.push_back("no improvement possible: input positions kept");
+  }
+  report.seconds = seconds_since(t0);
+  return report;
+}
+
+}  // namespace voxmesh::optimize
