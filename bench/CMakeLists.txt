@@ -4,7 +4,7 @@ file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(REMOVE_ITEM SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/naive_emitter.cpp)
 if(SOURCES)
   add_executable(voxmesh_bench ${SOURCES})
-  target_link_libraries(voxmesh_bench PRIVATE voxmesh::io voxmesh::pipeline
+  target_link_libraries(voxmesh_bench PRIVATE voxmesh::io voxmesh::pipeline voxmesh::optimize
                         voxmesh::validate benchmark::benchmark TBB::tbb)
 endif()
 

@@ -260,10 +260,10 @@ class TestSphere : public SurfaceField {
 
 TEST(Optimize, SurfaceNodesEndOnTheirSphere) {
   for (voxel::ElementType e : {voxel::ElementType::kHex, voxel::ElementType::kTet5}) {
-    // A staircase ball of radius 4.5 voxels, centre at the image centre.
-    const int n = 11;
+    // A staircase ball of radius 4 voxels, centre at the image centre.
+    const int n = 10;
     image::LabelImage img = testutil::blank(n, n, n);
-    const double c0 = (n - 1) / 2.0, radius = 4.5;
+    const double c0 = (n - 1) / 2.0, radius = 4.0;
     for (int k = 0; k < n; ++k) {
       for (int j = 0; j < n; ++j) {
         for (int i = 0; i < n; ++i) {
@@ -289,17 +289,23 @@ TEST(Optimize, SurfaceNodesEndOnTheirSphere) {
     }
     OptimizeOptions o = small_options();
     o.region = Region::kAll;
+    o.max_rounds = 2;
+    o.max_iterations = 60;
     auto r = optimize_mesh(m, c, o);
     ASSERT_TRUE(r) << r.status().message();
     EXPECT_EQ(r->after.inverted_cells, 0);
     EXPECT_EQ(count_inverted(m), 0);
-    // A staircase ball of radius 4.5 voxels cannot put every node on the sphere without
+    // A staircase ball of radius 4 voxels cannot put every node on the sphere without
     // flattening its boundary elements below the targets; most nodes get there.
     EXPECT_GT(r->before.surface_distance_mean, 0.2);
     EXPECT_LT(r->after.surface_distance_mean, 0.06) << describe(*r);
     EXPECT_LT(r->after.surface_distance_max, 0.3) << describe(*r);
-    if (r->after.hexes > 0) EXPECT_GE(r->after.min_scaled_jacobian, 0.3) << describe(*r);
-    if (r->after.tets > 0) EXPECT_GE(r->after.min_dihedral_deg, 15.0) << describe(*r);
+    if (r->after.hexes > 0) {
+      EXPECT_GE(r->after.min_scaled_jacobian, 0.3) << describe(*r);
+    }
+    if (r->after.tets > 0) {
+      EXPECT_GE(r->after.min_dihedral_deg, 15.0) << describe(*r);
+    }
   }
 }
 

@@ -1,6 +1,7 @@
 #include "costs.h"
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/jet.h>
 #include <ceres/sized_cost_function.h>
 
 #include <array>
@@ -60,20 +61,40 @@ struct UntangleFunctor : NodeArrayFunctor<UntangleFunctor<kType>> {
   }
 };
 
+inline double scalar_of(double v) { return v; }
+template <int N>
+double scalar_of(const ceres::Jet<double, N>& v) {
+  return v.a;
+}
+
 template <CellType kType>
 struct ShapeFunctor : NodeArrayFunctor<ShapeFunctor<kType>> {
   ShapeFunctor() : winv(ideal_corner_inverse(kType)) {}
   Mat3<double> winv;
   template <class T>
   bool eval(const T* const* x, T* r) const {
-    for (int g = 0; g < num_gauss_samples(kType); ++g) {
-      if (!(det3(hex_gauss_sample<T>(x, g)) > T(0))) return false;
+    if constexpr (num_gauss_samples(kType) > 0) {
+      // The Gauss points are only tested, not differentiated: in double.
+      constexpr int kNodes = mesh::num_cell_nodes(kType);
+      double v[kNodes][3];
+      const double* pv[kNodes];
+      for (int i = 0; i < kNodes; ++i) {
+        for (int d = 0; d < 3; ++d) v[i][d] = scalar_of(x[i][d]);
+        pv[i] = v[i];
+      }
+      for (int g = 0; g < num_gauss_samples(kType); ++g) {
+        if (!(det3(hex_gauss_sample<double>(pv, g)) > 0)) return false;
+      }
     }
-    const Mat3<T> w = winv.template cast<T>();
+    const Mat3<double>& w = winv;
     for (int i = 0; i < num_corner_samples(kType); ++i) {
       const Mat3<T> a = corner_sample<T>(kType, x, i);
       if (!(det3(a) > T(0))) return false;
-      r[i] = inverse_mean_ratio<T>(a * w) - 1.0;
+      if constexpr (kType == CellType::kHexahedron) {
+        r[i] = inverse_mean_ratio<T>(a) - 1.0;  // W = I
+      } else {
+        r[i] = inverse_mean_ratio<T>(a * w) - 1.0;
+      }
     }
     return true;
   }

@@ -417,7 +417,8 @@ class Optimizer {
     so.max_num_iterations = opt_.max_iterations;
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = std::getenv("VOXMESH_OPT_DEBUG") != nullptr;
-    so.function_tolerance = 1e-8;
+    // L-BFGS: a relative cost change of 1e-6 is far below what changes an element.
+    so.function_tolerance = line_search ? 1e-6 : 1e-8;
     ceres::Solver::Summary sum;
     {
       QuietGlog quiet;
@@ -451,7 +452,13 @@ class Optimizer {
       report_.stages.push_back(st);
       return;
     }
+    const std::int64_t initial = count;
     count = smooth_start(reg, frozen, count, below);
+    std::string start = "";
+    if (count < initial) {
+      start = "Laplacian start: " + std::to_string(initial) + " -> " + std::to_string(count) +
+              " elements below the threshold; ";
+    }
     // A few solves: each restarts the trust region from the last state.
     for (int solve_no = 0; solve_no < 3 && count > 0; ++solve_no) {
       ceres::Problem problem;
@@ -477,7 +484,9 @@ class Optimizer {
       count = now;
       if (!progress) break;
     }
-    st.termination += " (" + std::to_string(count) + " elements below the threshold)";
+    if (st.termination.empty()) st.termination = "no solve needed";
+    st.termination =
+        start + st.termination + " (" + std::to_string(count) + " elements below the threshold)";
     st.seconds = seconds_since(t0);
     report_.stages.push_back(st);
   }
@@ -541,6 +550,30 @@ class Optimizer {
         const Index* nodes = mesh_.cell_nodes(c);
         for (int k = 0; k < mesh_.cell_size(c); ++k) frozen[nodes[k]] = 1;
       }
+    }
+    // Targets met and no held node off its surface (nor anchors): nothing to gain here.
+    bool needed = false;
+    for (Index c : reg.cells) {
+      if (has_movable(reg, frozen, c) &&
+          is_bad(evaluate_cell(mesh_, c), mesh_.cell_type(c), opt_)) {
+        needed = true;
+        break;
+      }
+    }
+    for (std::size_t i = 0; !needed && i < reg.free_nodes.size(); ++i) {
+      const Index p = reg.free_nodes[i];
+      if (frozen[p]) continue;
+      needed = anchor_of_.count(p) > 0 ||
+               (is_held(cons_.role[p]) && surface_distance(cons_, p, mesh_.point(p)) >
+                                              opt_.surface_tolerance * node_size(mesh_, inc_, p));
+    }
+    if (!needed && opt_.region == Region::kBad) {
+      StageReport st;
+      st.name = "shape";
+      st.termination = "skipped: every element of the region meets the targets";
+      st.seconds = seconds_since(t0);
+      report_.stages.push_back(st);
+      return;
     }
     ceres::Problem problem;
     for (Index c : reg.cells) {
