@@ -1,6 +1,7 @@
 // Benchmarks of the mesh optimiser (optimize.h): the tangled 4 mm sphere phantom (hex and
 // tet5, interior nodes displaced at random by up to 0.7 edge, boundary and interfaces
 // fixed) and a 1 M-element hex block with about 1 % of its elements tangled, region kBad.
+// laplacian:0 measures the Ceres stages alone (no Laplacian start).
 // Counters: inverted elements and worst quality before/after, Ceres iterations, seconds.
 // Run: build/bench/voxmesh_bench --benchmark_filter=Optimize
 //      (/usr/bin/time -v for the peak memory of one benchmark)
@@ -94,7 +95,9 @@ void BM_OptimizeTangledSphere(benchmark::State& state) {
     const optimize::NodeConstraints c = fixed_boundary(m);
     tangle(m, c, po.voxel_mm, 0.7, 1.0, 42);
     state.ResumeTiming();
-    auto r = optimize::optimize_mesh(m, c);
+    optimize::OptimizeOptions oo;
+    oo.laplacian_start = state.range(1) != 0;
+    auto r = optimize::optimize_mesh(m, c, oo);
     if (!r) {
       state.SkipWithError(r.status().message().c_str());
       return;
@@ -103,8 +106,10 @@ void BM_OptimizeTangledSphere(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_OptimizeTangledSphere)
-    ->Arg(static_cast<int>(voxel::ElementType::kHex))
-    ->Arg(static_cast<int>(voxel::ElementType::kTet5))
+    ->ArgsProduct({{static_cast<int>(voxel::ElementType::kHex),
+                    static_cast<int>(voxel::ElementType::kTet5)},
+                   {1, 0}})
+    ->ArgNames({"element", "laplacian"})
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 
@@ -121,8 +126,8 @@ void BM_Optimize1MHexBlockRegionBad(benchmark::State& state) {
     state.PauseTiming();
     mesh::Mesh m = pipeline::mesh_label_image(image, o).value().mesh;
     const optimize::NodeConstraints c = fixed_boundary(m);
-    // About 1 node in 600 moved by up to 0.9 edge: about 1 % of the elements tangled.
-    tangle(m, c, 1.0, 0.9, 1.0 / 600, 7);
+    // About 1 node in 70 moved by up to 0.9 edge: about 1 % of the elements tangled.
+    tangle(m, c, 1.0, 0.9, 1.0 / 70, 7);
     state.ResumeTiming();
     optimize::OptimizeOptions oo;
     oo.num_threads = 2;

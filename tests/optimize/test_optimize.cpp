@@ -219,6 +219,22 @@ TEST(Optimize, WhatCannotBeUntangledIsReportedAndKeptAsItWas) {
   }
 }
 
+// The Ceres stages alone (no Laplacian start) untangle a tangled block too.
+TEST(Optimize, CeresStagesAloneUntangleATangledBlock) {
+  for (voxel::ElementType e : {voxel::ElementType::kHex, voxel::ElementType::kTet5}) {
+    mesh::Mesh m = block_mesh(4, e);
+    const NodeConstraints c = fixed_boundary(m);
+    perturb(m, c, 0.7, 11);
+    ASSERT_GT(count_inverted(m), 0);
+    OptimizeOptions o = small_options();
+    o.laplacian_start = false;
+    auto r = optimize_mesh(m, c, o);
+    ASSERT_TRUE(r) << r.status().message();
+    EXPECT_EQ(count_inverted(m), 0) << describe(*r);
+    EXPECT_GT(r->stages.at(0).iterations, 0) << describe(*r);
+  }
+}
+
 TEST(Optimize, NeverMoreInvertedElementsThanTheInput) {
   for (voxel::ElementType e : {voxel::ElementType::kHex, voxel::ElementType::kTet5}) {
     for (unsigned seed = 1; seed <= 3; ++seed) {

@@ -319,7 +319,7 @@ class Optimizer {
       reg.free_nodes.push_back(static_cast<Index>(p));
       for (const Index* c = inc_.begin(static_cast<Index>(p)); c != inc_.end(static_cast<Index>(p));
            ++c) {
-        if (is_volume(mesh_, *c)) cells.push_back(*c);
+        if (is_volume(mesh_, *c) && !repeats_node(*c)) cells.push_back(*c);
       }
     }
     std::sort(cells.begin(), cells.end());
@@ -330,6 +330,19 @@ class Optimizer {
       reg.cell_size[i] = detail::mean_edge_length(mesh_, reg.cells[i]);
     }
     return reg;
+  }
+
+  // A cell naming a node twice cannot be a Ceres residual (one block twice) and cannot be
+  // repaired by moving nodes: it stays out of the problem, its nodes free elsewhere.
+  bool repeats_node(Index c) const {
+    const Index* v = mesh_.cell_nodes(c);
+    const int n = mesh_.cell_size(c);
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
+        if (v[a] == v[b]) return true;
+      }
+    }
+    return false;
   }
 
   // The untangle threshold of a cell: beta x the ideal det of its size.
@@ -453,7 +466,7 @@ class Optimizer {
       return;
     }
     const std::int64_t initial = count;
-    count = smooth_start(reg, frozen, count, below);
+    if (opt_.laplacian_start) count = smooth_start(reg, frozen, count, below);
     std::string start = "";
     if (count < initial) {
       start = "Laplacian start: " + std::to_string(initial) + " -> " + std::to_string(count) +
@@ -833,6 +846,12 @@ Result<OptimizeReport> optimize_mesh(mesh::Mesh& mesh, const NodeConstraints& co
     return Status::error(ErrorCode::kTooLarge, "optimize: more than 2^31 cells or points");
   }
   if (Status s = check_constraints(constraints, mesh.num_points()); !s) return s;
+  for (double v : mesh.points) {
+    if (!std::isfinite(v)) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "optimize: a node coordinate is not finite");
+    }
+  }
 
   OptimizeReport report;
   report.before = measure_snapshot(mesh, constraints, options);

@@ -52,6 +52,9 @@ struct OptimizeOptions {
   double target_dihedral_deg = 15.0;    // tetrahedra: smallest dihedral angle (degrees)
   // Untangle threshold as a fraction of the ideal determinant of each element's size.
   double untangle_beta = 0.05;
+  // Untangling starts from Laplacian smoothing of the free interior nodes of the region
+  // (10 Jacobi sweeps), kept only when fewer elements are then below the threshold.
+  bool laplacian_start = true;
   int max_iterations = 200;      // per Ceres solve (each stage may solve a few times)
   int max_rounds = 4;            // untangle + shape rounds (a round regrows the region)
   double surface_weight = 10.0;  // w of the surface residual w phi / h
