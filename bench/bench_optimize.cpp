@@ -8,9 +8,12 @@
 #include <benchmark/benchmark.h>
 
 #include <Eigen/Core>
+#include <cstdlib>
 #include <random>
+#include <string>
 #include <vector>
 
+#include "voxmesh/io/mesh_io.h"
 #include "voxmesh/mesh/topology.h"
 #include "voxmesh/optimize/optimize.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
@@ -103,6 +106,13 @@ void BM_OptimizeTangledSphere(benchmark::State& state) {
       return;
     }
     report(state, *r);
+    // VOXMESH_BENCH_OUT=dir: the tangled input and the result, for the referee.
+    if (const char* dir = std::getenv("VOXMESH_BENCH_OUT")) {
+      const std::string name = std::string(dir) + "/sphere4_" +
+                               (state.range(0) == 0 ? "hex" : "tet5") + "_lap" +
+                               std::to_string(state.range(1)) + ".vtu";
+      if (Status s = io::write_mesh(m, name); !s) state.SkipWithError(s.message().c_str());
+    }
   }
 }
 BENCHMARK(BM_OptimizeTangledSphere)

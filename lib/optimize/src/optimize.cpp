@@ -187,7 +187,7 @@ class Optimizer {
       const std::vector<CellEval> before = evaluate(region.cells);
       std::vector<char> frozen(mesh_.num_points(), 0);
       untangle(region, frozen);
-      shape(region, frozen);
+      shape(region, frozen, opt_.region == Region::kAll && round == 0);
       project(region, frozen);
       const std::vector<CellEval> after = evaluate(region.cells);
       std::string why;
@@ -556,7 +556,7 @@ class Optimizer {
 
   // Stage 2: the barrier. Cells still inverted keep their nodes (frozen), so every cell
   // with a moving node starts valid.
-  void shape(const FreeRegion& reg, std::vector<char>& frozen) {
+  void shape(const FreeRegion& reg, std::vector<char>& frozen, bool whole) {
     const auto t0 = Clock::now();
     for (Index c : reg.cells) {
       if (evaluate_cell(mesh_, c).inverted()) {
@@ -564,23 +564,32 @@ class Optimizer {
         for (int k = 0; k < mesh_.cell_size(c); ++k) frozen[nodes[k]] = 1;
       }
     }
-    // Targets met and no held node off its surface (nor anchors): nothing to gain here.
-    bool needed = false;
+    // Where shape work is needed: nodes of cells below a target, held nodes off their
+    // surfaces, anchored nodes; grown by `rings` rings of movable nodes. Everything else
+    // of the region keeps its place in this stage (after a good untangling most of the
+    // region meets the targets, and the stage's cost is per element). Region kAll in its
+    // first round shapes every free node.
+    std::vector<Index> layer;
+    std::vector<char> in(mesh_.num_points(), 0);
+    auto seed = [&](Index p) {
+      if (movable(reg, frozen, p) && !in[p]) {
+        in[p] = 1;
+        layer.push_back(p);
+      }
+    };
     for (Index c : reg.cells) {
-      if (has_movable(reg, frozen, c) &&
-          is_bad(evaluate_cell(mesh_, c), mesh_.cell_type(c), opt_)) {
-        needed = true;
-        break;
+      if (!is_bad(evaluate_cell(mesh_, c), mesh_.cell_type(c), opt_)) continue;
+      const Index* nodes = mesh_.cell_nodes(c);
+      for (int k = 0; k < mesh_.cell_size(c); ++k) seed(nodes[k]);
+    }
+    for (Index p : reg.free_nodes) {
+      if (anchor_of_.count(p) > 0 ||
+          (is_held(cons_.role[p]) && surface_distance(cons_, p, mesh_.point(p)) >
+                                         opt_.surface_tolerance * node_size(mesh_, inc_, p))) {
+        seed(p);
       }
     }
-    for (std::size_t i = 0; !needed && i < reg.free_nodes.size(); ++i) {
-      const Index p = reg.free_nodes[i];
-      if (frozen[p]) continue;
-      needed = anchor_of_.count(p) > 0 ||
-               (is_held(cons_.role[p]) && surface_distance(cons_, p, mesh_.point(p)) >
-                                              opt_.surface_tolerance * node_size(mesh_, inc_, p));
-    }
-    if (!needed && opt_.region == Region::kBad) {
+    if (layer.empty() && !whole) {
       StageReport st;
       st.name = "shape";
       st.termination = "skipped: every element of the region meets the targets";
@@ -588,6 +597,32 @@ class Optimizer {
       report_.stages.push_back(st);
       return;
     }
+    std::vector<char> fixed_here = frozen;  // nodes this stage does not move
+    if (!whole) {
+      for (int ring = 0; ring < opt_.rings && !layer.empty(); ++ring) {
+        std::vector<Index> next;
+        for (Index p : layer) {
+          for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+            const Index* nodes = mesh_.cell_nodes(*c);
+            for (int k = 0; k < mesh_.cell_size(*c); ++k) {
+              const Index q = nodes[k];
+              if (movable(reg, frozen, q) && !in[q]) {
+                in[q] = 1;
+                next.push_back(q);
+              }
+            }
+          }
+        }
+        layer.swap(next);
+      }
+      for (Index p : reg.free_nodes) {
+        if (!in[p]) fixed_here[p] = 1;
+      }
+    }
+    shape_solve(reg, fixed_here, t0);
+  }
+
+  void shape_solve(const FreeRegion& reg, const std::vector<char>& frozen, Clock::time_point t0) {
     ceres::Problem problem;
     for (Index c : reg.cells) {
       if (!has_movable(reg, frozen, c)) continue;
