@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -223,28 +224,46 @@ class Optimizer {
 
   double target(Index c) const { return detail::quality_target(mesh_.cell_type(c), opt_); }
 
-  // A round is worse when more of its cells are inverted, or when a cell valid before
-  // ends lower than both its own start and its type's target.
+  // A round is worse when more of its cells are inverted; or, as many inverted, when a
+  // cell valid before is inverted now, or the worst quality (per cell type) among the
+  // cells valid before drops below both its start and the type's target.
   bool worse(const FreeRegion& region, const std::vector<CellEval>& before,
              const std::vector<CellEval>& after, std::string* why) const {
-    std::int64_t inv0 = 0, inv1 = 0, lowered = 0;
+    std::int64_t inv0 = 0, inv1 = 0, broken = 0;
+    constexpr int kSlots = mesh::kNumCellTypes;
+    std::array<double, kSlots> min0, min1;
+    min0.fill(std::numeric_limits<double>::infinity());
+    min1.fill(std::numeric_limits<double>::infinity());
     for (std::size_t i = 0; i < before.size(); ++i) {
       inv0 += before[i].inverted() ? 1 : 0;
       inv1 += after[i].inverted() ? 1 : 0;
-      if (!before[i].inverted() && !after[i].inverted()) {
-        const double floor = std::min(before[i].quality, target(region.cells[i]));
-        if (after[i].quality < floor - 1e-9) ++lowered;
-      } else if (!before[i].inverted() && after[i].inverted()) {
-        ++lowered;
+      if (before[i].inverted()) continue;
+      if (after[i].inverted()) {
+        ++broken;
+        continue;
       }
+      const int t = mesh::cell_type_slot(mesh_.cell_type(region.cells[i]));
+      min0[t] = std::min(min0[t], before[i].quality);
+      min1[t] = std::min(min1[t], after[i].quality);
     }
     if (inv1 > inv0) {
       *why = std::to_string(inv1) + " inverted elements instead of " + std::to_string(inv0);
       return true;
     }
-    if (inv1 == inv0 && lowered > 0) {
-      *why = std::to_string(lowered) + " valid elements would end below their start and target";
+    if (inv1 < inv0) return false;
+    if (broken > 0) {
+      *why = std::to_string(broken) + " valid elements would be inverted";
       return true;
+    }
+    for (int t = 0; t < kSlots; ++t) {
+      if (!std::isfinite(min0[t])) continue;
+      const double floor =
+          std::min(min0[t], detail::quality_target(mesh::kCellTypes[t].type, opt_));
+      if (min1[t] < floor - 1e-9) {
+        *why = std::string("the worst ") + mesh::kCellTypes[t].name + " would drop from " +
+               fmt(min0[t]) + " to " + fmt(min1[t]);
+        return true;
+      }
     }
     return false;
   }
