@@ -9,11 +9,15 @@
 //      the element's size (its mean edge length h: h^3 for a hex corner, h^3/sqrt(2) for
 //      a tet), a smooth (squared-hinge) equivalent of Mesquite's untangle-beta |d| - d,
 //      d = det - beta. Stops when no determinant is below beta or no progress is made.
+//      It starts from Laplacian smoothing of the region's free interior nodes when that
+//      leaves fewer elements below beta (laplacian_start), then Levenberg-Marquardt.
 //   2. Shape: per corner the inverse mean ratio mu = |T|_F^2 / (3 det(T)^(2/3)) of
 //      T = A W^-1 (A the corner's edge matrix, W the ideal corner: the regular tet, the
 //      unit cube corner), residual mu - 1; a barrier: det(T) <= 0 makes the cost function
 //      return false, so Ceres never accepts a step that inverts an element. Plus the
-//      surface residuals w phi(x) / h of held nodes and the anchor residuals.
+//      surface residuals w phi(x) / h of held nodes and the anchor residuals. Solved by
+//      L-BFGS (the residuals cannot all vanish, where Gauss-Newton models mislead LM),
+//      over the nodes near elements below a target (all free nodes with region kAll).
 //   3. Held nodes are projected onto their surfaces (Newton steps on phi), each step kept
 //      only where no element around the node becomes worse than the shape targets allow.
 // Never worse: if the result has more inverted elements (corners or Gauss points) than the
@@ -21,7 +25,8 @@
 // restored and the report says so.
 //
 // Scale: one parameter block (3 doubles) per moving node, one AutoDiff cost function per
-// element and stage, Ceres' sparse normal Cholesky, all cores by default. Region kBad
+// element and stage, Ceres' sparse normal Cholesky (untangling) and L-BFGS (shape), all
+// cores by default. Region kBad
 // frees only the nodes of bad elements (inverted or below a target) grown by `rings` node
 // rings, so the problem stays small on meshes of millions of elements.
 #pragma once
