@@ -129,6 +129,46 @@ TEST_P(ElementCosts, ShapeGradientsMatchNumericDerivatives) {
   }
 }
 
+// The closed-form shape derivatives equal AutoDiff's (and both pass the checker above and
+// here).
+TEST_P(ElementCosts, ShapeClosedFormMatchesAutoDiff) {
+  const CellType t = GetParam();
+  std::mt19937 rng(9);
+  std::unique_ptr<ceres::CostFunction> analytic(detail::make_shape_cost(t));
+  std::unique_ptr<ceres::CostFunction> autodiff(detail::make_shape_cost_autodiff(t));
+  ASSERT_EQ(analytic->num_residuals(), autodiff->num_residuals());
+  const int nr = analytic->num_residuals();
+  const int nn = mesh::num_cell_nodes(t);
+  int probes = 0;
+  while (probes < 20) {
+    const auto x = perturbed(t, rng, 0.15);
+    if (min_sample_det(t, x) <= 0.05) continue;
+    const auto p = pointers(x);
+    std::vector<double> r1(nr), r2(nr);
+    std::vector<std::vector<double>> j1(nn, std::vector<double>(3 * nr)), j2 = j1;
+    std::vector<double*> jp1, jp2;
+    for (int k = 0; k < nn; ++k) {
+      jp1.push_back(j1[k].data());
+      jp2.push_back(j2[k].data());
+    }
+    ASSERT_TRUE(analytic->Evaluate(p.data(), r1.data(), jp1.data()));
+    ASSERT_TRUE(autodiff->Evaluate(p.data(), r2.data(), jp2.data()));
+    for (int i = 0; i < nr; ++i) EXPECT_NEAR(r1[i], r2[i], 1e-12);
+    for (int k = 0; k < nn; ++k) {
+      for (int i = 0; i < 3 * nr; ++i)
+        EXPECT_NEAR(j1[k][i], j2[k][i], 1e-9 * (1 + std::abs(j2[k][i])));
+    }
+    expect_gradients_ok(*autodiff, x);
+    ++probes;
+  }
+  // The autodiff reference is a barrier too.
+  auto inv = reference_nodes(t);
+  for (auto& q : inv) q[2] = -q[2];
+  const auto p = pointers(inv);
+  std::vector<double> r(nr);
+  EXPECT_FALSE(autodiff->Evaluate(p.data(), r.data(), nullptr));
+}
+
 TEST_P(ElementCosts, ShapeIsZeroForTheIdealElementAndPositiveOtherwise) {
   const CellType t = GetParam();
   std::unique_ptr<ceres::CostFunction> cost(detail::make_shape_cost(t));

@@ -4,7 +4,10 @@
 #include <ceres/jet.h>
 #include <ceres/sized_cost_function.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "element_jacobians.h"
 
@@ -111,6 +114,60 @@ ceres::CostFunction* untangle_with(double beta, std::integer_sequence<int, kBloc
       new UntangleFunctor<kType>(beta));
 }
 
+// The same residuals as ShapeFunctor with the derivative in closed form (about 20 times
+// cheaper than Jets of 3 x #nodes derivatives on hexahedra; the tests compare both):
+// for T = A W^-1, d = det T, F = |T|_F^2, mu = F / (3 d^(2/3)),
+//   d mu / d T = 2 / (3 d^(2/3)) (T - F / (3 d) cof T),   cof T = d T^-T,
+// and d mu / d A = (d mu / d T) W^-T; column j of A is x[f[j+1]] - x[f[0]].
+template <CellType kType>
+class ShapeCost final : public ceres::CostFunction {
+ public:
+  static constexpr int kNodes = mesh::num_cell_nodes(kType);
+  static constexpr int kCorners = num_corner_samples(kType);
+  ShapeCost() : winv_(ideal_corner_inverse(kType)) {
+    set_num_residuals(kCorners);
+    for (int i = 0; i < kNodes; ++i) mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    for (int g = 0; g < num_gauss_samples(kType); ++g) {
+      if (!(det3(hex_gauss_sample<double>(x, g)) > 0)) return false;
+    }
+    if (jac != nullptr) {
+      for (int k = 0; k < kNodes; ++k) {
+        if (jac[k] != nullptr) std::fill(jac[k], jac[k] + 3 * kCorners, 0.0);
+      }
+    }
+    for (int i = 0; i < kCorners; ++i) {
+      const int* f = mesh::cell_info(kType).corner_frames[i];
+      const Mat3<double> a = corner_matrix(x, f);
+      if (!(det3(a) > 0)) return false;
+      const Mat3<double> t = kType == CellType::kHexahedron ? a : Mat3<double>(a * winv_);
+      const double d = det3(t), big_f = t.squaredNorm(), c = std::cbrt(d);
+      r[i] = big_f / (3 * c * c) - 1.0;
+      if (jac == nullptr) continue;
+      Mat3<double> cof;
+      cof.col(0) = t.col(1).cross(t.col(2));
+      cof.col(1) = t.col(2).cross(t.col(0));
+      cof.col(2) = t.col(0).cross(t.col(1));
+      const Mat3<double> gt = 2 / (3 * c * c) * (t - big_f / (3 * d) * cof);
+      const Mat3<double> ga =
+          kType == CellType::kHexahedron ? gt : Mat3<double>(gt * winv_.transpose());
+      for (int j = 0; j < 3; ++j) {
+        if (double* jb = jac[f[j + 1]]) {
+          for (int dd = 0; dd < 3; ++dd) jb[3 * i + dd] += ga(dd, j);
+        }
+        if (double* j0 = jac[f[0]]) {
+          for (int dd = 0; dd < 3; ++dd) j0[3 * i + dd] -= ga(dd, j);
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  Mat3<double> winv_;
+};
+
 template <CellType kType, int... kBlocks>
 ceres::CostFunction* shape_with(std::integer_sequence<int, kBlocks...>) {
   constexpr int kResiduals = num_corner_samples(kType);
@@ -176,6 +233,21 @@ ceres::CostFunction* make_untangle_cost(CellType type, double beta) {
 }
 
 ceres::CostFunction* make_shape_cost(CellType type) {
+  switch (type) {
+    case CellType::kTetrahedron:
+      return new ShapeCost<CellType::kTetrahedron>();
+    case CellType::kHexahedron:
+      return new ShapeCost<CellType::kHexahedron>();
+    case CellType::kWedge:
+      return new ShapeCost<CellType::kWedge>();
+    case CellType::kPyramid:
+      return new ShapeCost<CellType::kPyramid>();
+    default:
+      return nullptr;
+  }
+}
+
+ceres::CostFunction* make_shape_cost_autodiff(CellType type) {
   switch (type) {
     case CellType::kTetrahedron:
       return shape_with<CellType::kTetrahedron>(Blocks<CellType::kTetrahedron>{});

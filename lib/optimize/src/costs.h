@@ -25,7 +25,10 @@ ceres::CostFunction* make_untangle_cost(mesh::CellType type, double beta);
 // Residual per corner mu - 1, mu the inverse mean ratio of T = A W^-1. The evaluation fails
 // (returns false) when det <= 0 at any corner or (hexahedra) Gauss point: a barrier, so
 // Ceres rejects every step that would invert the element. Null for 2-D cells.
+// The derivatives are in closed form; make_shape_cost_autodiff is the same cost through
+// AutoDiff (one parameter block of 3 per node), the reference the tests compare with.
 ceres::CostFunction* make_shape_cost(mesh::CellType type);
+ceres::CostFunction* make_shape_cost_autodiff(mesh::CellType type);
 
 // w phi(x) / h (one residual, one block of 3), phi's gradient from the field.
 ceres::CostFunction* make_surface_cost(const SurfaceField* field, double weight, double h);
