@@ -59,7 +59,7 @@ voxmesh_test(order DEPS voxmesh::order)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
-             DEPS voxmesh::templates voxmesh::io voxmesh::validate Ceres::ceres)
+             DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
 voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
 # Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
 # format, and nibabel on an oblique knee.

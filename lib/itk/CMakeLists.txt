@@ -2,8 +2,17 @@
 # definitions as its PUBLIC usage requirements, so exactly the modules that link it
 # (privately: io, fit) compile against ITK; their own consumers only link.
 voxmesh_module(itk
-  SOURCES src/bridge.cpp src/exception.cpp
+  SOURCES src/bridge.cpp src/distance_map.cpp src/exception.cpp
   PUBLIC_DEPS voxmesh::image ${ITK_LIBRARIES})
+if(VOXMESH_SANITIZE)
+  # ITK 5.2's ScanlineFilterCommon::SetupLineOffsets (inside SignedMaurerDistanceMapImage
+  # Filter's BinaryContourImageFilter) runs a ConstNeighborhoodIterator over a 2-D image
+  # without a buffer, and SetPixelPointers offsets that null pointer: UBSan's
+  # pointer-overflow check stops every distance map. The code is ITK's, instantiated in
+  # this file only; the check stays on everywhere else.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/distance_map.cpp
+                              PROPERTIES COMPILE_OPTIONS "-fno-sanitize=pointer-overflow")
+endif()
 target_include_directories(voxmesh_itk SYSTEM PUBLIC ${ITK_INCLUDE_DIRS})
 # One Eigen per translation unit: see the comment in voxmesh/itk/bridge.h.
 target_compile_definitions(voxmesh_itk PUBLIC ITK_USE_SYSTEM_EIGEN)

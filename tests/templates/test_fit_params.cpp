@@ -8,14 +8,17 @@
 #include <random>
 
 #include "util/synthetic.h"
+#include "voxmesh/image/trilinear.h"
 #include "voxmesh/io/image_io.h"
-#include "voxmesh/templates/distance_map.h"
+#include "voxmesh/itk/distance_map.h"
 #include "voxmesh/templates/fit_params.h"
-#include "voxmesh/templates/trilinear.h"
 #include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::templates {
 namespace {
+
+using image::TrilinearField;
+using itk_bridge::signed_distance_map;
 
 using Vec3 = Eigen::Vector3d;
 

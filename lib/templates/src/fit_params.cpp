@@ -15,12 +15,19 @@
 #include <utility>
 #include <vector>
 
-#include "voxmesh/templates/distance_map.h"
+#include "voxmesh/image/trilinear.h"
+#include "voxmesh/itk/distance_map.h"
 #include "voxmesh/templates/parameters.h"
-#include "voxmesh/templates/trilinear.h"
 #include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::templates {
+
+using image::scalar_part;
+using image::TrilinearField;
+using itk_bridge::DistanceMapOptions;
+using itk_bridge::label_box;
+using itk_bridge::LabelBox;
+using itk_bridge::signed_distance_map;
 
 namespace {
 

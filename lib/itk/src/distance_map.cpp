@@ -1,4 +1,4 @@
-#include "voxmesh/templates/distance_map.h"
+#include "voxmesh/itk/distance_map.h"
 
 #include <itkSignedMaurerDistanceMapImageFilter.h>
 
@@ -12,7 +12,7 @@
 #include "voxmesh/itk/bridge.h"
 #include "voxmesh/itk/exception.h"
 
-namespace voxmesh::templates {
+namespace voxmesh::itk_bridge {
 
 namespace {
 
@@ -132,4 +132,4 @@ Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, L
   return image::ScalarImage::create(crop_geometry.value(), std::move(values));
 }
 
-}  // namespace voxmesh::templates
+}  // namespace voxmesh::itk_bridge

@@ -13,7 +13,8 @@
 // Border: c is clamped to [0, n_a - 1] on every axis first, so a point outside the grid
 // takes the value of the nearest point of the grid's box of voxel centres, and the
 // derivative along a clamped axis is zero there. Callers that need a useful gradient
-// outside (the distance maps of fit_params.h) pad the image so their points stay inside.
+// outside (the distance maps of templates/fit_params.h) pad the image so their points
+// stay inside.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,7 +25,7 @@
 
 #include "voxmesh/image/scalar_image.h"
 
-namespace voxmesh::templates {
+namespace voxmesh::image {
 
 // The value part of a scalar: the number itself, or the `a` member of a ceres::Jet
 // (recursively, for nested Jets), without including Ceres here.
@@ -93,4 +94,4 @@ class TrilinearField {
   Eigen::Vector3d origin_;
 };
 
-}  // namespace voxmesh::templates
+}  // namespace voxmesh::image

@@ -1,5 +1,7 @@
 // Signed distance maps of one label of a segmentation (ITK's Maurer transform), the field
-// template parameters are fitted to (fit_params.h) and surface distances are measured in.
+// template parameters are fitted to (templates/fit_params.h) and surface distances are
+// measured in, and the label surfaces of the optimiser (optimize/label_surfaces.h). The
+// namespace is itk_bridge like the rest of the module (bridge.h says why).
 #pragma once
 
 #include <array>
@@ -10,7 +12,7 @@
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/image/scalar_image.h"
 
-namespace voxmesh::templates {
+namespace voxmesh::itk_bridge {
 
 // The index box [lo, hi] (inclusive) of the voxels holding `label`; count = their number
 // (0: the box is meaningless).
@@ -50,4 +52,4 @@ struct DistanceMapOptions {
 Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, Label label,
                                                const DistanceMapOptions& options = {});
 
-}  // namespace voxmesh::templates
+}  // namespace voxmesh::itk_bridge
