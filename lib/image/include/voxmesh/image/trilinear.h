@@ -35,6 +35,36 @@ double scalar_part(const J& jet) {
   return scalar_part(jet.a);
 }
 
+// A value and its derivatives along three directions: the little of a Jet that
+// TrilinearField::operator() needs, for callers without Ceres.
+struct Dual3 {
+  double a = 0;
+  double v[3] = {0, 0, 0};
+  Dual3() = default;
+  explicit Dual3(double value) : a(value) {}
+  Dual3(double value, int axis) : a(value) { v[axis] = 1; }
+  friend Dual3 operator+(const Dual3& x, const Dual3& y) {
+    Dual3 r(x.a + y.a);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.v[i] + y.v[i];
+    return r;
+  }
+  friend Dual3 operator-(const Dual3& x, const Dual3& y) {
+    Dual3 r(x.a - y.a);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.v[i] - y.v[i];
+    return r;
+  }
+  friend Dual3 operator*(const Dual3& x, const Dual3& y) {
+    Dual3 r(x.a * y.a);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.a * y.v[i] + x.v[i] * y.a;
+    return r;
+  }
+  friend Dual3 operator*(const Dual3& x, double s) {
+    Dual3 r(x.a * s);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.v[i] * s;
+    return r;
+  }
+};
+
 class TrilinearField {
  public:
   // `image` must outlive the field (it is referenced, not copied).
@@ -87,6 +117,17 @@ class TrilinearField {
   }
 
   double value(const Eigen::Vector3d& world) const { return (*this)(world.data()); }
+
+  // The value and, when `gradient` is not null, its exact cell-wise gradient (mm^-1 times
+  // the image's unit, 3 values) at `world`: operator() evaluated on a forward-mode dual
+  // number, so it is the same function the Jets differentiate (zero along clamped axes).
+  double value_and_gradient(const double* world, double* gradient) const {
+    if (gradient == nullptr) return (*this)(world);
+    const Dual3 x[3] = {Dual3(world[0], 0), Dual3(world[1], 1), Dual3(world[2], 2)};
+    const Dual3 v = (*this)(x);
+    for (int a = 0; a < 3; ++a) gradient[a] = v.v[a];
+    return v.a;
+  }
 
  private:
   const image::ScalarImage* image_;

@@ -9,11 +9,14 @@
 //   * no pair: an interior node, kFree;
 //   * one pair: a surface node (on the outer boundary of label a, or on the interface a|b),
 //     kOnSurface with that pair;
-//   * two or three pairs sharing one common label set of exactly three materials (a curve
-//     where three materials meet, outside counting as a material): kOnCurve with its two
-//     pairs of smallest labels, held on both surfaces (so it slides along their
-//     intersection);
-//   * four or more materials, or pairs that do not form such a curve: a corner, kFixed.
+//   * exactly three pairs, all three pairs of three materials (a curve where three
+//     materials meet, outside counting as a material): kOnCurve with its two pairs of
+//     smallest labels, held on both surfaces (so it slides along their intersection);
+//   * anything else, a corner, kFixed: four or more materials, and also two pairs
+//     (a, b), (b, c) alone. The latter is a layer b pinched to nothing at the node (a and
+//     c touch only across it, diagonally): the voxel meshes of thin shells (the sphere
+//     phantom's 2 mm shell at 2-8 mm voxels) have many, and the two surfaces they would be
+//     held on are parallel there (r = 78 and 80 mm), with no intersection to slide on.
 // Sharp feature curves of the boundary itself (no material change) are not detected: a
 // surface given by a field is smooth or its own nodes say where its creases are; with
 // fix_boundary every boundary and interface node is fixed anyway.
