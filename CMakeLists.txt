@@ -35,9 +35,10 @@ find_package(ZLIB REQUIRED)
 # No ITKIONIFTI: NIfTI is read and written by Debian's nifticlib (NIFTI::nifti2), and
 # ITK's bundled niftiio exports the same unprefixed symbols with another struct layout, so
 # the two must never be linked into one program (the no_itk_niftiio test guards it).
-# ITKDistanceMap: the signed Maurer distance maps templates fit parameters to.
+# ITKDistanceMap: the signed Maurer distance maps templates fit parameters to and the
+# optimiser's label surfaces come from (with ITKSmoothing's Gaussian, ITKAntiAlias).
 find_package(ITK 5.2 REQUIRED COMPONENTS ITKCommon ITKIOImageBase ITKIONRRD ITKIOMeta
-             ITKDistanceMap)
+             ITKDistanceMap ITKSmoothing ITKAntiAlias)
 # Debian 12's NIFTIConfig.cmake (libnifti2-dev 3.0.1) points at /usr/lib/libznz.so.3.0.0,
 # which the package installs under the multiarch directory: find_package(NIFTI CONFIG)
 # stops the configuration with a fatal error (even QUIET). The library is imported here

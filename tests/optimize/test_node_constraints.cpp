@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <cstdio>
 
 #include "util/synthetic.h"
 #include "voxmesh/optimize/node_constraints.h"
@@ -286,6 +287,37 @@ TEST(NodeConstraintsBuild, FixBoundaryAndSurfaces) {
   }
   fields.pop_back();
   EXPECT_EQ(surface_constraints(c.value(), fields).status().code(), ErrorCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace voxmesh::optimize
+
+namespace voxmesh::optimize {
+namespace {
+
+// The role counts on the phantom's voxel meshes (node_constraints.h, the pinched-layer
+// rule): test_optimize --gtest_also_run_disabled_tests --gtest_filter='*MeasureRoles*'
+TEST(NodeRoles, DISABLED_MeasureRolesOnThePhantoms) {
+  for (const double voxel : {2.0, 4.0}) {
+    validate::SpherePhantomOptions po;
+    po.voxel_mm = voxel;
+    auto phantom = validate::make_sphere_phantom(po);
+    ASSERT_TRUE(phantom.is_ok());
+    for (const auto element : {voxel::ElementType::kHex, voxel::ElementType::kTet5}) {
+      const mesh::Mesh m = voxel_mesh(phantom.value(), element);
+      auto c = classify_nodes(m);
+      ASSERT_TRUE(c.is_ok());
+      std::printf(
+          "voxel %.0f %s: %lld nodes, interior %lld surface %lld curve %lld corner %lld,"
+          " pairs",
+          voxel, element == voxel::ElementType::kHex ? "hex" : "tet5",
+          static_cast<long long>(m.num_points()), static_cast<long long>(c->interior),
+          static_cast<long long>(c->surface), static_cast<long long>(c->curve),
+          static_cast<long long>(c->corner));
+      for (const auto& p : c->pairs) std::printf(" %d|%d", p[0], p[1]);
+      std::printf("\n");
+    }
+  }
 }
 
 }  // namespace

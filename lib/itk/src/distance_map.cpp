@@ -107,7 +107,6 @@ Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, L
     return Status::error(ErrorCode::kTooLarge, "distance map grid too large");
   }
   image::LabelImage object(crop_geometry.value());
-  image::LabelImage background(crop_geometry.value());
   const auto& n = image.size();
   std::int64_t flat = 0;
   for (std::int64_t k = 0; k < size[2]; ++k) {
@@ -115,13 +114,21 @@ Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, L
       for (std::int64_t i = 0; i < size[0]; ++i, ++flat) {
         const std::int64_t si = lo[0] + i, sj = lo[1] + j, sk = lo[2] + k;
         const bool in_image = si >= 0 && sj >= 0 && sk >= 0 && si < n[0] && sj < n[1] && sk < n[2];
-        const bool in = in_image && image.at(si, sj, sk) == label;
-        object.labels()[flat] = in ? 1 : 0;
-        background.labels()[flat] = in ? 0 : 1;
+        object.labels()[flat] = in_image && image.at(si, sj, sk) == label ? 1 : 0;
       }
     }
   }
-  auto d_object = maurer(object);
+  auto values = face_signed_distance(object);
+  if (!values) return values.status();
+  return image::ScalarImage::create(crop_geometry.value(), std::move(values).value());
+}
+
+Result<std::vector<float>> face_signed_distance(const image::LabelImage& mask) {
+  image::LabelImage background(mask.geometry());
+  for (std::size_t q = 0; q < mask.labels().size(); ++q) {
+    background.labels()[q] = mask.labels()[q] != 0 ? 0 : 1;
+  }
+  auto d_object = maurer(mask);
   if (!d_object) return d_object.status();
   auto d_background = maurer(background);
   if (!d_background) return d_background.status();
@@ -129,7 +136,7 @@ Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, L
   for (std::size_t q = 0; q < values.size(); ++q) {
     values[q] = 0.5f * ((*d_object)[q] - (*d_background)[q]);
   }
-  return image::ScalarImage::create(crop_geometry.value(), std::move(values));
+  return values;
 }
 
 }  // namespace voxmesh::itk_bridge

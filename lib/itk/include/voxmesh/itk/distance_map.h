@@ -6,6 +6,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "voxmesh/core/status.h"
 #include "voxmesh/core/types.h"
@@ -51,5 +52,11 @@ struct DistanceMapOptions {
 // kTooLarge when the cropped grid cannot be allocated.
 Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, Label label,
                                                const DistanceMapOptions& options = {});
+
+// The same face-centred signed distance (mm, negative inside, the mean of the Maurer maps
+// of the object and of the negated background, as above) of the non-zero voxels of
+// `mask`, on mask's own grid, x fastest. For callers that build their own masks and crops
+// (optimize/label_surfaces.h). kTooLarge when the maps cannot be allocated.
+Result<std::vector<float>> face_signed_distance(const image::LabelImage& mask);
 
 }  // namespace voxmesh::itk_bridge

@@ -20,13 +20,40 @@
 
 namespace voxmesh::optimize {
 
+// The function each label's surface is taken from before the Gaussian smoothing (the
+// default measured better, see smoothing_voxels; the other is kept for comparison).
+enum class LabelSurfaceMethod {
+  kDistance,   // the face-centred signed Maurer distance (itk/distance_map.h)
+  kAntiAlias,  // ITK's AntiAliasBinaryImageFilter level set (Whitaker 2000; RMS 0.01, 50
+               // iterations) within 1.5 voxels of its zero, the Maurer distance beyond
+};
+
 struct LabelSurfaceOptions {
-  // Gaussian smoothing of each label's signed distance, in voxels of the image (0: the
-  // staircase of voxel faces itself). The default removes the staircase of a voxelised
-  // sphere while moving its surface by far less than a voxel.
-  double smoothing_voxels = 1.0;
+  LabelSurfaceMethod method = LabelSurfaceMethod::kDistance;
+  // Gaussian smoothing (sigma, in voxels of the image along each axis; ITK's recursive
+  // Gaussian) of each pair's field (0: the staircase of voxel faces itself). Measured on
+  // the sphere phantom (validate/phantom.h, radii 78 80 86 92 mm; the 80 mm shell is one
+  // voxel at 2 mm, half a voxel at 4 mm), |phi| in voxels at 1152 points of each true
+  // sphere, pairs 1|2 2|3 3|4 at r_a and 0|4 at 92 mm, mean over the pairs / max:
+  //                     sigma 0      0.25   0.5    0.75   1      1.5    2
+  //   2 mm  distance     .141/.44  .141/.44 .093/.26 .082/.27 .104/.30 .176/.41 .261/.55
+  //         anti-alias   .129/.56     -     .141/.48    -     .182/.48 .240/.57 .314/.68
+  //   4 mm  distance     .157/.48  .158/.48 .109/.41 .107/.35 .134/.33 .211/.39 .299/.54
+  //         anti-alias   .179/.70     -     .184/.63    -     .219/.50 .278/.52 .352/.62
+  // (test_optimize --gtest_also_run_disabled_tests --gtest_filter='*MeasureSmoothing*').
+  // The distance wins at every sigma > 0 (the anti-alias level set is better only in the
+  // unsmoothed mean at 2 mm, worse in every max); 0.75 has the smallest mean at both
+  // sizes and a max near the best. More
+  // smoothing moves the thin shells' surfaces (1|2 at 2 mm: .10 at 0.75, .30 at 1.5, .44
+  // at 2): phi_ab flattens beyond the medial surface of a thin b, and the Gaussian drags
+  // the zero towards it. sigma 0.25 is the staircase: the recursive filter does little
+  // below half a voxel.
+  double smoothing_voxels = 0.75;
   // Margin (mm) kept around the bounding box of the pair's voxels when the maps are
-  // cropped (memory: only that box is stored per pair).
+  // cropped (memory: only that box is stored per pair: the intersection of the boxes of
+  // a and b, each grown by the margin, a voxel and 3 sigma). Pairs are computed one after
+  // the other, so the temporaries (two masks, four Maurer maps through ITK) exist for one
+  // pair's box at a time; what stays is one float map per pair.
   double margin_mm = 5.0;
   Status validate() const;  // kInvalidArgument unless finite, in [0, 10] and [0, 100]
 };
