@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Core>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "util/synthetic.h"
 #include "voxmesh/optimize/node_constraints.h"
@@ -95,10 +97,10 @@ TEST(NodeRoles, ThreeLabelBlockWithATripleLine) {
   EXPECT_EQ(inner_triple, 3);
 }
 
-// A sheet pinched to zero thickness: label 2 between labels 1 and 3 that touch nowhere
+// A layer pinched to zero thickness: label 2 between labels 1 and 3 that touch nowhere
 // but the node is on both 1|2 and 2|3 (voxels of 1 and 3 diagonally opposite). It is
-// not a curve of the three (the two surfaces need not meet): the node is fixed.
-TEST(NodeRoles, PinchedLayerNodeIsFixed) {
+// not a curve of the three (the two surfaces need not meet): the node is held on 1|2.
+TEST(NodeRoles, PinchedLayerNodeIsOnItsFirstSurface) {
   auto image = testutil::blank(4, 4, 4);
   for (int k = 1; k <= 2; ++k) {
     for (int j = 1; j <= 2; ++j) {
@@ -110,13 +112,18 @@ TEST(NodeRoles, PinchedLayerNodeIsFixed) {
   const mesh::Mesh m = voxel_mesh(image);
   auto c = classify_nodes(m);
   ASSERT_TRUE(c.is_ok());
+  int centre = 0;
   for (Index p = 0; p < m.num_points(); ++p) {
     const Eigen::Vector3d x(m.points[3 * p], m.points[3 * p + 1], m.points[3 * p + 2]);
     if ((x - Eigen::Vector3d(1.5, 1.5, 1.5)).norm() < 1e-9) {
-      EXPECT_EQ(c->role[p], NodeRole::kFixed);  // the centre node: pairs 1|2 and 2|3
+      ++centre;  // the centre node: pairs 1|2 and 2|3 only
+      EXPECT_EQ(c->role[p], NodeRole::kOnSurface);
+      EXPECT_EQ(c->pairs[c->pair_of[p][0]], (LabelPair{1, 2}));
     }
   }
+  EXPECT_EQ(centre, 1);
   EXPECT_EQ(c->interior, 0);
+  EXPECT_EQ(c->corner, 0);  // no node meets four materials (the centre's are 1, 2, 3)
 }
 
 TEST(NodeRoles, SpherePhantomAt8mm) {
@@ -298,15 +305,23 @@ namespace {
 // The role counts on the phantom's voxel meshes (node_constraints.h, the pinched-layer
 // rule): test_optimize --gtest_also_run_disabled_tests --gtest_filter='*MeasureRoles*'
 TEST(NodeRoles, DISABLED_MeasureRolesOnThePhantoms) {
-  for (const double voxel : {2.0, 4.0}) {
+  for (const double voxel : {1.0, 2.0, 4.0}) {
     validate::SpherePhantomOptions po;
     po.voxel_mm = voxel;
     auto phantom = validate::make_sphere_phantom(po);
     ASSERT_TRUE(phantom.is_ok());
     for (const auto element : {voxel::ElementType::kHex, voxel::ElementType::kTet5}) {
+      if (voxel < 2 && element != voxel::ElementType::kHex) continue;
       const mesh::Mesh m = voxel_mesh(phantom.value(), element);
+      const auto start = std::chrono::steady_clock::now();
+      const std::clock_t cpu_start = std::clock();
       auto c = classify_nodes(m);
+      const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+      const double seconds =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       ASSERT_TRUE(c.is_ok());
+      std::printf("voxel %.0f: %lld cells classified in %.2f s (%.2f s of CPU)\n", voxel,
+                  static_cast<long long>(m.num_cells()), seconds, cpu);
       std::printf(
           "voxel %.0f %s: %lld nodes, interior %lld surface %lld curve %lld corner %lld,"
           " pairs",

@@ -7,6 +7,7 @@
 #include <map>
 #include <string>
 #include <unordered_set>
+#include <utility>
 
 #include "voxmesh/mesh/cell_type.h"
 #include "voxmesh/mesh/topology.h"
@@ -32,10 +33,6 @@ struct NodePairs {
     }
   }
 };
-
-std::string pair_name(const LabelPair& p) {
-  return std::to_string(p[0]) + "|" + std::to_string(p[1]);
-}
 
 }  // namespace
 
@@ -110,18 +107,33 @@ Result<NodeClassification> classify_nodes(const mesh::Mesh& mesh) {
         return;
       }
       out.role[p] = NodeRole::kFixed;
-      if (np.count != 3) return;  // two pairs (a pinched layer), four or more: corner
-      std::int32_t ids[3] = {np.id[0], np.id[1], np.id[2]};
-      std::sort(ids, ids + 3);
-      Label materials[6];
-      for (int i = 0; i < 3; ++i) {
-        materials[2 * i] = out.pairs[ids[i]][0];
-        materials[2 * i + 1] = out.pairs[ids[i]][1];
+      if (np.count > 3) return;  // four or more pairs: a corner
+      const int n = np.count;
+      // The pairs ascending (by id: `pairs` is sorted) and the distinct materials.
+      std::int32_t ids[3] = {np.id[0], np.id[1], n == 3 ? np.id[2] : 0};
+      for (int i = 0; i < n; ++i) {
+        for (int j = i + 1; j < n; ++j) {
+          if (ids[j] < ids[i]) std::swap(ids[i], ids[j]);
+        }
       }
-      std::sort(materials, materials + 6);
-      const auto distinct_materials = std::unique(materials, materials + 6) - materials;
+      Label materials[6];
+      int distinct_materials = 0;
+      for (int i = 0; i < n; ++i) {
+        for (const Label l : out.pairs[ids[i]]) {
+          if (std::find(materials, materials + distinct_materials, l) ==
+              materials + distinct_materials) {
+            materials[distinct_materials++] = l;
+          }
+        }
+      }
+      if (distinct_materials != 3) return;  // a fourth material: a corner
+      if (n == 2) {
+        // A layer pinched to nothing at the node (header): on its first pair's surface.
+        out.role[p] = NodeRole::kOnSurface;
+        out.pair_of[p] = {ids[0], -1};
+        return;
+      }
       // Three distinct pairs of three materials are all three pairs of them.
-      if (distinct_materials != 3) return;
       out.role[p] = NodeRole::kOnCurve;
       out.pair_of[p] = {ids[0], ids[1]};  // pairs ascending: the two of smallest labels
     });
@@ -265,7 +277,6 @@ Result<NodeConstraints> surface_constraints(
         break;
     }
   }
-  (void)pair_name;
   return c;
 }
 

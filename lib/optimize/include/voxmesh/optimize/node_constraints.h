@@ -12,11 +12,14 @@
 //   * exactly three pairs, all three pairs of three materials (a curve where three
 //     materials meet, outside counting as a material): kOnCurve with its two pairs of
 //     smallest labels, held on both surfaces (so it slides along their intersection);
-//   * anything else, a corner, kFixed: four or more materials, and also two pairs
-//     (a, b), (b, c) alone. The latter is a layer b pinched to nothing at the node (a and
-//     c touch only across it, diagonally): the voxel meshes of thin shells (the sphere
-//     phantom's 2 mm shell at 2-8 mm voxels) have many, and the two surfaces they would be
-//     held on are parallel there (r = 78 and 80 mm), with no intersection to slide on.
+//   * exactly two pairs of three materials, (a, b) and (b, c) say: the layer they share
+//     is pinched to nothing at the node (a and c touch only diagonally across it). Not a
+//     curve: the two surfaces of a thin layer are parallel (the sphere phantom's 2 mm
+//     shell, r = 78 and 80 mm, at 2 mm voxels: 10220 such nodes, 8% of its boundary and
+//     interface nodes), with no intersection to slide on, and a fixed node would stay on
+//     the staircase. kOnSurface on the pair of smallest labels: where
+//     validate::sphere_interface_error measures a node (its smallest label's radius);
+//   * anything else, a corner, kFixed: four or more materials.
 // Sharp feature curves of the boundary itself (no material change) are not detected: a
 // surface given by a field is smooth or its own nodes say where its creases are; with
 // fix_boundary every boundary and interface node is fixed anyway.
