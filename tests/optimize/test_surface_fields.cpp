@@ -2,10 +2,13 @@
 // differences; fields of a label image's pairs (label_surfaces.h) against the true
 // spheres of the phantom.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 
 #include <Eigen/Core>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <random>
 
 #include "util/synthetic.h"
@@ -169,6 +172,14 @@ TEST(LabelSurfaces, PairFieldsVanishOnTheTrueSpheres) {
       }
     }
   }
+  // The stored band's gradient is exact per cell too.
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int t = 0; t < 20; ++t) {
+    Eigen::Vector3d x(u(rng), u(rng), u(rng));
+    x = (po.radii[1] + 3 * u(rng)) * x.normalized();
+    expect_gradient(*(*fields)[1], x, 1e-6, 1e-4);
+  }
   auto boundary = label_boundary_field(phantom.value(), 1);
   ASSERT_TRUE(boundary.is_ok()) << boundary.status().message();
   EXPECT_LT(on_sphere(*boundary.value(), po.radii[0], po.voxel_mm).mean, 0.15);
@@ -228,6 +239,45 @@ TEST(LabelSurfaces, DISABLED_MeasureSmoothing) {
         std::printf("  | mean %.3f max %.3f\n", all_mean, all_max);
       }
     }
+  }
+}
+
+// Time and memory of the default fields of a 200^3 phantom (1 mm), the size of a head:
+//   test_optimize --gtest_also_run_disabled_tests --gtest_filter='*MeasureCost*'
+TEST(LabelSurfaces, DISABLED_MeasureCost) {
+  validate::SpherePhantomOptions po;
+  po.voxel_mm = 1;
+  auto phantom = validate::make_sphere_phantom(po);
+  ASSERT_TRUE(phantom.is_ok());
+  const auto peak_mb = [] {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return static_cast<double>(usage.ru_maxrss) / 1024.0;
+  };
+  const double before = peak_mb();
+  const auto start = std::chrono::steady_clock::now();
+  const std::clock_t cpu_start = std::clock();
+  auto fields = label_pair_fields(phantom.value(), kPhantomLabels, kPhantomPairs);
+  ASSERT_TRUE(fields.is_ok());
+  const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  // What stays: the resident set now (malloc may keep some freed temporaries).
+  double resident_mb = 0;
+  if (std::FILE* status = std::fopen("/proc/self/statm", "r")) {
+    long pages_total = 0, pages_resident = 0;
+    if (std::fscanf(status, "%ld %ld", &pages_total, &pages_resident) == 2) {
+      resident_mb = static_cast<double>(pages_resident) * 4096.0 / (1024.0 * 1024.0);
+    }
+    std::fclose(status);
+  }
+  std::printf(
+      "1 mm phantom (%lld voxels), 4 pairs: %.1f s (%.1f s of CPU), peak RSS %.0f MB "
+      "before, %.0f MB after, resident after %.0f MB\n",
+      static_cast<long long>(phantom->num_voxels()), seconds, cpu, before, peak_mb(), resident_mb);
+  for (std::size_t i = 0; i < kPhantomPairs.size(); ++i) {
+    const SphereFit fit = on_sphere(*(*fields)[i], pair_radius(po, i), 1.0);
+    std::printf("  %d|%d %.3f/%.3f\n", kPhantomPairs[i][0], kPhantomPairs[i][1], fit.mean, fit.max);
   }
 }
 

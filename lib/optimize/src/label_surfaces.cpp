@@ -6,11 +6,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <new>
 #include <string>
 #include <utility>
 
+#include "voxmesh/image/trilinear.h"
 #include "voxmesh/itk/bridge.h"
 #include "voxmesh/itk/distance_map.h"
 #include "voxmesh/itk/exception.h"
@@ -168,6 +170,129 @@ Crop grow(const Box& box, const image::ImageGeometry& geometry, double margin_mm
   return c;
 }
 
+// A field stored in bricks of 8^3 samples: bricks within `band` (mm) of the zero set
+// keep their samples, the others one constant (their mean; they hold no zero, so one
+// sign). Trilinear interpolation between the samples as image::TrilinearField (same
+// clamping outside the grid), the gradient exact per cell (through image::Dual3). What
+// stays of a pair is then proportional to its surface's area, not its box's volume.
+class BandField final : public SurfaceField {
+ public:
+  static constexpr std::int64_t kBrick = 8;
+
+  BandField(const image::ImageGeometry& geometry, const std::vector<float>& values, double band,
+            std::string description)
+      : geometry_(geometry),
+        physical_to_index_(geometry.index_to_physical_matrix().inverse()),
+        description_(std::move(description)) {
+    const auto& n = geometry.size();
+    for (int a = 0; a < 3; ++a) bricks_[a] = (n[a] + kBrick - 1) / kBrick;
+    constant_.assign(static_cast<std::size_t>(bricks_[0] * bricks_[1] * bricks_[2]), 0.0f);
+    dense_.assign(constant_.size(), -1);
+    for (std::int64_t bk = 0; bk < bricks_[2]; ++bk) {
+      for (std::int64_t bj = 0; bj < bricks_[1]; ++bj) {
+        for (std::int64_t bi = 0; bi < bricks_[0]; ++bi) {
+          const std::int64_t b = bi + bricks_[0] * (bj + bricks_[1] * bk);
+          double sum = 0, min_abs = std::numeric_limits<double>::infinity();
+          std::int64_t count = 0;
+          for_each_voxel(bi, bj, bk, [&](std::int64_t flat, int) {
+            sum += values[flat];
+            min_abs = std::min(min_abs, std::abs(static_cast<double>(values[flat])));
+            ++count;
+          });
+          if (min_abs <= band) {
+            dense_[b] = static_cast<std::int64_t>(samples_.size());
+            samples_.resize(samples_.size() + kBrick * kBrick * kBrick, 0.0f);
+            for_each_voxel(bi, bj, bk, [&](std::int64_t flat, int local) {
+              samples_[dense_[b] + local] = values[flat];
+            });
+          } else {
+            constant_[b] = static_cast<float>(sum / static_cast<double>(count));
+          }
+        }
+      }
+    }
+    samples_.shrink_to_fit();
+  }
+
+  double value(const double* x, double* gradient) const override {
+    if (gradient == nullptr) return interpolate<double>(x);
+    const image::Dual3 d[3] = {image::Dual3(x[0], 0), image::Dual3(x[1], 1), image::Dual3(x[2], 2)};
+    const image::Dual3 v = interpolate<image::Dual3>(d);
+    for (int a = 0; a < 3; ++a) gradient[a] = v.v[a];
+    return v.a;
+  }
+  std::string description() const override { return description_; }
+  std::size_t stored_samples() const { return samples_.size(); }
+
+ private:
+  template <typename F>
+  void for_each_voxel(std::int64_t bi, std::int64_t bj, std::int64_t bk, F f) const {
+    const auto& n = geometry_.size();
+    for (std::int64_t k = bk * kBrick; k < std::min(n[2], (bk + 1) * kBrick); ++k) {
+      for (std::int64_t j = bj * kBrick; j < std::min(n[1], (bj + 1) * kBrick); ++j) {
+        for (std::int64_t i = bi * kBrick; i < std::min(n[0], (bi + 1) * kBrick); ++i) {
+          const int local = static_cast<int>(
+              (i - bi * kBrick) + kBrick * ((j - bj * kBrick) + kBrick * (k - bk * kBrick)));
+          f(i + n[0] * (j + n[1] * k), local);
+        }
+      }
+    }
+  }
+
+  double sample(std::int64_t i, std::int64_t j, std::int64_t k) const {
+    const std::int64_t b = i / kBrick + bricks_[0] * (j / kBrick + bricks_[1] * (k / kBrick));
+    if (dense_[b] < 0) return constant_[b];
+    const std::int64_t local = i % kBrick + kBrick * (j % kBrick + kBrick * (k % kBrick));
+    return samples_[dense_[b] + local];
+  }
+
+  // image::TrilinearField::operator() on the bricks.
+  template <typename T>
+  T interpolate(const T* world) const {
+    const Eigen::Vector3d& origin = geometry_.origin();
+    const auto& n = geometry_.size();
+    T c[3];
+    std::int64_t cell[3];
+    T f[3];
+    for (int a = 0; a < 3; ++a) {
+      c[a] = T(physical_to_index_(a, 0)) * (world[0] - T(origin[0])) +
+             T(physical_to_index_(a, 1)) * (world[1] - T(origin[1])) +
+             T(physical_to_index_(a, 2)) * (world[2] - T(origin[2]));
+      const double hi = static_cast<double>(n[a] - 1);
+      if (image::scalar_part(c[a]) <= 0.0) {
+        c[a] = T(0.0);
+      } else if (image::scalar_part(c[a]) >= hi) {
+        c[a] = T(hi);
+      }
+      cell[a] =
+          std::min<std::int64_t>(static_cast<std::int64_t>(std::floor(image::scalar_part(c[a]))),
+                                 std::max<std::int64_t>(n[a] - 2, 0));
+      f[a] = c[a] - T(static_cast<double>(cell[a]));
+    }
+    const auto at = [&](int di, int dj, int dk) {
+      return sample(std::min<std::int64_t>(cell[0] + di, n[0] - 1),
+                    std::min<std::int64_t>(cell[1] + dj, n[1] - 1),
+                    std::min<std::int64_t>(cell[2] + dk, n[2] - 1));
+    };
+    const T one(1.0);
+    const T c00 = (one - f[0]) * at(0, 0, 0) + f[0] * at(1, 0, 0);
+    const T c10 = (one - f[0]) * at(0, 1, 0) + f[0] * at(1, 1, 0);
+    const T c01 = (one - f[0]) * at(0, 0, 1) + f[0] * at(1, 0, 1);
+    const T c11 = (one - f[0]) * at(0, 1, 1) + f[0] * at(1, 1, 1);
+    const T c0 = (one - f[1]) * c00 + f[1] * c10;
+    const T c1 = (one - f[1]) * c01 + f[1] * c11;
+    return (one - f[2]) * c0 + f[2] * c1;
+  }
+
+  image::ImageGeometry geometry_;
+  Eigen::Matrix3d physical_to_index_;
+  std::array<std::int64_t, 3> bricks_{};
+  std::vector<float> constant_;      // per brick: its value when not dense
+  std::vector<std::int64_t> dense_;  // per brick: offset into samples_, -1 when constant
+  std::vector<float> samples_;
+  std::string description_;
+};
+
 // The field of the voxels `inside` against the voxels `outside` (predicates on an image
 // label, or on "beyond the image" as label 0 of the outside) on `crop`:
 // (f_in - f_out) / 2, smoothed.
@@ -217,10 +342,16 @@ Result<std::shared_ptr<const SurfaceField>> pair_field(const image::LabelImage& 
     return Status::error(ErrorCode::kTooLarge, "not enough memory for " + description);
   }
   VOXMESH_RETURN_IF_ERROR(smooth(crop_geometry.value(), options.smoothing_voxels, &phi));
-  auto field = image::ScalarImage::create(crop_geometry.value(), std::move(phi));
-  if (!field) return field.status();
-  return image_field(std::make_shared<const image::ScalarImage>(std::move(field).value()),
-                     description);
+  // Exact within the margin of the surface (and a voxel's diagonal, so that every cell
+  // there interpolates stored samples), brick means beyond.
+  const auto& sp = geometry.spacing();
+  const double band = options.margin_mm + std::sqrt(sp.squaredNorm());
+  try {
+    return std::shared_ptr<const SurfaceField>(
+        std::make_shared<const BandField>(crop_geometry.value(), phi, band, description));
+  } catch (const std::bad_alloc&) {
+    return Status::error(ErrorCode::kTooLarge, "not enough memory for " + description);
+  }
 }
 
 }  // namespace

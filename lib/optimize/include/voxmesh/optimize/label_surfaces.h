@@ -50,10 +50,12 @@ struct LabelSurfaceOptions {
   // below half a voxel.
   double smoothing_voxels = 0.75;
   // Margin (mm) kept around the bounding box of the pair's voxels when the maps are
-  // cropped (memory: only that box is stored per pair: the intersection of the boxes of
-  // a and b, each grown by the margin, a voxel and 3 sigma). Pairs are computed one after
-  // the other, so the temporaries (two masks, four Maurer maps through ITK) exist for one
-  // pair's box at a time; what stays is one float map per pair.
+  // computed (the intersection of the boxes of a and b, each grown by the margin, a voxel
+  // and 3 sigma), and the band kept exact: only the 8^3-voxel bricks within margin_mm
+  // (plus a voxel diagonal) of the zero set keep their samples, the others their mean
+  // (zero gradient, far from any surface a node is held on). Pairs are computed one after
+  // the other, so the temporaries (two masks, four Maurer maps through ITK, one float map
+  // of the box) exist for one pair at a time; what stays grows with the surface's area.
   double margin_mm = 5.0;
   Status validate() const;  // kInvalidArgument unless finite, in [0, 10] and [0, 100]
 };
