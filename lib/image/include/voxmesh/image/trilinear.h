@@ -13,7 +13,8 @@
 // Border: c is clamped to [0, n_a - 1] on every axis first, so a point outside the grid
 // takes the value of the nearest point of the grid's box of voxel centres, and the
 // derivative along a clamped axis is zero there. Callers that need a useful gradient
-// outside (the distance maps of fit_params.h) pad the image so their points stay inside.
+// outside (the distance maps of templates/fit_params.h) pad the image so their points
+// stay inside.
 #pragma once
 
 #include <Eigen/Core>
@@ -24,7 +25,7 @@
 
 #include "voxmesh/image/scalar_image.h"
 
-namespace voxmesh::templates {
+namespace voxmesh::image {
 
 // The value part of a scalar: the number itself, or the `a` member of a ceres::Jet
 // (recursively, for nested Jets), without including Ceres here.
@@ -33,6 +34,36 @@ template <typename J>
 double scalar_part(const J& jet) {
   return scalar_part(jet.a);
 }
+
+// A value and its derivatives along three directions: the little of a Jet that
+// TrilinearField::operator() needs, for callers without Ceres.
+struct Dual3 {
+  double a = 0;
+  double v[3] = {0, 0, 0};
+  Dual3() = default;
+  explicit Dual3(double value) : a(value) {}
+  Dual3(double value, int axis) : a(value) { v[axis] = 1; }
+  friend Dual3 operator+(const Dual3& x, const Dual3& y) {
+    Dual3 r(x.a + y.a);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.v[i] + y.v[i];
+    return r;
+  }
+  friend Dual3 operator-(const Dual3& x, const Dual3& y) {
+    Dual3 r(x.a - y.a);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.v[i] - y.v[i];
+    return r;
+  }
+  friend Dual3 operator*(const Dual3& x, const Dual3& y) {
+    Dual3 r(x.a * y.a);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.a * y.v[i] + x.v[i] * y.a;
+    return r;
+  }
+  friend Dual3 operator*(const Dual3& x, double s) {
+    Dual3 r(x.a * s);
+    for (int i = 0; i < 3; ++i) r.v[i] = x.v[i] * s;
+    return r;
+  }
+};
 
 class TrilinearField {
  public:
@@ -87,10 +118,21 @@ class TrilinearField {
 
   double value(const Eigen::Vector3d& world) const { return (*this)(world.data()); }
 
+  // The value and, when `gradient` is not null, its exact cell-wise gradient (mm^-1 times
+  // the image's unit, 3 values) at `world`: operator() evaluated on a forward-mode dual
+  // number, so it is the same function the Jets differentiate (zero along clamped axes).
+  double value_and_gradient(const double* world, double* gradient) const {
+    if (gradient == nullptr) return (*this)(world);
+    const Dual3 x[3] = {Dual3(world[0], 0), Dual3(world[1], 1), Dual3(world[2], 2)};
+    const Dual3 v = (*this)(x);
+    for (int a = 0; a < 3; ++a) gradient[a] = v.v[a];
+    return v.a;
+  }
+
  private:
   const image::ScalarImage* image_;
   Eigen::Matrix3d physical_to_index_;
   Eigen::Vector3d origin_;
 };
 
-}  // namespace voxmesh::templates
+}  // namespace voxmesh::image
