@@ -49,44 +49,6 @@ bool is_volume(const mesh::Mesh& mesh, std::int64_t c) {
 
 bool is_held(NodeRole r) { return r == NodeRole::kOnSurface || r == NodeRole::kOnCurve; }
 
-// NodeConstraints::validate's rules, checked here so the optimiser does not depend on
-// where that function is implemented.
-Status check_constraints(const NodeConstraints& c, std::int64_t n) {
-  auto bad = [](const std::string& m) {
-    return Status::error(ErrorCode::kInvalidArgument, "node constraints: " + m);
-  };
-  if (static_cast<std::int64_t>(c.role.size()) != n) return bad("role size is not #points");
-  if (static_cast<std::int64_t>(c.surface.size()) != n) {
-    return bad("surface size is not #points");
-  }
-  const int ns = static_cast<int>(c.surfaces.size());
-  for (std::int64_t p = 0; p < n; ++p) {
-    const int need = c.role[p] == NodeRole::kOnSurface ? 1
-                     : c.role[p] == NodeRole::kOnCurve ? 2
-                                                       : 0;
-    for (int k = 0; k < need; ++k) {
-      const int s = c.surface[p][k];
-      if (s < 0 || s >= ns || !c.surfaces[s]) {
-        return bad("node " + std::to_string(p) + " has no valid surface " + std::to_string(k));
-      }
-    }
-  }
-  std::vector<Index> nodes;
-  for (const Anchor& a : c.anchors) {
-    if (a.node < 0 || a.node >= n) return bad("anchor node out of range");
-    if (!std::isfinite(a.weight) || a.weight <= 0) return bad("anchor weight not positive");
-    for (double t : a.target) {
-      if (!std::isfinite(t)) return bad("anchor target not finite");
-    }
-    nodes.push_back(a.node);
-  }
-  std::sort(nodes.begin(), nodes.end());
-  if (std::adjacent_find(nodes.begin(), nodes.end()) != nodes.end()) {
-    return bad("a node has two anchors");
-  }
-  return Status::ok();
-}
-
 int surface_count(NodeRole r) {
   return r == NodeRole::kOnSurface ? 1 : r == NodeRole::kOnCurve ? 2 : 0;
 }
@@ -899,7 +861,7 @@ Result<OptimizeReport> optimize_mesh(mesh::Mesh& mesh, const NodeConstraints& co
   if (mesh.num_cells() > kMaxIndex || mesh.num_points() > kMaxIndex) {
     return Status::error(ErrorCode::kTooLarge, "optimize: more than 2^31 cells or points");
   }
-  if (Status s = check_constraints(constraints, mesh.num_points()); !s) return s;
+  if (Status s = constraints.validate(mesh.num_points()); !s) return s;
   for (double v : mesh.points) {
     if (!std::isfinite(v)) {
       return Status::error(ErrorCode::kInvalidArgument,
