@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <functional>
 #include <limits>
 #include <mutex>
 #include <sstream>
@@ -433,11 +434,16 @@ class Optimizer {
     st.name = "untangle";
     const auto t0 = Clock::now();
     auto below = [&]() {
-      std::int64_t n = 0;
-      for (std::size_t i = 0; i < reg.cells.size(); ++i) {
-        n += evaluate_cell(mesh_, reg.cells[i]).min_det < beta(reg.cells[i], reg.cell_size[i]);
-      }
-      return n;
+      return tbb::parallel_reduce(
+          tbb::blocked_range<std::size_t>(0, reg.cells.size(), 1024), std::int64_t{0},
+          [&](const tbb::blocked_range<std::size_t>& r, std::int64_t n) {
+            for (std::size_t i = r.begin(); i != r.end(); ++i) {
+              n +=
+                  evaluate_cell(mesh_, reg.cells[i]).min_det < beta(reg.cells[i], reg.cell_size[i]);
+            }
+            return n;
+          },
+          std::plus<std::int64_t>());
     };
     std::int64_t count = below();
     if (count == 0) {
@@ -539,10 +545,11 @@ class Optimizer {
   // with a moving node starts valid.
   void shape(const FreeRegion& reg, std::vector<char>& frozen, bool whole) {
     const auto t0 = Clock::now();
-    for (Index c : reg.cells) {
-      if (evaluate_cell(mesh_, c).inverted()) {
-        const Index* nodes = mesh_.cell_nodes(c);
-        for (int k = 0; k < mesh_.cell_size(c); ++k) frozen[nodes[k]] = 1;
+    const std::vector<CellEval> evals = evaluate(reg.cells);
+    for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+      if (evals[i].inverted()) {
+        const Index* nodes = mesh_.cell_nodes(reg.cells[i]);
+        for (int k = 0; k < mesh_.cell_size(reg.cells[i]); ++k) frozen[nodes[k]] = 1;
       }
     }
     // Where shape work is needed: nodes of cells below a target, held nodes off their
@@ -558,8 +565,9 @@ class Optimizer {
         layer.push_back(p);
       }
     };
-    for (Index c : reg.cells) {
-      if (!is_bad(evaluate_cell(mesh_, c), mesh_.cell_type(c), opt_)) continue;
+    for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+      const Index c = reg.cells[i];
+      if (!is_bad(evals[i], mesh_.cell_type(c), opt_)) continue;
       const Index* nodes = mesh_.cell_nodes(c);
       for (int k = 0; k < mesh_.cell_size(c); ++k) seed(nodes[k]);
     }
