@@ -438,8 +438,10 @@ class Optimizer {
           tbb::blocked_range<std::size_t>(0, reg.cells.size(), 1024), std::int64_t{0},
           [&](const tbb::blocked_range<std::size_t>& r, std::int64_t n) {
             for (std::size_t i = r.begin(); i != r.end(); ++i) {
-              n +=
-                  evaluate_cell(mesh_, reg.cells[i]).min_det < beta(reg.cells[i], reg.cell_size[i]);
+              // Half the threshold: the squared hinge approaches det = beta from below
+              // (its gradient vanishes there), so a solved sample ends just under beta.
+              n += evaluate_cell(mesh_, reg.cells[i]).min_det <
+                   0.5 * beta(reg.cells[i], reg.cell_size[i]);
             }
             return n;
           },
