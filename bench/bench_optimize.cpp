@@ -3,6 +3,13 @@
 // fixed) and a 1 M-element hex block with about 1 % of its elements tangled, region kBad.
 // laplacian:0 measures the Ceres stages alone (no Laplacian start).
 // Counters: inverted elements and worst quality before/after, Ceres iterations, seconds.
+// Measured (2 shared cores, load average 10-14, so wall times are 3-5x the CPU's):
+//   4 mm phantom hex, 51,104 cells, 14,342 inverted: 0 inverted, min SJ 0.947, 0.45 s
+//   (the Laplacian start untangles it; shape skipped, targets met). tet5, 255,520 cells,
+//   9,022 inverted: 0 inverted, min dihedral 18.8 degrees, 0.56 s. Without the
+//   Laplacian start the hex case did not finish in 25 min (LM on 85 k parameters).
+//   1 M hex block, 9,520 inverted (0.95 %), region kBad: 0 inverted, min SJ 0.306,
+//   23.5 s wall, peak RSS 287 MB (/usr/bin/time -v, mesh generation included).
 // Run: build/bench/voxmesh_bench --benchmark_filter=Optimize
 //      (/usr/bin/time -v for the peak memory of one benchmark)
 #include <benchmark/benchmark.h>
