@@ -12,6 +12,11 @@ option(VOXMESH_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(VOXMESH_BUILD_BENCH "Build the Google Benchmark targets" ON)
 option(VOXMESH_WERROR "Treat warnings as errors" OFF)
 option(VOXMESH_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
+# Unity builds of the test executables and the CLI: their sources share heavy headers
+# (GoogleTest, nlohmann/json, Eigen, CLI11, whose global validators are compiled in every
+# translation unit), so compiling a few files as one saves most of the CI build. OFF
+# compiles each file on its own (quicker rebuilds of one edited file).
+option(VOXMESH_UNITY_BUILD "Compile tests and the CLI as unity batches" ON)
 
 add_compile_options(-Wall -Wextra)
 if(VOXMESH_WERROR)

@@ -1,5 +1,8 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmesh/*.cpp)
 add_executable(voxmesh ${SOURCES})
+if(VOXMESH_UNITY_BUILD)
+  set_target_properties(voxmesh PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+endif()
 target_link_libraries(voxmesh PRIVATE voxmesh::io voxmesh::pipeline voxmesh::quality
                       voxmesh::order voxmesh::validate voxmesh::templates CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
 # `voxmesh --version` reports the project() version.

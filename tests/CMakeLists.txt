@@ -22,12 +22,14 @@ if(VOXMESH_SANITIZE)
 endif()
 
 # One GoogleTest executable per module: tests/<module>/*.cpp -> test_<module>.
-#   voxmesh_test(module [LONG] [LONG_TESTS gtest_filter] DEPS targets...)
+#   voxmesh_test(module [LONG] [LONG_TESTS gtest_filter] [NO_UNITY] DEPS targets...)
 # LONG labels every test of the module `long`; LONG_TESTS only those the filter matches
-# (e.g. "Suite.Test:Other.*"). `ctest -LE long` is the quick run.
+# (e.g. "Suite.Test:Other.*"). `ctest -LE long` is the quick run. Under VOXMESH_UNITY_BUILD
+# the sources compile in batches of 5, so their anonymous-namespace helpers need distinct
+# names; NO_UNITY compiles a module's files one by one (io: many same-named helpers).
 # A listed module without test sources is a configuration error, not an empty suite.
 function(voxmesh_test module)
-  cmake_parse_arguments(T "LONG" "LONG_TESTS" "DEPS" ${ARGN})
+  cmake_parse_arguments(T "LONG;NO_UNITY" "LONG_TESTS" "DEPS" ${ARGN})
   file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT SOURCES)
     message(FATAL_ERROR "voxmesh_test(${module}): no test sources in "
@@ -35,6 +37,9 @@ function(voxmesh_test module)
   endif()
   add_executable(test_${module} ${SOURCES})
   target_link_libraries(test_${module} PRIVATE ${T_DEPS} voxmesh_testutil GTest::gtest_main)
+  if(VOXMESH_UNITY_BUILD AND NOT T_NO_UNITY)
+    set_target_properties(test_${module} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 5)
+  endif()
   if(T_LONG)
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60
                          PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long)
@@ -60,7 +65,7 @@ voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
              DEPS voxmesh::templates voxmesh::io voxmesh::validate Ceres::ceres)
-voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
+voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
 # Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
 # format, and nibabel on an oblique knee.
 voxmesh_test(cli DEPS voxmesh::io voxmesh::validate

@@ -53,7 +53,7 @@ Status option_error(const char* flag, const Status& status) {
   return Status::error(status.code(), std::string(flag) + ": " + status.message());
 }
 
-Result<Label> parse_label(int v, const char* what) {
+Result<Label> parse_separate_label(int v, const char* what) {
   if (v < 0 || v > kMaxLabel) {
     return Status::error(
         ErrorCode::kInvalidArgument,
@@ -80,9 +80,9 @@ Status parse_solver_options(const MeshArgs& a, pipeline::VoxelMeshOptions& optio
       return Status::error(ErrorCode::kInvalidArgument,
                            "--separate expects pairs A:B, got '" + pair + "'");
     }
-    auto x = parse_label(first, "--separate");
+    auto x = parse_separate_label(first, "--separate");
     if (!x) return x.status();
-    auto y = parse_label(second, "--separate");
+    auto y = parse_separate_label(second, "--separate");
     if (!y) return y.status();
     options.separate.pairs.emplace_back(*x, *y);
   }

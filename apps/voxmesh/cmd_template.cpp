@@ -38,13 +38,13 @@ nlohmann::json box_json(const tpl::Box& b) {
 
 // ---- info ----
 
-struct InfoArgs {
+struct TemplateInfoArgs {
   std::string input;
   std::string json;
   double step_mm = tpl::MeasureOptions{}.grid_step_mm;
 };
 
-int run_info(const InfoArgs& args) {
+int run_template_info(const TemplateInfoArgs& args) {
   if (!(args.step_mm > 0) || !std::isfinite(args.step_mm)) {
     return report_error(Status::error(ErrorCode::kInvalidArgument, "--step: must be > 0 mm"));
   }
@@ -214,7 +214,7 @@ int run_voxelise(const VoxeliseArgs& args, const GlobalOptions& global) {
 }  // namespace
 
 TemplateSub add_template_info(CLI::App* group, const GlobalOptions&) {
-  auto args = std::make_shared<InfoArgs>();
+  auto args = std::make_shared<TemplateInfoArgs>();
   CLI::App* app = group->add_subcommand(
       "info",
       "Print a template's parameters, volume (Pappus for menisci, ray quadrature for all), "
@@ -224,7 +224,7 @@ TemplateSub add_template_info(CLI::App* group, const GlobalOptions&) {
   app->add_option("--step", args->step_mm, "Ray grid step of the quadrature (mm)")
       ->capture_default_str();
   set_help_footer(app, "voxmesh template info templates/medial_meniscus.json --json info.json");
-  return {app, [args] { return run_info(*args); }};
+  return {app, [args] { return run_template_info(*args); }};
 }
 
 TemplateSub add_template_voxelise(CLI::App* group, const GlobalOptions& global) {

@@ -19,7 +19,7 @@ using testutil::write_file;
 
 const std::string kTemplatesDir = std::string(VOXMESH_TEST_DATA) + "/../../templates";
 
-bool contains(const std::string& text, const std::string& part) {
+bool has_text(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
@@ -51,8 +51,8 @@ TEST(PhantomKneeCli, WritesImageAndTruthDeterministically) {
   auto a = run_voxmesh({"phantom", "knee", "-o", t.file("a.nii.gz"), "--seed", "5", "--voxel", "1",
                         "--truth", t.file("a.json"), "--templates", knee});
   ASSERT_EQ(a.exit_code, 0) << a.err;
-  EXPECT_TRUE(contains(a.out, "overlaps: 0 voxels")) << a.out;
-  EXPECT_TRUE(contains(a.out, "volume mm^3")) << a.out;
+  EXPECT_TRUE(has_text(a.out, "overlaps: 0 voxels")) << a.out;
+  EXPECT_TRUE(has_text(a.out, "volume mm^3")) << a.out;
   auto b = run_voxmesh({"phantom", "knee", "-o", t.file("b.nii.gz"), "--seed", "5", "--voxel", "1",
                         "--truth", t.file("b.json"), "--templates", knee});
   ASSERT_EQ(b.exit_code, 0) << b.err;
@@ -62,11 +62,11 @@ TEST(PhantomKneeCli, WritesImageAndTruthDeterministically) {
   EXPECT_EQ(truth["seed"].get<int>(), 5);
   EXPECT_EQ(truth["side"], "right");
   EXPECT_EQ(truth["overlap"]["voxels"].get<int>(), 0);
-  EXPECT_TRUE(truth.contains("deformation"));
+  EXPECT_TRUE(truth.has_text("deformation"));
   EXPECT_EQ(truth["pose"]["matrix"].size(), 4u);
   EXPECT_EQ(truth["templates"].size(), truth["labels"].size());
   for (const auto& [label, volume] : truth["volumes_mm3"].items()) {
-    EXPECT_TRUE(contains(a.out, truth["labels"][label].get<std::string>())) << label;
+    EXPECT_TRUE(has_text(a.out, truth["labels"][label].get<std::string>())) << label;
     EXPECT_GT(volume.get<double>(), 0);
   }
   // No temporaries left behind.
@@ -109,7 +109,7 @@ TEST(PhantomKneeCli, ErrorsAreOneLineWithExitCodes) {
     args.insert(args.end(), c.args.begin(), c.args.end());
     auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, c.code) << c.args[0] << ": " << r.err;
-    EXPECT_TRUE(contains(r.err, c.says)) << r.err;
+    EXPECT_TRUE(has_text(r.err, c.says)) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << c.args[0];
   }
   // Bad JSON in the knee file: exit 3, one line.
@@ -120,7 +120,7 @@ TEST(PhantomKneeCli, ErrorsAreOneLineWithExitCodes) {
   // Knee options with sphere4 are refused.
   r = run_voxmesh({"phantom", "sphere4", "-o", out, "--seed", "3"});
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "--seed is for knee")) << r.err;
+  EXPECT_TRUE(has_text(r.err, "--seed is for knee")) << r.err;
   EXPECT_EQ(lines(r.err), 1) << r.err;
   // An output the same as the truth.
   r = run_voxmesh({"phantom", "knee", "-o", out, "--truth", out, "--templates", knee});

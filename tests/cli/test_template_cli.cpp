@@ -16,7 +16,7 @@ using testutil::run_voxmesh;
 using testutil::TempDir;
 using testutil::write_file;
 
-nlohmann::json read_json(const std::string& path) {
+nlohmann::json read_template_json(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
 }
@@ -44,7 +44,7 @@ TEST(TemplateCli, InfoReportsPappusQuadratureAreaAndBox) {
       {"template", "info", default_template("medial_meniscus.json"), "--json", dir.file("i.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("Pappus"), std::string::npos) << r.out;
-  const auto j = read_json(dir.file("i.json"));
+  const auto j = read_template_json(dir.file("i.json"));
   ASSERT_EQ(j["templates"].size(), 1u);
   const auto& t = j["templates"][0];
   EXPECT_EQ(t["type"], "meniscus");
@@ -63,7 +63,7 @@ TEST(TemplateCli, InfoOnAKneeFileGivesEachTemplateAndTotals) {
   TempDir dir;
   auto r = run_voxmesh({"template", "info", write_menisci_knee(dir), "--json", dir.file("i.json")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto j = read_json(dir.file("i.json"));
+  const auto j = read_template_json(dir.file("i.json"));
   ASSERT_EQ(j["templates"].size(), 2u);
   EXPECT_EQ(j["totals"]["templates"], 2);
   const double sum = j["templates"][0]["volume_quadrature_mm3"].get<double>() +
@@ -79,7 +79,7 @@ TEST(TemplateCli, VoxeliseKneeMatchesAnalyticVolumes) {
                           "0.4", "--supersample", "2", "--json", dir.file("v.json")});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_TRUE(std::filesystem::exists(out));
-    const auto j = read_json(dir.file("v.json"));
+    const auto j = read_template_json(dir.file("v.json"));
     ASSERT_EQ(j["labels"].size(), 2u);
     for (const auto& l : j["labels"]) {
       EXPECT_EQ(l["analytic_method"], "Pappus");

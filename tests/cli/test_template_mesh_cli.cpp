@@ -37,7 +37,7 @@ std::string meniscus_json(double h_inner) {
   return j.dump(2);
 }
 
-nlohmann::json read_json(const std::string& path) {
+nlohmann::json read_mesh_json(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
 }
@@ -54,7 +54,7 @@ TEST(TemplateMeshCli, InpCarriesTheSurfacesAndTheReport) {
     EXPECT_NE(inp.find("*SURFACE"), std::string::npos);
     EXPECT_NE(inp.find(std::string("MEDIAL_MENISCUS_") + s), std::string::npos) << s;
   }
-  const auto j = read_json(dir.file("r.json"));
+  const auto j = read_mesh_json(dir.file("r.json"));
   EXPECT_TRUE(j["targets_met"].get<bool>());
   ASSERT_EQ(j["templates"].size(), 1u);
   const auto& t = j["templates"][0];

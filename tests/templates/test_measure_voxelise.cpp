@@ -44,7 +44,7 @@ Template as_template(const MeniscusParams& m, const std::string& name, Label lab
   return t;
 }
 
-std::string templates_dir() { return std::string(VOXMESH_TEST_DATA) + "/../../templates"; }
+std::string default_templates_dir() { return std::string(VOXMESH_TEST_DATA) + "/../../templates"; }
 
 TEST(Measure, HalfRingVolumeAreaAndBox) {
   auto shape = make_params_shape(half_ring());
@@ -197,7 +197,7 @@ TEST(Voxelise, Deterministic) {
 // the centre rule and with 2^3 sub-samples.
 TEST(Voxelise, DefaultMenisciWithinOnePercentAtQuarterMillimetre) {
   for (const char* name : {"medial_meniscus.json", "lateral_meniscus.json"}) {
-    const std::string path = templates_dir() + "/" + name;
+    const std::string path = default_templates_dir() + "/" + name;
     if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not there yet";
     auto ts = read_templates(path);
     ASSERT_TRUE(ts.is_ok()) << ts.status().message();
@@ -244,7 +244,7 @@ TEST(Voxelise, DefaultMenisciOnTheSegmentationGrid) {
   auto seg = io::read_label_image(knee);
   ASSERT_TRUE(seg.is_ok()) << seg.status().message();
   for (const char* name : {"medial_meniscus.json", "lateral_meniscus.json"}) {
-    auto ts = read_templates(templates_dir() + "/" + name);
+    auto ts = read_templates(default_templates_dir() + "/" + name);
     ASSERT_TRUE(ts.is_ok()) << ts.status().message();
     auto r = voxelise(*ts, seg->geometry(), VoxeliseOptions{});
     ASSERT_TRUE(r.is_ok()) << r.status().message();

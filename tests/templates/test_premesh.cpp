@@ -32,7 +32,7 @@ Template meniscus_template(const std::string& name, Label label, double x) {
   return t;
 }
 
-const std::string kTemplatesDir = std::string(VOXMESH_TEST_DATA) + "/../../templates";
+const std::string kPremeshTemplatesDir = std::string(VOXMESH_TEST_DATA) + "/../../templates";
 
 TEST(Premesh, MeniscusEveryElementType) {
   const Template t = meniscus_template("medial_meniscus", 10, -50);
@@ -107,7 +107,7 @@ TEST(Premesh, BadOptionsAreRefused) {
 // The default menisci of templates/ (when that file is there): the acceptance numbers.
 TEST(Premesh, DefaultMenisci) {
   for (const char* file : {"medial_meniscus.json", "lateral_meniscus.json"}) {
-    const std::string path = kTemplatesDir + "/" + file;
+    const std::string path = kPremeshTemplatesDir + "/" + file;
     if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
     auto list = read_templates(path);
     ASSERT_TRUE(list.is_ok()) << list.status().message();
@@ -150,7 +150,7 @@ double face_set_area(const mesh::Mesh& m, const std::string& name) {
 // volumes, quality, tags, and the bones' cartilage interface against the cartilage's own
 // bone interface (the same surface, seen from both sides).
 TEST(Premesh, DefaultKneeAtTwoMillimetres) {
-  const std::string path = kTemplatesDir + "/default_right_knee.json";
+  const std::string path = kPremeshTemplatesDir + "/default_right_knee.json";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not present";
   auto list = read_templates(path);
   ASSERT_TRUE(list.is_ok()) << list.status().message();
