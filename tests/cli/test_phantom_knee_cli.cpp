@@ -62,7 +62,7 @@ TEST(PhantomKneeCli, WritesImageAndTruthDeterministically) {
   EXPECT_EQ(truth["seed"].get<int>(), 5);
   EXPECT_EQ(truth["side"], "right");
   EXPECT_EQ(truth["overlap"]["voxels"].get<int>(), 0);
-  EXPECT_TRUE(truth.has_text("deformation"));
+  EXPECT_TRUE(truth.contains("deformation"));
   EXPECT_EQ(truth["pose"]["matrix"].size(), 4u);
   EXPECT_EQ(truth["templates"].size(), truth["labels"].size());
   for (const auto& [label, volume] : truth["volumes_mm3"].items()) {
