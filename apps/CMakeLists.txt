@@ -1,7 +1,7 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmesh/*.cpp)
 add_executable(voxmesh ${SOURCES})
 target_link_libraries(voxmesh PRIVATE voxmesh::io voxmesh::pipeline voxmesh::quality
-                      voxmesh::order voxmesh::validate voxmesh::templates CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
+                      voxmesh::order voxmesh::validate voxmesh::templates voxmesh::optimize CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
 # `voxmesh --version` reports the project() version.
 target_compile_definitions(voxmesh PRIVATE VOXMESH_VERSION="${PROJECT_VERSION}")
 # `voxmesh phantom knee` reads the default knee templates from the source tree unless

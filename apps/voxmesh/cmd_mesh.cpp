@@ -38,6 +38,8 @@ struct MeshArgs {
   std::string renumber = "keep";
   double target_min_dihedral = 0;
   double target_min_sj = 0;
+  bool improve = false;         // run the optimiser on the mesh
+  bool smooth_surface = false;  // with improve: hold surface nodes on smooth label surfaces
   std::string json;
   WriteOptionsGiven given;  // filled from the parser, for the warnings
   // Solver sets: tissue names, separated parts, surface triangles in .msh.
@@ -126,11 +128,25 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   if (auto s = options.bricks.validate(); !s) return report_error(option_error("--emin", s));
   options.shift.surface_factor = a.shift_surface.value_or(a.shift);
   options.shift.interface_factor = a.shift_interfaces.value_or(a.shift);
+  if (a.improve) options.shift.max_factor = boundary::NodeShiftOptions::kMaxImprovedFactor;
+  if (auto s = options.shift.validate(); !s) {
+    return report_error(Status::error(
+        s.code(), "--shift: " + s.message() + (a.improve ? "" : "; up to 0.49 with --improve")));
+  }
   auto renumbering = pipeline::parse_renumbering(a.renumber);
   if (!renumbering) return report_error(renumbering.status());
   options.renumbering = *renumbering;
   options.targets.min_dihedral_deg = a.target_min_dihedral;
   options.targets.min_scaled_jacobian = a.target_min_sj;
+  if (a.improve) {
+    pipeline::ImproveSettings improve;
+    improve.smooth_surface = a.smooth_surface;
+    // The mesh's own targets, when given, are the optimiser's too.
+    if (a.target_min_sj > 0) improve.optimize.target_scaled_jacobian = a.target_min_sj;
+    if (a.target_min_dihedral > 0) improve.optimize.target_dihedral_deg = a.target_min_dihedral;
+    improve.optimize.num_threads = global.threads;
+    options.improve = improve;
+  }
   if (auto s = parse_solver_options(a, options); !s) return report_error(s);
   if (!a.names.empty() &&
       (io::file_extension(a.output) == ".mesh" || io::file_extension(a.output) == ".v")) {
@@ -228,6 +244,15 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     std::printf("surface faces in .msh: %lld (tag 1000 + label)\n",
                 static_cast<long long>(surface_faces));
   }
+  if (rep.improve) {
+    std::printf("improve (%s): nodes free %lld, held on surfaces %lld, fixed %lld\n",
+                a.smooth_surface ? "smooth surface" : "boundary fixed",
+                static_cast<long long>(rep.improve->free_nodes),
+                static_cast<long long>(rep.improve->held_nodes),
+                static_cast<long long>(rep.improve->fixed_nodes));
+    for (const auto& w : rep.improve->warnings) std::printf("  %s\n", w.c_str());
+    print_optimize_report(rep.improve->report, image->geometry().spacing().mean());
+  }
   print_quality_table(fin.quality);
   std::printf(
       "all elements valid: %s (positive volume%s)\n", fin.quality.all_valid() ? "yes" : "NO",
@@ -256,7 +281,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
 
   if (!a.json.empty()) {
     MeshRunInfo info{a.image, a.output,       a.e_min, write_options.frame,
-                     options, timer.phases(), peak};
+                     options, timer.phases(), peak,    image->geometry().spacing().mean()};
     nlohmann::json j = mesh_report_json(info, rep);
     j["image_placed_by"] = io::frame_source_name(read_report.frame);
     if (a.check) j["conformity"] = conformity_json(conformity);
@@ -286,7 +311,9 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
       ->capture_default_str();
   app->add_option("--emin", a->e_min, "Brick edge in voxels (>= 1)")->capture_default_str();
   add_label_selection_options(app, a->selection, "mesh");
-  app->add_option("--shift", a->shift, "Node shift factor S in [0, 0.3] at surface and interfaces")
+  app->add_option("--shift", a->shift,
+                  "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "
+                  "--improve, which untangles what S > 1/3 inverts)")
       ->capture_default_str();
   app->add_option("--shift-surface", a->shift_surface,
                   "Shift factor at nodes touching background (default: --shift)");
@@ -310,6 +337,14 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
                   "Quality target: smallest tet dihedral angle in degrees (exit 4 if missed)");
   app->add_option("--target-min-sj", a->target_min_sj,
                   "Quality target: smallest hex scaled Jacobian (exit 4 if missed)");
+  auto* improve = app->add_flag(
+      "--improve", a->improve,
+      "Run the mesh optimiser (as 'voxmesh improve') on the mesh: untangle, improve shape; "
+      "boundary and interface nodes fixed unless --smooth-surface");
+  app->add_flag("--smooth-surface", a->smooth_surface,
+                "With --improve: surface and interface nodes slide onto smooth surfaces of the "
+                "labels (smoothed signed distances of the image)")
+      ->needs(improve);
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
   add_frame_option(app, &a->frame);
   app->add_option("--names", a->names,

@@ -48,7 +48,8 @@ int main(int argc, char** argv) {
   std::vector<Command> commands = {
       add_info_command(app, global),    add_mesh_command(app, global),
       add_phantom_command(app, global), add_check_command(app, global),
-      add_surface_command(app, global), add_template_command(app, global)};
+      add_surface_command(app, global), add_template_command(app, global),
+      add_improve_command(app, global)};
   app.footer("Run 'voxmesh SUBCOMMAND --help' for a subcommand's options and an example.\n\n" +
              exit_codes_help());
 

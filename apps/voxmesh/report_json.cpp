@@ -57,6 +57,92 @@ nlohmann::json finding_json(const validate::Finding& f) {
       {"key", f.key}, {"count", f.count}, {"kind", f.cells ? "cell" : "node"}, {"first", first}};
 }
 
+nlohmann::json snapshot_json(const optimize::QualitySnapshot& s, double voxel_mm) {
+  nlohmann::json j = {{"cells", s.cells},
+                      {"hexes", s.hexes},
+                      {"tets", s.tets},
+                      {"inverted_cells", s.inverted_cells},
+                      {"inverted_corners", s.inverted_corners},
+                      {"inverted_gauss_points", s.inverted_gauss_points},
+                      {"below_targets", s.below_targets},
+                      {"held_nodes", s.held_nodes},
+                      {"surface_distance_mean_mm", s.surface_distance_mean},
+                      {"surface_distance_max_mm", s.surface_distance_max}};
+  if (s.hexes > 0) {
+    j["scaled_jacobian"] = {
+        {"min", s.min_scaled_jacobian}, {"p1", s.p1_scaled_jacobian}, {"p5", s.p5_scaled_jacobian}};
+  }
+  if (s.tets > 0) j["min_dihedral_deg"] = s.min_dihedral_deg;
+  if (voxel_mm > 0) {
+    j["surface_distance_mean_voxels"] = s.surface_distance_mean / voxel_mm;
+    j["surface_distance_max_voxels"] = s.surface_distance_max / voxel_mm;
+  }
+  return j;
+}
+
+nlohmann::json optimize_report_json(const optimize::OptimizeReport& r, double voxel_mm) {
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& st : r.stages) {
+    stages.push_back({{"name", st.name},
+                      {"iterations", st.iterations},
+                      {"seconds", st.seconds},
+                      {"initial_cost", st.initial_cost},
+                      {"final_cost", st.final_cost},
+                      {"termination", st.termination}});
+  }
+  return {{"outcome", optimize::optimize_outcome_name(r.outcome)},
+          {"before", snapshot_json(r.before, voxel_mm)},
+          {"after", snapshot_json(r.after, voxel_mm)},
+          {"free_nodes", r.free_nodes},
+          {"problem_cells", r.problem_cells},
+          {"rounds", r.rounds},
+          {"stages", stages},
+          {"notes", r.notes},
+          {"seconds", r.seconds}};
+}
+
+void print_optimize_report(const optimize::OptimizeReport& r, double voxel_mm) {
+  const auto& b = r.before;
+  const auto& a = r.after;
+  auto row = [](const char* name, long long x, long long y) {
+    std::printf("  %-32s %12lld %12lld\n", name, x, y);
+  };
+  auto rowf = [](const char* name, double x, double y) {
+    std::printf("  %-32s %12.4f %12.4f\n", name, x, y);
+  };
+  std::printf("  %-32s %12s %12s\n", "", "before", "after");
+  row("inverted elements", b.inverted_cells, a.inverted_cells);
+  row("inverted corners", b.inverted_corners, a.inverted_corners);
+  if (b.hexes > 0) row("inverted Gauss points", b.inverted_gauss_points, a.inverted_gauss_points);
+  if (b.hexes > 0) {
+    rowf("hex scaled Jacobian min", b.min_scaled_jacobian, a.min_scaled_jacobian);
+    rowf("hex scaled Jacobian 1 %", b.p1_scaled_jacobian, a.p1_scaled_jacobian);
+    rowf("hex scaled Jacobian 5 %", b.p5_scaled_jacobian, a.p5_scaled_jacobian);
+  }
+  if (b.tets > 0) rowf("tet min dihedral (deg)", b.min_dihedral_deg, a.min_dihedral_deg);
+  row("elements below targets", b.below_targets, a.below_targets);
+  if (b.held_nodes > 0 || a.held_nodes > 0) {
+    row("held nodes", b.held_nodes, a.held_nodes);
+    rowf("surface distance mean (mm)", b.surface_distance_mean, a.surface_distance_mean);
+    rowf("surface distance max (mm)", b.surface_distance_max, a.surface_distance_max);
+    if (voxel_mm > 0) {
+      rowf("surface distance mean (voxels)", b.surface_distance_mean / voxel_mm,
+           a.surface_distance_mean / voxel_mm);
+      rowf("surface distance max (voxels)", b.surface_distance_max / voxel_mm,
+           a.surface_distance_max / voxel_mm);
+    }
+  }
+  std::printf("free nodes %lld, elements with residuals %lld, rounds %d\n",
+              static_cast<long long>(r.free_nodes), static_cast<long long>(r.problem_cells),
+              r.rounds);
+  for (const auto& st : r.stages) {
+    std::printf("  stage %-9s %4d iterations %8.3fs  cost %.4g -> %.4g  %s\n", st.name.c_str(),
+                st.iterations, st.seconds, st.initial_cost, st.final_cost, st.termination.c_str());
+  }
+  std::printf("optimiser: %s (%.3fs)\n", optimize::optimize_outcome_name(r.outcome), r.seconds);
+  for (const auto& n : r.notes) std::printf("  %s\n", n.c_str());
+}
+
 nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMeshReport& rep) {
   const pipeline::FinishReport& fin = rep.finish;
   nlohmann::json labels = nlohmann::json::array();
@@ -65,39 +151,55 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
   for (const auto& [name, s] : rep.phase_seconds) phases[name] = s;
   for (const auto& [name, s] : run.cli_phases) phases["total_" + name] = s;
   const auto& shift = run.options.shift;
-  return {{"input", run.input},
-          {"output", run.output},
-          {"element", voxel::element_type_name(run.options.element)},
-          {"e_min", run.e_min},
-          {"convention", image::convention_name(run.frame)},
-          {"bricks", rep.bricks},
-          {"nodes", rep.nodes},
-          {"elements", rep.cells},
-          {"bandwidth", fin.bandwidth},
-          {"renumbering",
-           {{"method", pipeline::renumbering_name(run.options.renumbering)},
-            {"bandwidth_before", fin.bandwidth_before}}},
-          {"shift",
-           {{"surface_factor", shift.surface_factor},
-            {"interface_factor", shift.interface_factor},
-            {"surface_nodes", rep.shift.surface_nodes_shifted},
-            {"interface_nodes", rep.shift.interface_nodes_shifted},
-            {"max_displacement_voxels", rep.shift.max_displacement},
-            {"nodes_put_back", fin.nodes_repaired},
-            {"nodes_put_back_hex_faces", rep.flatten.nodes_put_back},
-            {"flatten_rounds", rep.flatten.rounds}}},
-          {"outcome", pipeline::outcome_name(fin.outcome)},
-          {"missed", fin.missed},
-          {"targets",
-           {{"min_dihedral_deg", run.options.targets.min_dihedral_deg},
-            {"min_scaled_jacobian", run.options.targets.min_scaled_jacobian}}},
-          {"quality",
-           {{"all_valid", fin.quality.all_valid()},
-            {"repair_rounds", fin.repair_rounds},
-            {"total", quality_json(fin.quality.total)}}},
-          {"labels", labels},
-          {"seconds", phases},
-          {"peak_memory_bytes", run.peak_memory_bytes}};
+  nlohmann::json j = {{"input", run.input},
+                      {"output", run.output},
+                      {"element", voxel::element_type_name(run.options.element)},
+                      {"e_min", run.e_min},
+                      {"convention", image::convention_name(run.frame)},
+                      {"bricks", rep.bricks},
+                      {"nodes", rep.nodes},
+                      {"elements", rep.cells},
+                      {"bandwidth", fin.bandwidth},
+                      {"renumbering",
+                       {{"method", pipeline::renumbering_name(run.options.renumbering)},
+                        {"bandwidth_before", fin.bandwidth_before}}},
+                      {"shift",
+                       {{"surface_factor", shift.surface_factor},
+                        {"interface_factor", shift.interface_factor},
+                        {"surface_nodes", rep.shift.surface_nodes_shifted},
+                        {"interface_nodes", rep.shift.interface_nodes_shifted},
+                        {"max_displacement_voxels", rep.shift.max_displacement},
+                        {"nodes_put_back", fin.nodes_repaired},
+                        {"nodes_put_back_hex_faces", rep.flatten.nodes_put_back},
+                        {"flatten_rounds", rep.flatten.rounds}}},
+                      {"outcome", pipeline::outcome_name(fin.outcome)},
+                      {"missed", fin.missed},
+                      {"targets",
+                       {{"min_dihedral_deg", run.options.targets.min_dihedral_deg},
+                        {"min_scaled_jacobian", run.options.targets.min_scaled_jacobian}}},
+                      {"quality",
+                       {{"all_valid", fin.quality.all_valid()},
+                        {"repair_rounds", fin.repair_rounds},
+                        {"total", quality_json(fin.quality.total)}}},
+                      {"labels", labels},
+                      {"seconds", phases},
+                      {"peak_memory_bytes", run.peak_memory_bytes}};
+  if (rep.improve && run.options.improve) {
+    nlohmann::json imp = optimize_report_json(rep.improve->report, run.voxel_mm);
+    imp["smooth_surface"] = run.options.improve->smooth_surface;
+    imp["region"] = optimize::region_name(run.options.improve->optimize.region);
+    imp["rings"] = run.options.improve->optimize.rings;
+    imp["target_scaled_jacobian"] = run.options.improve->optimize.target_scaled_jacobian;
+    imp["target_dihedral_deg"] = run.options.improve->optimize.target_dihedral_deg;
+    imp["nodes"] = {{"free", rep.improve->free_nodes},
+                    {"held", rep.improve->held_nodes},
+                    {"fixed", rep.improve->fixed_nodes}};
+    imp["warnings"] = rep.improve->warnings;
+    j["improve"] = std::move(imp);
+  } else {
+    j["improve"] = nullptr;
+  }
+  return j;
 }
 
 void print_quality_table(const quality::QualityReport& q) {

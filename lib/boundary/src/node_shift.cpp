@@ -10,10 +10,16 @@
 namespace voxmesh::boundary {
 
 Status NodeShiftOptions::validate() const {
+  if (!(max_factor >= kMaxFactor && max_factor <= kMaxImprovedFactor)) {
+    std::ostringstream os;
+    os << "shift factor limit " << max_factor << " is outside [0.3, 0.49]";
+    return Status::error(ErrorCode::kInvalidArgument, os.str());
+  }
   for (double s : {surface_factor, interface_factor}) {
-    if (!(s >= 0 && s <= kMaxFactor)) {
+    if (!(s >= 0 && s <= max_factor)) {
       std::ostringstream os;
-      os << "shift factor " << s << " is outside [0, 0.3] (larger factors can invert elements)";
+      os << "shift factor " << s << " is outside [0, " << max_factor << "]";
+      if (max_factor <= kMaxFactor) os << " (larger factors can invert elements)";
       return Status::error(ErrorCode::kInvalidArgument, os.str());
     }
   }

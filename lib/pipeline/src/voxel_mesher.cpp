@@ -1,16 +1,30 @@
 #include "voxmesh/pipeline/voxel_mesher.h"
 
+#include <algorithm>
+#include <cmath>
 #include <vector>
 
 #include "voxmesh/boundary/shift_validity.h"
 #include "voxmesh/core/timer.h"
+#include "voxmesh/optimize/node_constraints.h"
 #include "voxmesh/pipeline/solver_sets.h"
 
 namespace voxmesh::pipeline {
 
+Status ImproveSettings::validate() const {
+  VOXMESH_RETURN_IF_ERROR(optimize.validate());
+  if (smooth_surface) VOXMESH_RETURN_IF_ERROR(surface.validate());
+  return Status::ok();
+}
+
 Status VoxelMeshOptions::validate() const {
   VOXMESH_RETURN_IF_ERROR(bricks.validate());
   VOXMESH_RETURN_IF_ERROR(shift.validate());
+  if (!improve && shift.max_factor > boundary::NodeShiftOptions::kMaxFactor) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "shift factors above 0.3 need the optimiser (improve) to untangle");
+  }
+  if (improve) VOXMESH_RETURN_IF_ERROR(improve->validate());
   VOXMESH_RETURN_IF_ERROR(targets.validate());
   VOXMESH_RETURN_IF_ERROR(separate.validate());
   for (const auto& [label, name] : label_names) {
@@ -18,6 +32,83 @@ Status VoxelMeshOptions::validate() const {
   }
   return Status::ok();
 }
+
+namespace {
+
+// Nodes on the planes of the image's extent (voxel corners at index -1/2 and n - 1/2):
+// node shifting keeps them in those planes (the border cuts through tissue), so the
+// smooth surface, which knows nothing of the cut, must not pull them.
+std::vector<char> on_image_border(const mesh::Mesh& mesh, const image::ImageGeometry& g) {
+  std::vector<char> border(static_cast<std::size_t>(mesh.num_points()), 0);
+  for (std::int64_t i = 0; i < mesh.num_points(); ++i) {
+    const double* p = mesh.points.data() + 3 * i;
+    const Eigen::Vector3d x = g.physical_to_index(Eigen::Vector3d(p[0], p[1], p[2]));
+    for (int a = 0; a < 3; ++a) {
+      const double lo = -0.5, hi = static_cast<double>(g.size()[a]) - 0.5;
+      if (std::abs(x[a] - lo) < 1e-6 || std::abs(x[a] - hi) < 1e-6) border[i] = 1;
+    }
+  }
+  return border;
+}
+
+Status improve_mesh(mesh::Mesh& mesh, const image::LabelImage& image,
+                    const ImproveSettings& settings, VoxelMeshReport::Improve& out) {
+  auto classes = optimize::classify_nodes(mesh);
+  if (!classes) return classes.status();
+  optimize::NodeConstraints constraints;
+  if (!settings.smooth_surface) {
+    constraints = optimize::fix_boundary_constraints(*classes);
+  } else {
+    std::vector<Label> labels(mesh.labels);
+    std::sort(labels.begin(), labels.end());
+    labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+    std::vector<std::shared_ptr<const optimize::SurfaceField>> fields;
+    auto all = optimize::label_pair_fields(image, labels, classes->pairs, settings.surface);
+    if (all) {
+      fields = std::move(*all);
+    } else if (all.status().code() == ErrorCode::kEmptyLabels) {
+      // Some pair has no voxels (typically: nothing outside the meshed labels): its nodes
+      // stay fixed, the other pairs still slide.
+      for (const optimize::LabelPair& pair : classes->pairs) {
+        auto one = optimize::label_pair_fields(image, labels, {pair}, settings.surface);
+        if (one) {
+          fields.push_back(one->front());
+        } else if (one.status().code() == ErrorCode::kEmptyLabels) {
+          fields.push_back(nullptr);
+          out.warnings.push_back("pair " + std::to_string(pair[0]) + "|" + std::to_string(pair[1]) +
+                                 " has no voxels on one side: its nodes stay fixed");
+        } else {
+          return one.status();
+        }
+      }
+    } else {
+      return all.status();
+    }
+    auto held = optimize::surface_constraints(*classes, fields);
+    if (!held) return held.status();
+    constraints = std::move(*held);
+    const std::vector<char> border = on_image_border(mesh, image.geometry());
+    for (std::size_t i = 0; i < border.size(); ++i) {
+      if (border[i] && constraints.role[i] != optimize::NodeRole::kFree) {
+        constraints.role[i] = optimize::NodeRole::kFixed;
+        constraints.surface[i] = {-1, -1};
+      }
+    }
+  }
+  for (optimize::NodeRole r : constraints.role) {
+    if (r == optimize::NodeRole::kFree) ++out.free_nodes;
+    if (r == optimize::NodeRole::kFixed) ++out.fixed_nodes;
+    if (r == optimize::NodeRole::kOnSurface || r == optimize::NodeRole::kOnCurve) {
+      ++out.held_nodes;
+    }
+  }
+  auto report = optimize::optimize_mesh(mesh, constraints, settings.optimize);
+  if (!report) return report.status();
+  out.report = std::move(*report);
+  return Status::ok();
+}
+
+}  // namespace
 
 Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
                                          const VoxelMeshOptions& options,
@@ -44,6 +135,14 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
     for (const auto& [label, name] : options.label_names) {
       if (present[label]) out.mesh.label_names.emplace(label, name);
     }
+  }
+  if (options.improve) {
+    report_progress(progress, "improve", 0.6);
+    PhaseTimer improve_timer;
+    rep.improve.emplace();
+    VOXMESH_RETURN_IF_ERROR(improve_mesh(out.mesh, image, *options.improve, *rep.improve));
+    improve_timer.lap("improve");
+    for (const auto& phase : improve_timer.phases()) rep.phase_seconds.push_back(phase);
   }
   if (options.solver_sets || options.separate.enabled()) {
     PhaseTimer sets_timer;

@@ -12,7 +12,9 @@
 //     among two or more tissues only (an interface node) uses `interface_factor`.
 //     Either may be 0 to switch that kind of shifting off.
 // With S <= 0.3 the worst hexahedron scaled Jacobian is 1 - 3 S (>= 0.1); S >= 1/3 can
-// invert elements, so S is limited to [0, 0.3].
+// invert elements, so S is limited to [0, 0.3] unless the caller untangles the mesh
+// afterwards (the mesh optimiser, pipeline::VoxelMeshOptions::improve), which may raise
+// max_factor up to kMaxImprovedFactor.
 #pragma once
 
 #include <cstdint>
@@ -27,6 +29,10 @@ struct NodeShiftOptions {
   double surface_factor = 0.0;    // S at nodes touching background, in [0, 0.3]
   double interface_factor = 0.0;  // S at nodes between tissues only, in [0, 0.3]
   static constexpr double kMaxFactor = 0.3;
+  static constexpr double kMaxImprovedFactor = 0.49;  // below 0.5: nodes stay in their voxel
+  // The limit validate() enforces, in [kMaxFactor, kMaxImprovedFactor]; above kMaxFactor
+  // only for callers that repair inverted elements afterwards.
+  double max_factor = kMaxFactor;
   bool enabled() const { return surface_factor > 0 || interface_factor > 0; }
   Status validate() const;
 };

@@ -1,10 +1,12 @@
 // The generic voxel path, composed: the brick producer (brick_producer.h), the solver
 // sets and separation of parts (solver_sets.h, mesh/separate.h), then the finishing stage
 // (finish.h) with node shifting's repair strategy, so renumbering and checks see the
-// final mesh.
+// final mesh. Optionally the mesh optimiser (optimize.h) runs on the produced mesh before
+// the finishing stage (VoxelMeshOptions::improve).
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -14,10 +16,28 @@
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/mesh/separate.h"
+#include "voxmesh/optimize/label_surfaces.h"
+#include "voxmesh/optimize/optimize.h"
 #include "voxmesh/pipeline/brick_producer.h"
 #include "voxmesh/pipeline/finish.h"
 
 namespace voxmesh::pipeline {
+
+// The optimiser run on the produced mesh (`voxmesh mesh --improve`), before separation of
+// parts and the finishing stage, so finish's repair (node shifting's put-back) stays the
+// fallback and the validity guarantees are those of the mesher without it.
+// Node rules: interior nodes free; without smooth_surface every boundary and interface
+// node fixed; with it, surface and interface nodes slide on label_pair_fields of the
+// image (labels: those in the mesh; label 0 = the voxels of no meshed label), curves where
+// three materials meet slide along both surfaces, corners (four or more materials) and
+// nodes on the image's border planes stay fixed, and the nodes of a pair without voxels
+// (e.g. no unmeshed voxel at all) stay fixed.
+struct ImproveSettings {
+  optimize::OptimizeOptions optimize;
+  bool smooth_surface = false;
+  optimize::LabelSurfaceOptions surface;  // smooth_surface only
+  Status validate() const;
+};
 
 struct VoxelMeshOptions {
   voxel::BrickOptions bricks;
@@ -34,6 +54,10 @@ struct VoxelMeshOptions {
   // boundary, before separation) and the image-box node sets XMIN ... ZMAX. Costs a
   // boundary-face pass (about 5 s on 16 M tets); only formats that write sets need it.
   bool solver_sets = false;
+  // Set: run the optimiser on the produced mesh. Only then may shift.max_factor exceed
+  // NodeShiftOptions::kMaxFactor (up to kMaxImprovedFactor): the optimiser untangles what
+  // larger factors invert, and finish's repair puts back whatever it could not.
+  std::optional<ImproveSettings> improve;
   Status validate() const;
 };
 
@@ -45,6 +69,13 @@ struct VoxelMeshReport {
   boundary::FlattenReport flatten;  // nodes put back to flatten conflicting hex faces
   mesh::SeparateReport separate;    // nodes copied for separated parts
   FinishReport finish;              // outcome, repair, quality, bandwidth
+  // With options.improve: the node roles and the optimiser's report.
+  struct Improve {
+    std::int64_t free_nodes = 0, held_nodes = 0, fixed_nodes = 0;  // by constraint role
+    std::vector<std::string> warnings;  // pairs left fixed (no voxels), one line each
+    optimize::OptimizeReport report;
+  };
+  std::optional<Improve> improve;
   std::vector<std::pair<std::string, double>> phase_seconds;
 };
 
