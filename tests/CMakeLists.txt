@@ -55,11 +55,12 @@ voxmesh_test(mesh DEPS voxmesh::mesh TBB::tbb)
 voxmesh_test(voxel DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(boundary DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(quality DEPS voxmesh::quality)
+voxmesh_test(optimize DEPS voxmesh::optimize voxmesh::pipeline voxmesh::validate voxmesh::io Ceres::ceres)
 voxmesh_test(order DEPS voxmesh::order)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
-             DEPS voxmesh::templates voxmesh::io voxmesh::validate Ceres::ceres)
+             DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
 voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
 # Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
 # format, and nibabel on an oblique knee.
