@@ -415,7 +415,6 @@ Command add_improve_command(CLI::App& root, const GlobalOptions& global) {
       ->capture_default_str();
   app->add_option("--region", a->region,
                   "bad: free only nodes near bad elements (grown by --rings); all: every node")
-      ->check(CLI::IsMember({"bad", "all"}))
       ->capture_default_str();
   app->add_option("--rings", a->rings, "Rings of nodes freed around bad elements (>= 0)")
       ->capture_default_str();

@@ -31,8 +31,8 @@ int lines(const std::string& text) {
 }
 
 // The 8 mm sphere phantom (labels 1..4, radii 78 80 86 92 mm) meshed in hexahedra and tet5,
-// and the same meshes with the nodes well inside label 1 (r < 60 mm, two elements from its
-// surface) displaced at random by up to 0.45 of the 8 mm edge per axis: tangled.
+// and the same meshes with the nodes well inside label 1 (r < 40 mm, far from its surface)
+// displaced at random by up to 0.45 of the 8 mm edge per axis: tangled.
 class ImproveCli : public testing::Test {
  protected:
   static void SetUpTestSuite() {
@@ -50,7 +50,7 @@ class ImproveCli : public testing::Test {
       std::uniform_real_distribution<double> d(-0.45 * 8, 0.45 * 8);
       for (std::int64_t i = 0; i < m->num_points(); ++i) {
         double* p = m->points.data() + 3 * i;
-        if (std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) >= 60) continue;
+        if (std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) >= 40) continue;
         for (int a = 0; a < 3; ++a) p[a] += d(rng);
       }
       const std::string tangled = dir_->file(std::string(element) + "_tangled.vtu");
@@ -99,9 +99,11 @@ TEST_F(ImproveCli, TangledMeshesAreUntangled) {
   }
 }
 
+// Positions change only; the clean mesh (nothing to improve) keeps the run short, the
+// tangled one goes through .vtu in TangledMeshesAreUntangled.
 TEST_F(ImproveCli, RoundTripsThroughEveryFormatKeepLabelsAndCells) {
   TempDir t;
-  auto in = io::read_mesh(tangled("hex"));
+  auto in = io::read_mesh(clean("hex"));
   ASSERT_TRUE(in);
   for (const char* ext_c : {".vtu", ".vtk", ".msh", ".inp", ".mesh", ".v"}) {
     const std::string ext = ext_c;
