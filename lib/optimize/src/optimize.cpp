@@ -8,6 +8,7 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -187,7 +188,7 @@ class Optimizer {
       const std::vector<CellEval> before = evaluate(region.cells);
       std::vector<char> frozen(mesh_.num_points(), 0);
       untangle(region, frozen);
-      shape(region, frozen);
+      shape(region, frozen, opt_.region == Region::kAll && round == 0);
       project(region, frozen);
       const std::vector<CellEval> after = evaluate(region.cells);
       std::string why;
@@ -223,28 +224,46 @@ class Optimizer {
 
   double target(Index c) const { return detail::quality_target(mesh_.cell_type(c), opt_); }
 
-  // A round is worse when more of its cells are inverted, or when a cell valid before
-  // ends lower than both its own start and its type's target.
+  // A round is worse when more of its cells are inverted; or, as many inverted, when a
+  // cell valid before is inverted now, or the worst quality (per cell type) among the
+  // cells valid before drops below both its start and the type's target.
   bool worse(const FreeRegion& region, const std::vector<CellEval>& before,
              const std::vector<CellEval>& after, std::string* why) const {
-    std::int64_t inv0 = 0, inv1 = 0, lowered = 0;
+    std::int64_t inv0 = 0, inv1 = 0, broken = 0;
+    constexpr int kSlots = mesh::kNumCellTypes;
+    std::array<double, kSlots> min0, min1;
+    min0.fill(std::numeric_limits<double>::infinity());
+    min1.fill(std::numeric_limits<double>::infinity());
     for (std::size_t i = 0; i < before.size(); ++i) {
       inv0 += before[i].inverted() ? 1 : 0;
       inv1 += after[i].inverted() ? 1 : 0;
-      if (!before[i].inverted() && !after[i].inverted()) {
-        const double floor = std::min(before[i].quality, target(region.cells[i]));
-        if (after[i].quality < floor - 1e-9) ++lowered;
-      } else if (!before[i].inverted() && after[i].inverted()) {
-        ++lowered;
+      if (before[i].inverted()) continue;
+      if (after[i].inverted()) {
+        ++broken;
+        continue;
       }
+      const int t = mesh::cell_type_slot(mesh_.cell_type(region.cells[i]));
+      min0[t] = std::min(min0[t], before[i].quality);
+      min1[t] = std::min(min1[t], after[i].quality);
     }
     if (inv1 > inv0) {
       *why = std::to_string(inv1) + " inverted elements instead of " + std::to_string(inv0);
       return true;
     }
-    if (inv1 == inv0 && lowered > 0) {
-      *why = std::to_string(lowered) + " valid elements would end below their start and target";
+    if (inv1 < inv0) return false;
+    if (broken > 0) {
+      *why = std::to_string(broken) + " valid elements would be inverted";
       return true;
+    }
+    for (int t = 0; t < kSlots; ++t) {
+      if (!std::isfinite(min0[t])) continue;
+      const double floor =
+          std::min(min0[t], detail::quality_target(mesh::kCellTypes[t].type, opt_));
+      if (min1[t] < floor - 1e-9) {
+        *why = std::string("the worst ") + mesh::kCellTypes[t].name + " would drop from " +
+               fmt(min0[t]) + " to " + fmt(min1[t]);
+        return true;
+      }
     }
     return false;
   }
@@ -319,7 +338,7 @@ class Optimizer {
       reg.free_nodes.push_back(static_cast<Index>(p));
       for (const Index* c = inc_.begin(static_cast<Index>(p)); c != inc_.end(static_cast<Index>(p));
            ++c) {
-        if (is_volume(mesh_, *c)) cells.push_back(*c);
+        if (is_volume(mesh_, *c) && !repeats_node(*c)) cells.push_back(*c);
       }
     }
     std::sort(cells.begin(), cells.end());
@@ -330,6 +349,19 @@ class Optimizer {
       reg.cell_size[i] = detail::mean_edge_length(mesh_, reg.cells[i]);
     }
     return reg;
+  }
+
+  // A cell naming a node twice cannot be a Ceres residual (one block twice) and cannot be
+  // repaired by moving nodes: it stays out of the problem, its nodes free elsewhere.
+  bool repeats_node(Index c) const {
+    const Index* v = mesh_.cell_nodes(c);
+    const int n = mesh_.cell_size(c);
+    for (int a = 0; a < n; ++a) {
+      for (int b = a + 1; b < n; ++b) {
+        if (v[a] == v[b]) return true;
+      }
+    }
+    return false;
   }
 
   // The untangle threshold of a cell: beta x the ideal det of its size.
@@ -417,7 +449,8 @@ class Optimizer {
     so.max_num_iterations = opt_.max_iterations;
     so.logging_type = ceres::SILENT;
     so.minimizer_progress_to_stdout = std::getenv("VOXMESH_OPT_DEBUG") != nullptr;
-    so.function_tolerance = 1e-8;
+    // L-BFGS: a relative cost change of 1e-6 is far below what changes an element.
+    so.function_tolerance = line_search ? 1e-6 : 1e-8;
     ceres::Solver::Summary sum;
     {
       QuietGlog quiet;
@@ -451,7 +484,13 @@ class Optimizer {
       report_.stages.push_back(st);
       return;
     }
-    count = smooth_start(reg, frozen, count, below);
+    const std::int64_t initial = count;
+    if (opt_.laplacian_start) count = smooth_start(reg, frozen, count, below);
+    std::string start = "";
+    if (count < initial) {
+      start = "Laplacian start: " + std::to_string(initial) + " -> " + std::to_string(count) +
+              " elements below the threshold; ";
+    }
     // A few solves: each restarts the trust region from the last state.
     for (int solve_no = 0; solve_no < 3 && count > 0; ++solve_no) {
       ceres::Problem problem;
@@ -477,7 +516,9 @@ class Optimizer {
       count = now;
       if (!progress) break;
     }
-    st.termination += " (" + std::to_string(count) + " elements below the threshold)";
+    if (st.termination.empty()) st.termination = "no solve needed";
+    st.termination =
+        start + st.termination + " (" + std::to_string(count) + " elements below the threshold)";
     st.seconds = seconds_since(t0);
     report_.stages.push_back(st);
   }
@@ -534,7 +575,7 @@ class Optimizer {
 
   // Stage 2: the barrier. Cells still inverted keep their nodes (frozen), so every cell
   // with a moving node starts valid.
-  void shape(const FreeRegion& reg, std::vector<char>& frozen) {
+  void shape(const FreeRegion& reg, std::vector<char>& frozen, bool whole) {
     const auto t0 = Clock::now();
     for (Index c : reg.cells) {
       if (evaluate_cell(mesh_, c).inverted()) {
@@ -542,6 +583,65 @@ class Optimizer {
         for (int k = 0; k < mesh_.cell_size(c); ++k) frozen[nodes[k]] = 1;
       }
     }
+    // Where shape work is needed: nodes of cells below a target, held nodes off their
+    // surfaces, anchored nodes; grown by `rings` rings of movable nodes. Everything else
+    // of the region keeps its place in this stage (after a good untangling most of the
+    // region meets the targets, and the stage's cost is per element). Region kAll in its
+    // first round shapes every free node.
+    std::vector<Index> layer;
+    std::vector<char> in(mesh_.num_points(), 0);
+    auto seed = [&](Index p) {
+      if (movable(reg, frozen, p) && !in[p]) {
+        in[p] = 1;
+        layer.push_back(p);
+      }
+    };
+    for (Index c : reg.cells) {
+      if (!is_bad(evaluate_cell(mesh_, c), mesh_.cell_type(c), opt_)) continue;
+      const Index* nodes = mesh_.cell_nodes(c);
+      for (int k = 0; k < mesh_.cell_size(c); ++k) seed(nodes[k]);
+    }
+    for (Index p : reg.free_nodes) {
+      if (anchor_of_.count(p) > 0 ||
+          (is_held(cons_.role[p]) && surface_distance(cons_, p, mesh_.point(p)) >
+                                         opt_.surface_tolerance * node_size(mesh_, inc_, p))) {
+        seed(p);
+      }
+    }
+    if (layer.empty() && !whole) {
+      StageReport st;
+      st.name = "shape";
+      st.termination = "skipped: every element of the region meets the targets";
+      st.seconds = seconds_since(t0);
+      report_.stages.push_back(st);
+      return;
+    }
+    std::vector<char> fixed_here = frozen;  // nodes this stage does not move
+    if (!whole) {
+      for (int ring = 0; ring < opt_.rings && !layer.empty(); ++ring) {
+        std::vector<Index> next;
+        for (Index p : layer) {
+          for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+            const Index* nodes = mesh_.cell_nodes(*c);
+            for (int k = 0; k < mesh_.cell_size(*c); ++k) {
+              const Index q = nodes[k];
+              if (movable(reg, frozen, q) && !in[q]) {
+                in[q] = 1;
+                next.push_back(q);
+              }
+            }
+          }
+        }
+        layer.swap(next);
+      }
+      for (Index p : reg.free_nodes) {
+        if (!in[p]) fixed_here[p] = 1;
+      }
+    }
+    shape_solve(reg, fixed_here, t0);
+  }
+
+  void shape_solve(const FreeRegion& reg, const std::vector<char>& frozen, Clock::time_point t0) {
     ceres::Problem problem;
     for (Index c : reg.cells) {
       if (!has_movable(reg, frozen, c)) continue;
@@ -800,6 +900,12 @@ Result<OptimizeReport> optimize_mesh(mesh::Mesh& mesh, const NodeConstraints& co
     return Status::error(ErrorCode::kTooLarge, "optimize: more than 2^31 cells or points");
   }
   if (Status s = check_constraints(constraints, mesh.num_points()); !s) return s;
+  for (double v : mesh.points) {
+    if (!std::isfinite(v)) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "optimize: a node coordinate is not finite");
+    }
+  }
 
   OptimizeReport report;
   report.before = measure_snapshot(mesh, constraints, options);
