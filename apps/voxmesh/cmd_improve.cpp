@@ -43,7 +43,7 @@ struct ImproveArgs {
   std::string region = "bad";
   int rings = 2;
   int max_iterations = 200;
-  double smoothing = 1.0;
+  std::optional<double> smoothing;  // unset: LabelSurfaceOptions' default
   std::string json;
   bool ras = false, lps = false;
   bool ascii = false;
@@ -212,7 +212,7 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
   options.num_threads = global.threads;
   if (auto s = options.validate(); !s) return report_error(usage(s.message()));
   optimize::LabelSurfaceOptions surface_options;
-  surface_options.smoothing_voxels = a.smoothing;
+  if (a.smoothing) surface_options.smoothing_voxels = *a.smoothing;
   if (auto s = surface_options.validate(); !s) {
     return report_error(usage("--surface-smoothing: " + s.message()));
   }
@@ -221,7 +221,7 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
     auto parsed = parse_surface(a.surface);
     if (!parsed) return report_error(parsed.status());
     surface = *parsed;
-  } else if (a.smoothing != 1.0) {
+  } else if (a.smoothing) {
     warn("--surface-smoothing does nothing without --surface");
   }
   // A bad output name is a usage error (exit 2), caught before the mesh is read.
@@ -327,8 +327,8 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
   if (surface) {
     std::printf("surfaces from %s%s (smoothing %.3g voxels, voxel %.4g mm):\n",
                 surface->image.c_str(),
-                surface->label ? (":" + std::to_string(*surface->label)).c_str() : "", a.smoothing,
-                voxel_mm);
+                surface->label ? (":" + std::to_string(*surface->label)).c_str() : "",
+                surface_options.smoothing_voxels, voxel_mm);
     for (const auto& f : built->constraints.surfaces) {
       if (f) std::printf("  %s\n", f->description().c_str());
     }
@@ -369,7 +369,7 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
                        ? nlohmann::json{{"image", surface->image},
                                         {"label", surface->label ? nlohmann::json(*surface->label)
                                                                  : nlohmann::json(nullptr)},
-                                        {"smoothing_voxels", a.smoothing},
+                                        {"smoothing_voxels", surface_options.smoothing_voxels},
                                         {"voxel_mm", voxel_mm},
                                         {"fields", surfaces}}
                        : nlohmann::json(nullptr);
@@ -404,9 +404,11 @@ Command add_improve_command(CLI::App& root, const GlobalOptions& global) {
                   "IMAGE: surface and interface nodes slide on the smoothed surfaces of the "
                   "image's labels; IMAGE:LABEL: boundary nodes slide on LABEL's boundary, "
                   "interfaces fixed");
-  app->add_option("--surface-smoothing", a->smoothing,
-                  "Gaussian smoothing of the label distance maps, voxels (0: staircase)")
-      ->capture_default_str();
+  app->add_option(
+      "--surface-smoothing", a->smoothing,
+      "Gaussian smoothing (sigma, voxels) of the label distance maps (0: the "
+      "staircase; default " +
+          std::to_string(optimize::LabelSurfaceOptions{}.smoothing_voxels).substr(0, 4) + ")");
   app->add_option("--target-sj", a->target_sj,
                   "Target: smallest hex scaled Jacobian, corners and Gauss points (0: none)")
       ->capture_default_str();

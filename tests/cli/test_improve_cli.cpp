@@ -186,8 +186,9 @@ TEST_F(ImproveCli, JsonReportsBeforeAfterAndStages) {
 
 TEST_F(ImproveCli, SurfaceFromTheImageHoldsNodesOnIt) {
   TempDir t;
+  // Few iterations: the property tested is which nodes are held, not how well.
   auto r = run_voxmesh({"improve", clean("hex"), "-o", t.file("o.vtu"), "--surface", phantom_,
-                        "--json", t.file("r.json")});
+                        "--max-iterations", "5", "--json", t.file("r.json")});
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4) << r.err;
   const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
   EXPECT_GT(j["roles"]["on_surface"].get<std::int64_t>(), 0);
@@ -196,7 +197,7 @@ TEST_F(ImproveCli, SurfaceFromTheImageHoldsNodesOnIt) {
   EXPECT_EQ(j["after"]["inverted_cells"], 0);
   // IMAGE:LABEL: the outer boundary of label 4 only.
   r = run_voxmesh({"improve", clean("hex"), "-o", t.file("o4.vtu"), "--surface", phantom_ + ":4",
-                   "--json", t.file("r4.json")});
+                   "--max-iterations", "5", "--json", t.file("r4.json")});
   ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 4) << r.err;
   const auto j4 = nlohmann::json::parse(read_file(t.file("r4.json")));
   EXPECT_EQ(j4["surface"]["label"], 4);
