@@ -63,9 +63,10 @@ voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
              DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
 voxmesh_test(io DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
 # Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
-# format, and nibabel on an oblique knee.
+# format, nibabel on an oblique knee, and improve --surface (the optimiser's untangle
+# rounds take minutes on the 8 mm phantom's held nodes today).
 voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
-             LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+             LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel:ImproveCli.SurfaceFromTheImageHoldsNodesOnIt")
 # Real segmentations at full resolution: 20 s to 11 min each.
 voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
 # The image reader fuzzer (tests/fuzz_support/image_fuzz.h): a smoke run and the
