@@ -1,16 +1,19 @@
 // Signed distance maps of one label of a segmentation (ITK's Maurer transform), the field
-// template parameters are fitted to (fit_params.h) and surface distances are measured in.
+// template parameters are fitted to (templates/fit_params.h) and surface distances are
+// measured in, and the label surfaces of the optimiser (optimize/label_surfaces.h). The
+// namespace is itk_bridge like the rest of the module (bridge.h says why).
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "voxmesh/core/status.h"
 #include "voxmesh/core/types.h"
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/image/scalar_image.h"
 
-namespace voxmesh::templates {
+namespace voxmesh::itk_bridge {
 
 // The index box [lo, hi] (inclusive) of the voxels holding `label`; count = their number
 // (0: the box is meaningless).
@@ -50,4 +53,10 @@ struct DistanceMapOptions {
 Result<image::ScalarImage> signed_distance_map(const image::LabelImage& image, Label label,
                                                const DistanceMapOptions& options = {});
 
-}  // namespace voxmesh::templates
+// The same face-centred signed distance (mm, negative inside, the mean of the Maurer maps
+// of the object and of the negated background, as above) of the non-zero voxels of
+// `mask`, on mask's own grid, x fastest. For callers that build their own masks and crops
+// (optimize/label_surfaces.h). kTooLarge when the maps cannot be allocated.
+Result<std::vector<float>> face_signed_distance(const image::LabelImage& mask);
+
+}  // namespace voxmesh::itk_bridge
