@@ -10,7 +10,8 @@
 #   SECTIONS   any of: tangled surface gmsh scale (default: all four)
 # Environment: MESHCHECK (default ../shared/tools/meshcheck beside the repository),
 #   PYTHON for it (default /usr/bin/python3), GMSH (default gmsh), SEED (default 1),
-#   THREADS (improve --threads; default: all).
+#   IMPROVE_OPTS (extra options for every
+#   `voxmesh improve`, e.g. "--max-iterations 20"; recorded in the table).
 #
 # Sections:
 #   tangled  hex and tet5 meshes of the 2 mm and 4 mm sphere phantoms, interior nodes moved
@@ -43,8 +44,8 @@ MESHCHECK=$(realpath "${MESHCHECK:-$HERE/../../shared/tools/meshcheck}")
 PYTHON=${PYTHON:-/usr/bin/python3}
 GMSH=${GMSH:-gmsh}
 SEED=${SEED:-1}
-THREADS_OPT=()
-[[ -n "${THREADS:-}" ]] && THREADS_OPT=(--threads "$THREADS")
+read -r -a EXTRA <<< "${IMPROVE_OPTS:-}"
+
 for exe in "$VOXMESH" "$PERTURB"; do
   [[ -x $exe ]] || { echo "improve_acceptance: $exe not built" >&2; exit 2; }
 done
@@ -93,6 +94,8 @@ mesh_of() {  # voxel element [extra...] -> name
   echo
   echo "voxmesh $(git -C "$HERE" describe --always --dirty 2> /dev/null); commands in commands.log"
   echo "(paths relative to the output directory, \$BUILD = the build directory)."
+  [[ -n "${IMPROVE_OPTS:-}" ]] && echo "Every improve run with: ${IMPROVE_OPTS}"
+  echo "Load average at start: $(cut -d' ' -f1-3 /proc/loadavg) (the machine is shared: seconds are wall time under that load)."
   echo
 } > "$TABLE"
 
@@ -112,7 +115,7 @@ if [[ " $SECTIONS " == *" tangled "* ]]; then
       t=${base}_p07
       run "$t.perturb" "$PERTURB" "$base.vtu" "$t.vtu" --fraction 0.7 --seed "$SEED" --json "$t.perturb.json"
       start=$(date +%s.%N)
-      run "$t.improve" "$VOXMESH" improve "$t.vtu" -o "${t}_fixed.vtu" --fix-boundary "${THREADS_OPT[@]}" --json "$t.improve.json"
+      run "$t.improve" "$VOXMESH" improve "$t.vtu" -o "${t}_fixed.vtu" --fix-boundary "${EXTRA[@]}" --json "$t.improve.json"
       rc=$?
       wall=$(echo "$(date +%s.%N) - $start" | bc)
       if [[ $el == hex ]]; then
@@ -144,7 +147,7 @@ if [[ " $SECTIONS " == *" surface "* ]]; then
     stair=$(mesh_of 2 "$el")
     shifted=$(mesh_of 2 "$el" --shift 0.3)
     fitted=${stair}_surface
-    run "$fitted.improve" "$VOXMESH" improve "$stair.vtu" -o "$fitted.vtu" --surface s2.nii.gz "${THREADS_OPT[@]}" --json "$fitted.improve.json"
+    run "$fitted.improve" "$VOXMESH" improve "$stair.vtu" -o "$fitted.vtu" --surface s2.nii.gz "${EXTRA[@]}" --json "$fitted.improve.json"
     rc=$?
     for m in "$stair" "$shifted" "$fitted"; do
       run "$m.check" "$VOXMESH" check "$m.vtu" --sphere 78,80,86,92 --json "$m.check.json"
@@ -189,12 +192,12 @@ EOF
   run gmsh "$GMSH" -3 spheres.geo -o spheres.msh
   run spheres.check "$VOXMESH" check spheres.msh --json spheres.check.json
   run spheres_p07.perturb "$PERTURB" spheres.msh spheres_p07.msh --fraction 0.7 --seed "$SEED" --json spheres_p07.perturb.json
-  run spheres_p07.improve "$VOXMESH" improve spheres_p07.msh -o spheres_p07_fixed.msh --fix-boundary "${THREADS_OPT[@]}" --json spheres_p07.improve.json
+  run spheres_p07.improve "$VOXMESH" improve spheres_p07.msh -o spheres_p07_fixed.msh --fix-boundary "${EXTRA[@]}" --json spheres_p07.improve.json
   rc=$?
   ref=$(referee spheres_p07 spheres_p07_fixed.msh --min-dihedral 15)
   run spheres_p07_fixed.check "$VOXMESH" check spheres_p07_fixed.msh --json spheres_p07_fixed.check.json
   # The unperturbed gmsh mesh improved too: what the optimiser makes of gmsh's own angles.
-  run spheres.improve "$VOXMESH" improve spheres.msh -o spheres_fixed.msh --fix-boundary "${THREADS_OPT[@]}" --json spheres.improve.json
+  run spheres.improve "$VOXMESH" improve spheres.msh -o spheres_fixed.msh --fix-boundary "${EXTRA[@]}" --json spheres.improve.json
   rc0=$?
   ref0=$(referee spheres spheres_fixed.msh --min-dihedral 15)
   j=spheres_p07.improve.json
@@ -217,7 +220,7 @@ if [[ " $SECTIONS " == *" scale "* ]]; then
   base=$(mesh_of 1.5 hex)
   t=${base}_tangled
   run "$t.perturb" "$PERTURB" "$base.vtu" "$t.vtu" --fraction 0.7 --nodes 0.07 --seed "$SEED" --json "$t.perturb.json"
-  run "$t.improve" /usr/bin/time -v "$VOXMESH" improve "$t.vtu" -o "${t}_fixed.vtu" --fix-boundary --region bad "${THREADS_OPT[@]}" --json "$t.improve.json"
+  run "$t.improve" /usr/bin/time -v "$VOXMESH" improve "$t.vtu" -o "${t}_fixed.vtu" --fix-boundary --region bad "${EXTRA[@]}" --json "$t.improve.json"
   rc=$?
   ref=$(referee "$t" "${t}_fixed.vtu" --min-scaled-jacobian 0.3)
   j=$t.improve.json
