@@ -108,7 +108,7 @@ if [[ " $SECTIONS " == *" tangled "* ]]; then
     echo "| mesh | elements | inverted in | improve exit | inverted out (cells / corners / Gauss) | min SJ out | min dihedral out | free nodes | iterations | improve s | wall s | meshcheck |"
     echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
   } >> "$TABLE"
-  for vx in 2 4; do
+  for vx in 4 2; do
     phantom "$vx"
     for el in hex tet5; do
       base=$(mesh_of "$vx" "$el")

@@ -27,8 +27,9 @@ struct PerturbOptions {
   // Seed of the std::mt19937_64 stream.
   std::uint64_t seed = 1;
   // Fraction of the movable nodes that are moved, each chosen with this probability;
-  // (0, 1]. Small values give meshes with a few tangled spots (about 1 % of the cells
-  // inverted near 0.003 for a hex block at fraction 1).
+  // (0, 1]. Small values give meshes with scattered tangled spots: 0.07 at fraction 0.7
+  // inverts 1.1 % of the hexahedra of the sphere phantom at 1.5 mm (1 % of moved nodes
+  // inverts about 0.14 % of the cells there).
   double node_fraction = 1.0;
   // kInvalidArgument naming the field out of range.
   Status validate() const;
