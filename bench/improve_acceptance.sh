@@ -78,6 +78,21 @@ referee() {
 iterations() {
   jq -r '[.stages[] | "\(.name[0:1])\(.iterations)"] | join(" ")' "$1" 2> /dev/null || echo -
 }
+# The optimiser's notes (restores, missed targets) of a report, as list lines for $NOTES.
+NOTES=""
+note() {
+  local n
+  n=$(jq -r '(.notes // [])[] | "  - '"$1"': " + .' "$2" 2> /dev/null)
+  [[ -n $n ]] && NOTES+="$n"$'\n'
+  return 0
+}
+flush_notes() {
+  if [[ -n $NOTES ]]; then
+    printf '\nOptimiser notes:\n%s' "$NOTES" >> "$TABLE"
+    NOTES=""
+  fi
+  echo >> "$TABLE"
+}
 phantom() {  # voxel size -> sN.nii.gz
   [[ -f s$1.nii.gz ]] || run "phantom_$1" "$VOXMESH" phantom sphere4 --voxel "$1" -o "s$1.nii.gz"
 }
@@ -124,13 +139,14 @@ if [[ " $SECTIONS " == *" tangled "* ]]; then
         ref=$(referee "$t" "${t}_fixed.vtu" --min-dihedral 15)
       fi
       j=$t.improve.json
+      note "$vx mm $el" "$j"
       inv_in=$(jv "$t.perturb.json" .inverted_after)
       cells=$(jv "$t.perturb.json" .cells)
       pct=$(echo "scale=2; 100 * $inv_in / $cells" | bc)
       echo "| $vx mm $el | $cells | $inv_in ($pct %) | $rc | $(jv "$j" .after.inverted_cells) / $(jv "$j" .after.inverted_corners) / $(jv "$j" .after.inverted_gauss_points) | $(fmt "$(jv "$j" .after.scaled_jacobian.min)") | $(fmt "$(jv "$j" .after.min_dihedral_deg)" 2) | $(jv "$j" .free_nodes) | $(iterations "$j") | $(fmt "$(jv "$j" .seconds)" 1) | $(fmt "$wall" 1) | $ref |" >> "$TABLE"
     done
   done
-  echo >> "$TABLE"
+  flush_notes
 fi
 
 if [[ " $SECTIONS " == *" surface "* ]]; then
@@ -149,6 +165,7 @@ if [[ " $SECTIONS " == *" surface "* ]]; then
     fitted=${stair}_surface
     run "$fitted.improve" "$VOXMESH" improve "$stair.vtu" -o "$fitted.vtu" --surface s2.nii.gz "${EXTRA[@]}" --json "$fitted.improve.json"
     rc=$?
+    note "$el --surface" "$fitted.improve.json"
     for m in "$stair" "$shifted" "$fitted"; do
       run "$m.check" "$VOXMESH" check "$m.vtu" --sphere 78,80,86,92 --json "$m.check.json"
       c=$m.check.json
@@ -174,7 +191,7 @@ if [[ " $SECTIONS " == *" surface "* ]]; then
       fi
     done
   done
-  echo >> "$TABLE"
+  flush_notes
 fi
 
 if [[ " $SECTIONS " == *" gmsh "* ]]; then
@@ -211,8 +228,10 @@ EOF
     echo "|---|---|---|---|---|---|---|---|---|---|"
     echo "| gmsh, perturbed 0.7 | $(jv "$j" .before.inverted_cells) | $(fmt "$(jv "$j" .before.min_dihedral_deg)" 2) | $rc | $(jv "$j" .after.inverted_cells) | $(fmt "$(jv spheres_p07_fixed.check.json .quality.min_cell_volume_mm3)" 2) | $(fmt "$(jv "$j" .after.min_dihedral_deg)" 2) | $(iterations "$j") | $(fmt "$(jv "$j" .seconds)" 1) | $ref |"
     echo "| gmsh as meshed | $(jv "$j0" .before.inverted_cells) | $(fmt "$(jv "$j0" .before.min_dihedral_deg)" 2) | $rc0 | $(jv "$j0" .after.inverted_cells) | - | $(fmt "$(jv "$j0" .after.min_dihedral_deg)" 2) | $(iterations "$j0") | $(fmt "$(jv "$j0" .seconds)" 1) | $ref0 |"
-    echo
   } >> "$TABLE"
+  note "gmsh perturbed" "$j"
+  note "gmsh as meshed" "$j0"
+  flush_notes
 fi
 
 if [[ " $SECTIONS " == *" scale "* ]]; then
@@ -232,8 +251,9 @@ if [[ " $SECTIONS " == *" scale "* ]]; then
     echo "| elements | inverted in | improve exit | inverted out | min SJ out | free nodes | problem cells | iterations | improve s (report) | wall (time -v) | peak RSS MiB | meshcheck |"
     echo "|---|---|---|---|---|---|---|---|---|---|---|---|"
     echo "| $(jv "$t.perturb.json" .cells) | $(jv "$t.perturb.json" .inverted_after) | $rc | $(jv "$j" .after.inverted_cells) | $(fmt "$(jv "$j" .after.scaled_jacobian.min)") | $(jv "$j" .free_nodes) | $(jv "$j" .problem_cells) | $(iterations "$j") | $(fmt "$(jv "$j" .seconds)" 1) | $wall | $rss | $ref |"
-    echo
   } >> "$TABLE"
+  note scale "$j"
+  flush_notes
 fi
 
 {
