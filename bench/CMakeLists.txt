@@ -5,7 +5,7 @@ list(REMOVE_ITEM SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/naive_emitter.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/perturb_mesh.cpp)
 if(SOURCES)
   add_executable(voxmesh_bench ${SOURCES})
-  target_link_libraries(voxmesh_bench PRIVATE voxmesh::io voxmesh::pipeline
+  target_link_libraries(voxmesh_bench PRIVATE voxmesh::io voxmesh::pipeline voxmesh::optimize
                         voxmesh::validate benchmark::benchmark TBB::tbb)
 endif()
 

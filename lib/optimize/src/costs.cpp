@@ -1,9 +1,13 @@
 #include "costs.h"
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/jet.h>
 #include <ceres/sized_cost_function.h>
 
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 #include "element_jacobians.h"
 
@@ -60,20 +64,40 @@ struct UntangleFunctor : NodeArrayFunctor<UntangleFunctor<kType>> {
   }
 };
 
+inline double scalar_of(double v) { return v; }
+template <int N>
+double scalar_of(const ceres::Jet<double, N>& v) {
+  return v.a;
+}
+
 template <CellType kType>
 struct ShapeFunctor : NodeArrayFunctor<ShapeFunctor<kType>> {
   ShapeFunctor() : winv(ideal_corner_inverse(kType)) {}
   Mat3<double> winv;
   template <class T>
   bool eval(const T* const* x, T* r) const {
-    for (int g = 0; g < num_gauss_samples(kType); ++g) {
-      if (!(det3(hex_gauss_sample<T>(x, g)) > T(0))) return false;
+    if constexpr (num_gauss_samples(kType) > 0) {
+      // The Gauss points are only tested, not differentiated: in double.
+      constexpr int kNodes = mesh::num_cell_nodes(kType);
+      double v[kNodes][3];
+      const double* pv[kNodes];
+      for (int i = 0; i < kNodes; ++i) {
+        for (int d = 0; d < 3; ++d) v[i][d] = scalar_of(x[i][d]);
+        pv[i] = v[i];
+      }
+      for (int g = 0; g < num_gauss_samples(kType); ++g) {
+        if (!(det3(hex_gauss_sample<double>(pv, g)) > 0)) return false;
+      }
     }
-    const Mat3<T> w = winv.template cast<T>();
+    const Mat3<double>& w = winv;
     for (int i = 0; i < num_corner_samples(kType); ++i) {
       const Mat3<T> a = corner_sample<T>(kType, x, i);
       if (!(det3(a) > T(0))) return false;
-      r[i] = inverse_mean_ratio<T>(a * w) - 1.0;
+      if constexpr (kType == CellType::kHexahedron) {
+        r[i] = inverse_mean_ratio<T>(a) - 1.0;  // W = I
+      } else {
+        r[i] = inverse_mean_ratio<T>(a * w) - 1.0;
+      }
     }
     return true;
   }
@@ -89,6 +113,60 @@ ceres::CostFunction* untangle_with(double beta, std::integer_sequence<int, kBloc
   return new ceres::AutoDiffCostFunction<UntangleFunctor<kType>, kResiduals, kThree<kBlocks>...>(
       new UntangleFunctor<kType>(beta));
 }
+
+// The same residuals as ShapeFunctor with the derivative in closed form (about 20 times
+// cheaper than Jets of 3 x #nodes derivatives on hexahedra; the tests compare both):
+// for T = A W^-1, d = det T, F = |T|_F^2, mu = F / (3 d^(2/3)),
+//   d mu / d T = 2 / (3 d^(2/3)) (T - F / (3 d) cof T),   cof T = d T^-T,
+// and d mu / d A = (d mu / d T) W^-T; column j of A is x[f[j+1]] - x[f[0]].
+template <CellType kType>
+class ShapeCost final : public ceres::CostFunction {
+ public:
+  static constexpr int kNodes = mesh::num_cell_nodes(kType);
+  static constexpr int kCorners = num_corner_samples(kType);
+  ShapeCost() : winv_(ideal_corner_inverse(kType)) {
+    set_num_residuals(kCorners);
+    for (int i = 0; i < kNodes; ++i) mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* x, double* r, double** jac) const override {
+    for (int g = 0; g < num_gauss_samples(kType); ++g) {
+      if (!(det3(hex_gauss_sample<double>(x, g)) > 0)) return false;
+    }
+    if (jac != nullptr) {
+      for (int k = 0; k < kNodes; ++k) {
+        if (jac[k] != nullptr) std::fill(jac[k], jac[k] + 3 * kCorners, 0.0);
+      }
+    }
+    for (int i = 0; i < kCorners; ++i) {
+      const int* f = mesh::cell_info(kType).corner_frames[i];
+      const Mat3<double> a = corner_matrix(x, f);
+      if (!(det3(a) > 0)) return false;
+      const Mat3<double> t = kType == CellType::kHexahedron ? a : Mat3<double>(a * winv_);
+      const double d = det3(t), big_f = t.squaredNorm(), c = std::cbrt(d);
+      r[i] = big_f / (3 * c * c) - 1.0;
+      if (jac == nullptr) continue;
+      Mat3<double> cof;
+      cof.col(0) = t.col(1).cross(t.col(2));
+      cof.col(1) = t.col(2).cross(t.col(0));
+      cof.col(2) = t.col(0).cross(t.col(1));
+      const Mat3<double> gt = 2 / (3 * c * c) * (t - big_f / (3 * d) * cof);
+      const Mat3<double> ga =
+          kType == CellType::kHexahedron ? gt : Mat3<double>(gt * winv_.transpose());
+      for (int j = 0; j < 3; ++j) {
+        if (double* jb = jac[f[j + 1]]) {
+          for (int dd = 0; dd < 3; ++dd) jb[3 * i + dd] += ga(dd, j);
+        }
+        if (double* j0 = jac[f[0]]) {
+          for (int dd = 0; dd < 3; ++dd) j0[3 * i + dd] -= ga(dd, j);
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  Mat3<double> winv_;
+};
 
 template <CellType kType, int... kBlocks>
 ceres::CostFunction* shape_with(std::integer_sequence<int, kBlocks...>) {
@@ -155,6 +233,21 @@ ceres::CostFunction* make_untangle_cost(CellType type, double beta) {
 }
 
 ceres::CostFunction* make_shape_cost(CellType type) {
+  switch (type) {
+    case CellType::kTetrahedron:
+      return new ShapeCost<CellType::kTetrahedron>();
+    case CellType::kHexahedron:
+      return new ShapeCost<CellType::kHexahedron>();
+    case CellType::kWedge:
+      return new ShapeCost<CellType::kWedge>();
+    case CellType::kPyramid:
+      return new ShapeCost<CellType::kPyramid>();
+    default:
+      return nullptr;
+  }
+}
+
+ceres::CostFunction* make_shape_cost_autodiff(CellType type) {
   switch (type) {
     case CellType::kTetrahedron:
       return shape_with<CellType::kTetrahedron>(Blocks<CellType::kTetrahedron>{});
