@@ -53,7 +53,7 @@ struct ImproveArgs {
   std::string frame;  // --frame for the image: "", "sform" or "qform"
 };
 
-Status usage(const std::string& message) {
+Status improve_usage(const std::string& message) {
   return Status::error(ErrorCode::kInvalidArgument, message);
 }
 
@@ -72,10 +72,10 @@ Result<SurfaceArg> parse_surface(const std::string& arg) {
     return out;  // a ':' in the path itself
   }
   if (tail.size() > 5 || std::stol(tail) > kMaxLabel) {
-    return usage("--surface: label " + tail + " is outside 0..65535");
+    return improve_usage("--surface: label " + tail + " is outside 0..65535");
   }
   if (std::stol(tail) == 0) {
-    return usage("--surface IMAGE:LABEL: label 0 is the background, give a tissue label");
+    return improve_usage("--surface IMAGE:LABEL: label 0 is the background, give a tissue label");
   }
   out.image = arg.substr(0, colon);
   out.label = static_cast<Label>(std::stol(tail));
@@ -197,24 +197,24 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
   // Options first: a typo must not cost a long read.
   optimize::OptimizeOptions options;
   if (a.fix_boundary && !a.surface.empty()) {
-    return report_error(usage(
+    return report_error(improve_usage(
         "--fix-boundary and --surface exclude each other (--surface lets boundary nodes slide)"));
   }
   auto region = optimize::parse_region(a.region);
-  if (!region) return report_error(usage("--region: " + region.status().message()));
+  if (!region) return report_error(improve_usage("--region: " + region.status().message()));
   options.region = *region;
   if (a.rings < 0)
-    return report_error(usage("--rings must be >= 0, got " + std::to_string(a.rings)));
+    return report_error(improve_usage("--rings must be >= 0, got " + std::to_string(a.rings)));
   options.rings = a.rings;
   options.target_scaled_jacobian = a.target_sj;
   options.target_dihedral_deg = a.target_dihedral;
   options.max_iterations = a.max_iterations;
   options.num_threads = global.threads;
-  if (auto s = options.validate(); !s) return report_error(usage(s.message()));
+  if (auto s = options.validate(); !s) return report_error(improve_usage(s.message()));
   optimize::LabelSurfaceOptions surface_options;
   if (a.smoothing) surface_options.smoothing_voxels = *a.smoothing;
   if (auto s = surface_options.validate(); !s) {
-    return report_error(usage("--surface-smoothing: " + s.message()));
+    return report_error(improve_usage("--surface-smoothing: " + s.message()));
   }
   std::optional<SurfaceArg> surface;
   if (!a.surface.empty()) {
@@ -226,7 +226,7 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
   }
   // A bad output name is a usage error (exit 2), caught before the mesh is read.
   if (auto s = io::check_mesh_output_path(a.output, /*dimension=*/3); !s) {
-    return report_error(usage(s.message()));
+    return report_error(improve_usage(s.message()));
   }
   if (auto s = check_outputs({{"input", a.mesh}, {"--surface", surface ? surface->image : ""}},
                              {{"-o", a.output}, {"--json", a.json}});

@@ -406,7 +406,14 @@ class Optimizer {
     } else {
       so.minimizer_type = ceres::TRUST_REGION;
       so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-      so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+      // Measured on the 8 mm sphere phantom (6.4 k hexes held on label surfaces): CHOLMOD's
+      // supernodal factorisation over Debian's ATLAS spent minutes per solve in dense
+      // triangular solves (3-D meshes fill in), with OpenMP threads spinning beside it.
+      // Conjugate gradients on the normal equations need only products with the sparse
+      // Jacobian (memory and time linear in the problem) and LM tolerates inexact steps.
+      // (Eigen's simplicial Cholesky: no solve finished within 200 s either.)
+      so.linear_solver_type = ceres::CGNR;
+      so.preconditioner_type = ceres::JACOBI;
     }
     so.num_threads = threads_;
     so.max_num_iterations = opt_.max_iterations;
