@@ -24,6 +24,10 @@ CellEval evaluate_cell(const mesh::Mesh& mesh, std::int64_t c) {
   const int n = mesh::num_cell_nodes(type);
   const double* x[mesh::kMaxCellNodes];
   for (int i = 0; i < n; ++i) x[i] = mesh.point(nodes[i]);
+  return evaluate_cell(type, x);
+}
+
+CellEval evaluate_cell(mesh::CellType type, const double* const* x) {
   CellEval e;
   e.min_det = std::numeric_limits<double>::infinity();
   if (type == mesh::CellType::kTetrahedron) {

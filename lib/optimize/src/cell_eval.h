@@ -22,6 +22,9 @@ struct CellEval {
 };
 
 CellEval evaluate_cell(const mesh::Mesh& mesh, std::int64_t c);
+// The same from the node positions x[0..#nodes) of a cell of `type` (the shape cost's
+// quality floor uses it, so the solver and the acceptance tests measure alike).
+CellEval evaluate_cell(mesh::CellType type, const double* const* x);
 
 // Target of the cell's type (0: validity only).
 double quality_target(mesh::CellType type, const OptimizeOptions& options);

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 
+#include "cell_eval.h"
 #include "element_jacobians.h"
 
 namespace voxmesh::optimize::detail {
@@ -64,6 +65,15 @@ struct UntangleFunctor : NodeArrayFunctor<UntangleFunctor<kType>> {
   }
 };
 
+// The quality floor of the shape cost: cell_eval's measure (hexahedra: scaled Jacobian at
+// corners and Gauss points; tetrahedra: smallest dihedral angle) not below `floor`.
+// -infinity: no test.
+bool above_floor(CellType type, const double* const* x, double floor) {
+  if (!std::isfinite(floor)) return true;
+  const CellEval e = evaluate_cell(type, x);
+  return !e.inverted() && e.quality >= floor;
+}
+
 inline double scalar_of(double v) { return v; }
 template <int N>
 double scalar_of(const ceres::Jet<double, N>& v) {
@@ -72,12 +82,13 @@ double scalar_of(const ceres::Jet<double, N>& v) {
 
 template <CellType kType>
 struct ShapeFunctor : NodeArrayFunctor<ShapeFunctor<kType>> {
-  ShapeFunctor() : winv(ideal_corner_inverse(kType)) {}
+  explicit ShapeFunctor(double floor) : winv(ideal_corner_inverse(kType)), floor(floor) {}
   Mat3<double> winv;
+  double floor;
   template <class T>
   bool eval(const T* const* x, T* r) const {
-    if constexpr (num_gauss_samples(kType) > 0) {
-      // The Gauss points are only tested, not differentiated: in double.
+    if (num_gauss_samples(kType) > 0 || std::isfinite(floor)) {
+      // The Gauss points and the floor are only tested, not differentiated: in double.
       constexpr int kNodes = mesh::num_cell_nodes(kType);
       double v[kNodes][3];
       const double* pv[kNodes];
@@ -88,6 +99,7 @@ struct ShapeFunctor : NodeArrayFunctor<ShapeFunctor<kType>> {
       for (int g = 0; g < num_gauss_samples(kType); ++g) {
         if (!(det3(hex_gauss_sample<double>(pv, g)) > 0)) return false;
       }
+      if (!above_floor(kType, pv, floor)) return false;
     }
     const Mat3<double>& w = winv;
     for (int i = 0; i < num_corner_samples(kType); ++i) {
@@ -124,7 +136,7 @@ class ShapeCost final : public ceres::CostFunction {
  public:
   static constexpr int kNodes = mesh::num_cell_nodes(kType);
   static constexpr int kCorners = num_corner_samples(kType);
-  ShapeCost() : winv_(ideal_corner_inverse(kType)) {
+  explicit ShapeCost(double floor) : winv_(ideal_corner_inverse(kType)), floor_(floor) {
     set_num_residuals(kCorners);
     for (int i = 0; i < kNodes; ++i) mutable_parameter_block_sizes()->push_back(3);
   }
@@ -132,6 +144,7 @@ class ShapeCost final : public ceres::CostFunction {
     for (int g = 0; g < num_gauss_samples(kType); ++g) {
       if (!(det3(hex_gauss_sample<double>(x, g)) > 0)) return false;
     }
+    if (!above_floor(kType, x, floor_)) return false;
     if (jac != nullptr) {
       for (int k = 0; k < kNodes; ++k) {
         if (jac[k] != nullptr) std::fill(jac[k], jac[k] + 3 * kCorners, 0.0);
@@ -166,13 +179,14 @@ class ShapeCost final : public ceres::CostFunction {
 
  private:
   Mat3<double> winv_;
+  double floor_;
 };
 
 template <CellType kType, int... kBlocks>
-ceres::CostFunction* shape_with(std::integer_sequence<int, kBlocks...>) {
+ceres::CostFunction* shape_with(double floor, std::integer_sequence<int, kBlocks...>) {
   constexpr int kResiduals = num_corner_samples(kType);
   return new ceres::AutoDiffCostFunction<ShapeFunctor<kType>, kResiduals, kThree<kBlocks>...>(
-      new ShapeFunctor<kType>());
+      new ShapeFunctor<kType>(floor));
 }
 
 template <CellType kType>
@@ -232,31 +246,31 @@ ceres::CostFunction* make_untangle_cost(CellType type, double beta) {
   }
 }
 
-ceres::CostFunction* make_shape_cost(CellType type) {
+ceres::CostFunction* make_shape_cost(CellType type, double floor) {
   switch (type) {
     case CellType::kTetrahedron:
-      return new ShapeCost<CellType::kTetrahedron>();
+      return new ShapeCost<CellType::kTetrahedron>(floor);
     case CellType::kHexahedron:
-      return new ShapeCost<CellType::kHexahedron>();
+      return new ShapeCost<CellType::kHexahedron>(floor);
     case CellType::kWedge:
-      return new ShapeCost<CellType::kWedge>();
+      return new ShapeCost<CellType::kWedge>(floor);
     case CellType::kPyramid:
-      return new ShapeCost<CellType::kPyramid>();
+      return new ShapeCost<CellType::kPyramid>(floor);
     default:
       return nullptr;
   }
 }
 
-ceres::CostFunction* make_shape_cost_autodiff(CellType type) {
+ceres::CostFunction* make_shape_cost_autodiff(CellType type, double floor) {
   switch (type) {
     case CellType::kTetrahedron:
-      return shape_with<CellType::kTetrahedron>(Blocks<CellType::kTetrahedron>{});
+      return shape_with<CellType::kTetrahedron>(floor, Blocks<CellType::kTetrahedron>{});
     case CellType::kHexahedron:
-      return shape_with<CellType::kHexahedron>(Blocks<CellType::kHexahedron>{});
+      return shape_with<CellType::kHexahedron>(floor, Blocks<CellType::kHexahedron>{});
     case CellType::kWedge:
-      return shape_with<CellType::kWedge>(Blocks<CellType::kWedge>{});
+      return shape_with<CellType::kWedge>(floor, Blocks<CellType::kWedge>{});
     case CellType::kPyramid:
-      return shape_with<CellType::kPyramid>(Blocks<CellType::kPyramid>{});
+      return shape_with<CellType::kPyramid>(floor, Blocks<CellType::kPyramid>{});
     default:
       return nullptr;
   }

@@ -11,6 +11,8 @@
 
 #include <ceres/cost_function.h>
 
+#include <limits>
+
 #include "voxmesh/mesh/cell_type.h"
 #include "voxmesh/optimize/surface_field.h"
 
@@ -25,10 +27,17 @@ ceres::CostFunction* make_untangle_cost(mesh::CellType type, double beta);
 // Residual per corner mu - 1, mu the inverse mean ratio of T = A W^-1. The evaluation fails
 // (returns false) when det <= 0 at any corner or (hexahedra) Gauss point: a barrier, so
 // Ceres rejects every step that would invert the element. Null for 2-D cells.
+// It also fails when the cell's quality as cell_eval.h measures it (hexahedra: scaled
+// Jacobian at corners and Gauss points; tetrahedra: smallest dihedral angle, degrees)
+// drops below `floor`: the per-cell "never worse" floor min(start quality, target) made a
+// barrier, so the line search never accepts a step the round check would throw away.
+// floor = -infinity: no quality test (only validity).
 // The derivatives are in closed form; make_shape_cost_autodiff is the same cost through
 // AutoDiff (one parameter block of 3 per node), the reference the tests compare with.
-ceres::CostFunction* make_shape_cost(mesh::CellType type);
-ceres::CostFunction* make_shape_cost_autodiff(mesh::CellType type);
+ceres::CostFunction* make_shape_cost(mesh::CellType type,
+                                     double floor = -std::numeric_limits<double>::infinity());
+ceres::CostFunction* make_shape_cost_autodiff(
+    mesh::CellType type, double floor = -std::numeric_limits<double>::infinity());
 
 // w phi(x) / h (one residual, one block of 3), phi's gradient from the field.
 ceres::CostFunction* make_surface_cost(const SurfaceField* field, double weight, double h);

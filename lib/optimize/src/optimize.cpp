@@ -15,6 +15,7 @@
 #include <functional>
 #include <limits>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <thread>
 #include <unordered_map>
@@ -43,6 +44,9 @@ std::string fmt(double v) {
   s << v;
   return s.str();
 }
+
+// Below the round check's tolerance (1e-9), so a cell the barrier accepts passes it.
+constexpr double kFloorSlack = 1e-10;
 
 bool is_volume(const mesh::Mesh& mesh, std::int64_t c) {
   return mesh::cell_dimension(mesh.cell_type(c)) == 3;
@@ -130,7 +134,8 @@ class Optimizer {
     }
   }
 
-  void run() {
+  // Returns whether a round was restored (its result was worse than its start).
+  bool run() {
     std::int64_t last_bad = std::numeric_limits<std::int64_t>::max();
     for (int round = 0; round < opt_.max_rounds; ++round) {
       FreeRegion region = build_region(round);
@@ -151,7 +156,7 @@ class Optimizer {
       const std::vector<CellEval> before = evaluate(region.cells);
       std::vector<char> frozen(mesh_.num_points(), 0);
       untangle(region, frozen);
-      shape(region, frozen, opt_.region == Region::kAll && round == 0);
+      shape(region, before, frozen, opt_.region == Region::kAll && round == 0);
       project(region, frozen);
       const std::vector<CellEval> after = evaluate(region.cells);
       std::string why;
@@ -160,7 +165,7 @@ class Optimizer {
           std::copy_n(saved.data() + 3 * i, 3, mesh_.points.data() + 3 * region.free_nodes[i]);
         }
         report_.notes.push_back("round " + std::to_string(round + 1) + " restored: " + why);
-        break;
+        return true;
       }
       std::int64_t bad = 0;
       for (std::size_t i = 0; i < region.cells.size(); ++i) {
@@ -174,6 +179,17 @@ class Optimizer {
       if (bad == 0 || bad >= last_bad) break;  // done here, or no progress
       last_bad = bad;
     }
+    return false;
+  }
+
+  // Held nodes farther than surface_tolerance x their size from their surfaces.
+  std::int64_t held_off_surface() const {
+    std::int64_t n = 0;
+    for (Index p : held_) {
+      n += surface_distance(cons_, p, mesh_.point(p)) >
+           opt_.surface_tolerance * node_size(mesh_, inc_, p);
+    }
+    return n;
   }
 
  private:
@@ -545,9 +561,21 @@ class Optimizer {
 
   // Stage 2: the barrier. Cells still inverted keep their nodes (frozen), so every cell
   // with a moving node starts valid.
-  void shape(const FreeRegion& reg, std::vector<char>& frozen, bool whole) {
+  void shape(const FreeRegion& reg, const std::vector<CellEval>& round_start,
+             std::vector<char>& frozen, bool whole) {
     const auto t0 = Clock::now();
     const std::vector<CellEval> evals = evaluate(reg.cells);
+    // Per cell the floor of the round check (worse()) made a barrier of the cost: no cell
+    // valid at the start may end below min(its start quality, its target), so the line
+    // search never accepts what the round would restore, and a surface residual that
+    // cannot be met without spoiling a cell stops short instead. The quality at the start
+    // of this stage is included so that a cell the untangling left lower still evaluates.
+    std::vector<double> floors(reg.cells.size(), -std::numeric_limits<double>::infinity());
+    for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+      if (round_start[i].inverted() || evals[i].inverted()) continue;
+      floors[i] =
+          std::min({round_start[i].quality, evals[i].quality, target(reg.cells[i])}) - kFloorSlack;
+    }
     for (std::size_t i = 0; i < reg.cells.size(); ++i) {
       if (evals[i].inverted()) {
         const Index* nodes = mesh_.cell_nodes(reg.cells[i]);
@@ -610,14 +638,17 @@ class Optimizer {
         if (!in[p]) fixed_here[p] = 1;
       }
     }
-    shape_solve(reg, fixed_here, t0);
+    shape_solve(reg, floors, fixed_here, t0);
   }
 
-  void shape_solve(const FreeRegion& reg, const std::vector<char>& frozen, Clock::time_point t0) {
+  void shape_solve(const FreeRegion& reg, const std::vector<double>& floors,
+                   const std::vector<char>& frozen, Clock::time_point t0) {
     ceres::Problem problem;
-    for (Index c : reg.cells) {
+    for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+      const Index c = reg.cells[i];
       if (!has_movable(reg, frozen, c)) continue;
-      problem.AddResidualBlock(detail::make_shape_cost(mesh_.cell_type(c)), nullptr, blocks(c));
+      problem.AddResidualBlock(detail::make_shape_cost(mesh_.cell_type(c), floors[i]), nullptr,
+                               blocks(c));
     }
     add_node_residuals(problem, reg, frozen);
     StageReport st;
@@ -884,8 +915,12 @@ Result<OptimizeReport> optimize_mesh(mesh::Mesh& mesh, const NodeConstraints& co
   const std::vector<double> input = mesh.points;
   const bool needed = report.before.below_targets > 0 || options.region == Region::kAll ||
                       report.before.surface_distance_max > 0;
+  bool restored = false;
+  std::int64_t off_surface = 0;
+  std::optional<Optimizer> opt;
   if (needed) {
-    Optimizer(mesh, constraints, options, report).run();
+    opt.emplace(mesh, constraints, options, report);
+    restored = opt->run();
   }
   report.after = measure_snapshot(mesh, constraints, options);
   const QualitySnapshot& b = report.before;
@@ -902,11 +937,19 @@ Result<OptimizeReport> optimize_mesh(mesh::Mesh& mesh, const NodeConstraints& co
     report.after = b;
   }
   const bool changed = mesh.points != input;
+  if (opt) off_surface = opt->held_off_surface();  // at the final positions
   const QualitySnapshot& a = report.after;
-  if (a.inverted_cells == 0 && a.below_targets == 0) {
+  // Done only when every target is met: no element inverted or below its target, every
+  // held node on its surface within tolerance, and no round thrown away.
+  if (a.inverted_cells == 0 && a.below_targets == 0 && off_surface == 0 && !restored) {
     report.outcome = OptimizeOutcome::kDone;
   } else {
     report.outcome = changed ? OptimizeOutcome::kTargetMissed : OptimizeOutcome::kUnchanged;
+    if (off_surface > 0) {
+      report.notes.push_back(std::to_string(off_surface) +
+                             " held nodes stay farther than surface_tolerance from their "
+                             "surfaces");
+    }
     if (a.inverted_cells > 0) {
       report.notes.push_back(std::to_string(a.inverted_cells) + " elements stay inverted");
     }
