@@ -15,9 +15,14 @@
 //      T = A W^-1 (A the corner's edge matrix, W the ideal corner: the regular tet, the
 //      unit cube corner), residual mu - 1; a barrier: det(T) <= 0 makes the cost function
 //      return false, so Ceres never accepts a step that inverts an element. Plus the
-//      surface residuals w phi(x) / h of held nodes and the anchor residuals. Solved by
-//      L-BFGS (the residuals cannot all vanish, where Gauss-Newton models mislead LM),
-//      over the nodes near elements below a target (all free nodes with region kAll).
+//      surface residuals w phi(x) / h of held nodes and the anchor residuals. The cost of
+//      each cell valid at the start of the round also fails below its floor
+//      min(start quality, target) (the never-worse test below, per cell), so no accepted
+//      step makes the round worse, and a surface residual stops short where reaching the
+//      surface would spoil a cell (a staircase corner flattened onto a smooth surface).
+//      Solved by L-BFGS (the residuals cannot all vanish, where Gauss-Newton models
+//      mislead LM), over the nodes near elements below a target (all free nodes with
+//      region kAll).
 //   3. Held nodes are projected onto their surfaces (Newton steps on phi), each step kept
 //      only where no element around the node becomes worse than the shape targets allow.
 // Never worse: if the result has more inverted elements (corners or Gauss points) than the
@@ -97,7 +102,8 @@ struct StageReport {
 };
 
 enum class OptimizeOutcome {
-  kDone,          // no inverted element, every target met
+  kDone,          // no inverted element, every target met, every held node within
+                  // surface_tolerance of its surfaces, no round restored
   kTargetMissed,  // finished and no worse than the input, but a target or validity missed
   kUnchanged      // nothing could be improved: the input positions were kept
 };
