@@ -494,7 +494,10 @@ class Optimizer {
             detail::make_untangle_cost(mesh_.cell_type(c), beta(c, reg.cell_size[i])), nullptr,
             blocks(c));
       }
-      add_node_residuals(problem, reg, frozen);
+      // No surface or anchor residuals here: they cannot all vanish, and with them LM no
+      // longer solves a zero-residual problem (measured, 8 mm phantom held on its label
+      // surfaces: 603 iterations, 37 s, 6 cells still below the threshold). Held nodes move
+      // only as far as the hinges push them; the shape stage pulls them back.
       set_constant_blocks(problem, reg, frozen);
       StageReport s = solve("untangle", problem, false);
       if (solve_no == 0) {
