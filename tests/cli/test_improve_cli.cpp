@@ -20,7 +20,7 @@ using testutil::read_file;
 using testutil::run_voxmesh;
 using testutil::TempDir;
 
-bool contains(const std::string& text, const std::string& part) {
+bool improve_contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;
 }
 
@@ -180,8 +180,8 @@ TEST_F(ImproveCli, JsonReportsBeforeAfterAndStages) {
   EXPECT_GT(j["free_nodes"].get<std::int64_t>(), 0);
   EXPECT_FALSE(j["stages"].empty());
   EXPECT_EQ(j["roles"]["on_surface"], 0) << "boundary fixed by default";
-  EXPECT_TRUE(contains(r.out, "inverted elements"));
-  EXPECT_TRUE(contains(r.out, "hex scaled Jacobian min"));
+  EXPECT_TRUE(improve_contains(r.out, "inverted elements"));
+  EXPECT_TRUE(improve_contains(r.out, "hex scaled Jacobian min"));
 }
 
 TEST_F(ImproveCli, SurfaceFromTheImageHoldsNodesOnIt) {
@@ -207,7 +207,7 @@ TEST_F(ImproveCli, SurfaceFromTheImageHoldsNodesOnIt) {
       << "interfaces are fixed with IMAGE:LABEL";
 }
 
-struct BadCase {
+struct ImproveBadCase {
   std::vector<std::string> args;  // after "improve"
   int exit_code;
   std::string says;
@@ -224,7 +224,7 @@ TEST_F(ImproveCli, ErrorsAreOneLineAndWriteNothing) {
                 .exit_code,
             0);
   const std::string m = clean("hex");
-  const std::vector<BadCase> cases = {
+  const std::vector<ImproveBadCase> cases = {
       {{t.file("missing.vtu"), "-o", out}, 3, "missing.vtu"},
       {{phantom_, "-o", out}, 3, ""},
       {{t.file("skin.vtu"), "-o", out}, 3, "no volume cells"},
@@ -239,7 +239,7 @@ TEST_F(ImproveCli, ErrorsAreOneLineAndWriteNothing) {
       {{m, "-o", out, "--surface", small}, 3, "does not contain the mesh"},
       {{m, "-o", t.file("no/such/dir/out.vtu")}, 1, ""},
   };
-  for (const BadCase& c : cases) {
+  for (const ImproveBadCase& c : cases) {
     std::vector<std::string> args = {"improve"};
     args.insert(args.end(), c.args.begin(), c.args.end());
     std::string cmd;
@@ -247,8 +247,8 @@ TEST_F(ImproveCli, ErrorsAreOneLineAndWriteNothing) {
     auto r = run_voxmesh(args);
     EXPECT_EQ(r.exit_code, c.exit_code) << cmd << r.err;
     EXPECT_EQ(lines(r.err), 1) << cmd << r.err;
-    EXPECT_TRUE(contains(r.err, "voxmesh: error: ")) << cmd << r.err;
-    EXPECT_TRUE(contains(r.err, c.says)) << cmd << r.err;
+    EXPECT_TRUE(improve_contains(r.err, "voxmesh: error: ")) << cmd << r.err;
+    EXPECT_TRUE(improve_contains(r.err, c.says)) << cmd << r.err;
   }
   // Nothing written, no temporary left behind.
   const std::vector<std::string> expected = {"skin.vtu", "small.nii.gz"};
@@ -259,13 +259,13 @@ TEST_F(ImproveCli, MeshImproveShiftBeyond03) {
   TempDir t;
   auto r = run_voxmesh({"mesh", phantom_, "-o", t.file("s.vtu"), "--shift", "0.45"});
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_TRUE(contains(r.err, "--improve")) << r.err;
+  EXPECT_TRUE(improve_contains(r.err, "--improve")) << r.err;
   r = run_voxmesh({"mesh", phantom_, "-o", t.file("s.vtu"), "--smooth-surface"});
   EXPECT_EQ(r.exit_code, 2) << "--smooth-surface needs --improve";
   r = run_voxmesh({"mesh", phantom_, "-o", t.file("s.vtu"), "--shift", "0.45", "--improve",
                    "--json", t.file("s.json")});
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
-  EXPECT_TRUE(contains(r.out, "optimiser:")) << r.out;
+  EXPECT_TRUE(improve_contains(r.out, "optimiser:")) << r.out;
   const auto j = nlohmann::json::parse(read_file(t.file("s.json")));
   ASSERT_TRUE(j["improve"].is_object());
   EXPECT_TRUE(j["improve"].contains("stages"));

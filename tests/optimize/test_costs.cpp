@@ -274,9 +274,9 @@ TEST(ElementJacobians, ReferenceCellsArePositiveAtEverySample) {
   }
 }
 
-class TestSphere : public SurfaceField {
+class CostTestSphere : public SurfaceField {
  public:
-  TestSphere(Eigen::Vector3d c, double r) : c_(c), r_(r) {}
+  CostTestSphere(Eigen::Vector3d c, double r) : c_(c), r_(r) {}
   double value(const double* x, double* g) const override {
     const Eigen::Vector3d d = Eigen::Vector3d(x[0], x[1], x[2]) - c_;
     const double n = d.norm();
@@ -309,7 +309,7 @@ class TestPlane : public SurfaceField {
 };
 
 TEST(NodeCosts, SurfaceGradientsMatchNumericDerivatives) {
-  const TestSphere sphere({1, 2, 3}, 5);
+  const CostTestSphere sphere({1, 2, 3}, 5);
   const TestPlane plane({0, 0, 1}, {1, -2, 0.5});
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-8, 8);

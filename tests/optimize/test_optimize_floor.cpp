@@ -77,7 +77,7 @@ TEST(ShapeFloor, GradientsWithAFloorMatchNumericDerivatives) {
   EXPECT_TRUE(checker.Probe(p.data(), 1e-6, &res)) << res.error_log;
 }
 
-std::vector<char> boundary_nodes(const mesh::Mesh& m) {
+std::vector<char> floor_boundary_nodes(const mesh::Mesh& m) {
   const mesh::NodeCells inc = mesh::node_cells(m);
   const mesh::FaceTable faces =
       mesh::build_faces(m, inc, mesh::FaceSelection::kBoundaryAndInterface);
@@ -127,7 +127,7 @@ Ball staircase_ball(int n, double radius) {
   auto mr = pipeline::mesh_label_image(img, vo);
   EXPECT_TRUE(mr) << mr.status().message();
   Ball b{std::move(mr->mesh), {}};
-  const std::vector<char> on = boundary_nodes(b.mesh);
+  const std::vector<char> on = floor_boundary_nodes(b.mesh);
   b.cons.role.assign(b.mesh.num_points(), NodeRole::kFree);
   b.cons.surface.assign(b.mesh.num_points(), {-1, -1});
   b.cons.surfaces.push_back(sphere_field(Eigen::Vector3d(c0, c0, c0), radius));
