@@ -13,6 +13,7 @@
 
 #include "../../lib/optimize/src/costs.h"
 #include "../../lib/optimize/src/element_jacobians.h"
+#include "voxmesh/optimize/surface_field.h"
 #include "voxmesh/quality/metrics.h"
 
 namespace voxmesh::optimize {
@@ -274,47 +275,12 @@ TEST(ElementJacobians, ReferenceCellsArePositiveAtEverySample) {
   }
 }
 
-class CostTestSphere : public SurfaceField {
- public:
-  CostTestSphere(Eigen::Vector3d c, double r) : c_(c), r_(r) {}
-  double value(const double* x, double* g) const override {
-    const Eigen::Vector3d d = Eigen::Vector3d(x[0], x[1], x[2]) - c_;
-    const double n = d.norm();
-    if (g) {
-      const Eigen::Vector3d u = n > 0 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::UnitX();
-      for (int k = 0; k < 3; ++k) g[k] = u[k];
-    }
-    return n - r_;
-  }
-  std::string description() const override { return "test sphere"; }
-
- private:
-  Eigen::Vector3d c_;
-  double r_;
-};
-
-class TestPlane : public SurfaceField {
- public:
-  TestPlane(Eigen::Vector3d p, Eigen::Vector3d n) : p_(p), n_(n.normalized()) {}
-  double value(const double* x, double* g) const override {
-    if (g) {
-      for (int k = 0; k < 3; ++k) g[k] = n_[k];
-    }
-    return n_.dot(Eigen::Vector3d(x[0], x[1], x[2]) - p_);
-  }
-  std::string description() const override { return "test plane"; }
-
- private:
-  Eigen::Vector3d p_, n_;
-};
-
 TEST(NodeCosts, SurfaceGradientsMatchNumericDerivatives) {
-  const CostTestSphere sphere({1, 2, 3}, 5);
-  const TestPlane plane({0, 0, 1}, {1, -2, 0.5});
+  const auto sphere = sphere_field({1, 2, 3}, 5);
+  const auto plane = plane_field({0, 0, 1}, {1, -2, 0.5});
   std::mt19937 rng(5);
   std::uniform_real_distribution<double> u(-8, 8);
-  for (const SurfaceField* f :
-       {static_cast<const SurfaceField*>(&sphere), static_cast<const SurfaceField*>(&plane)}) {
+  for (const SurfaceField* f : {sphere.get(), plane.get()}) {
     for (int i = 0; i < 20; ++i) {
       std::unique_ptr<ceres::CostFunction> cost(detail::make_surface_cost(f, 10.0, 2.0));
       const std::vector<std::array<double, 3>> x = {{u(rng), u(rng), u(rng)}};

@@ -10,14 +10,18 @@
 #include <set>
 #include <vector>
 
+#include "optimize/optimize_test_support.h"
 #include "util/synthetic.h"
 #include "voxmesh/mesh/topology.h"
 #include "voxmesh/optimize/optimize.h"
+#include "voxmesh/optimize/surface_field.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
 #include "voxmesh/quality/metrics.h"
 
 namespace voxmesh::optimize {
 namespace {
+
+using test_support::boundary_nodes;
 
 using mesh::CellType;
 
@@ -33,19 +37,6 @@ mesh::Mesh block_mesh(int n, voxel::ElementType element) {
   auto r = pipeline::mesh_label_image(img, o);
   EXPECT_TRUE(r) << r.status().message();
   return std::move(r->mesh);
-}
-
-std::vector<char> boundary_nodes(const mesh::Mesh& m) {
-  const mesh::NodeCells inc = mesh::node_cells(m);
-  const mesh::FaceTable faces =
-      mesh::build_faces(m, inc, mesh::FaceSelection::kBoundaryAndInterface);
-  std::vector<char> b(m.num_points(), 0);
-  for (const mesh::Face& f : faces.faces) {
-    for (Index p : mesh::face_nodes(m, f)) {
-      if (p >= 0) b[p] = 1;
-    }
-  }
-  return b;
 }
 
 NodeConstraints fixed_boundary(const mesh::Mesh& m) {
@@ -255,25 +246,6 @@ TEST(Optimize, NeverMoreInvertedElementsThanTheInput) {
   }
 }
 
-class TestSphere : public SurfaceField {
- public:
-  TestSphere(Eigen::Vector3d c, double r) : c_(c), r_(r) {}
-  double value(const double* x, double* g) const override {
-    const Eigen::Vector3d d = Eigen::Vector3d(x[0], x[1], x[2]) - c_;
-    const double n = d.norm();
-    if (g) {
-      const Eigen::Vector3d u = n > 0 ? Eigen::Vector3d(d / n) : Eigen::Vector3d::UnitX();
-      for (int k = 0; k < 3; ++k) g[k] = u[k];
-    }
-    return n - r_;
-  }
-  std::string description() const override { return "test sphere"; }
-
- private:
-  Eigen::Vector3d c_;
-  double r_;
-};
-
 TEST(Optimize, SurfaceNodesEndOnTheirSphere) {
   for (voxel::ElementType e : {voxel::ElementType::kHex, voxel::ElementType::kTet5}) {
     // A staircase ball of radius 4 voxels, centre at the image centre.
@@ -296,7 +268,7 @@ TEST(Optimize, SurfaceNodesEndOnTheirSphere) {
     mesh::Mesh& m = mr->mesh;
     const std::vector<char> b = boundary_nodes(m);
     NodeConstraints c = all_roles(m.num_points(), NodeRole::kFree);
-    c.surfaces.push_back(std::make_shared<TestSphere>(Eigen::Vector3d(c0, c0, c0), radius));
+    c.surfaces.push_back(sphere_field(Eigen::Vector3d(c0, c0, c0), radius));
     for (std::int64_t p = 0; p < m.num_points(); ++p) {
       if (b[p]) {
         c.role[p] = NodeRole::kOnSurface;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "../../lib/optimize/src/costs.h"
+#include "optimize/optimize_test_support.h"
 #include "util/synthetic.h"
 #include "voxmesh/mesh/topology.h"
 #include "voxmesh/optimize/optimize.h"
@@ -21,6 +22,8 @@
 
 namespace voxmesh::optimize {
 namespace {
+
+using test_support::boundary_nodes;
 
 using mesh::CellType;
 
@@ -77,19 +80,6 @@ TEST(ShapeFloor, GradientsWithAFloorMatchNumericDerivatives) {
   EXPECT_TRUE(checker.Probe(p.data(), 1e-6, &res)) << res.error_log;
 }
 
-std::vector<char> floor_boundary_nodes(const mesh::Mesh& m) {
-  const mesh::NodeCells inc = mesh::node_cells(m);
-  const mesh::FaceTable faces =
-      mesh::build_faces(m, inc, mesh::FaceSelection::kBoundaryAndInterface);
-  std::vector<char> b(m.num_points(), 0);
-  for (const mesh::Face& f : faces.faces) {
-    for (Index p : mesh::face_nodes(m, f)) {
-      if (p >= 0) b[p] = 1;
-    }
-  }
-  return b;
-}
-
 std::string notes(const OptimizeReport& r) {
   std::string s = std::string(optimize_outcome_name(r.outcome)) + "\n";
   for (const StageReport& st : r.stages) {
@@ -127,7 +117,7 @@ Ball staircase_ball(int n, double radius) {
   auto mr = pipeline::mesh_label_image(img, vo);
   EXPECT_TRUE(mr) << mr.status().message();
   Ball b{std::move(mr->mesh), {}};
-  const std::vector<char> on = floor_boundary_nodes(b.mesh);
+  const std::vector<char> on = boundary_nodes(b.mesh);
   b.cons.role.assign(b.mesh.num_points(), NodeRole::kFree);
   b.cons.surface.assign(b.mesh.num_points(), {-1, -1});
   b.cons.surfaces.push_back(sphere_field(Eigen::Vector3d(c0, c0, c0), radius));
