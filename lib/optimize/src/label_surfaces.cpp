@@ -274,14 +274,7 @@ class BandField final : public SurfaceField {
                     std::min<std::int64_t>(cell[1] + dj, n[1] - 1),
                     std::min<std::int64_t>(cell[2] + dk, n[2] - 1));
     };
-    const T one(1.0);
-    const T c00 = (one - f[0]) * at(0, 0, 0) + f[0] * at(1, 0, 0);
-    const T c10 = (one - f[0]) * at(0, 1, 0) + f[0] * at(1, 1, 0);
-    const T c01 = (one - f[0]) * at(0, 0, 1) + f[0] * at(1, 0, 1);
-    const T c11 = (one - f[0]) * at(0, 1, 1) + f[0] * at(1, 1, 1);
-    const T c0 = (one - f[1]) * c00 + f[1] * c10;
-    const T c1 = (one - f[1]) * c01 + f[1] * c11;
-    return (one - f[2]) * c0 + f[2] * c1;
+    return image::trilinear_blend(f, at);
   }
 
   image::ImageGeometry geometry_;

@@ -65,6 +65,20 @@ struct Dual3 {
   }
 };
 
+// The trilinear blend of the 8 corner values at(di, dj, dk) (each 0 or 1) of a cell with
+// the fractional coordinates f (3 values in [0, 1]), for any scalar type T.
+template <typename T, typename At>
+T trilinear_blend(const T* f, const At& at) {
+  const T one(1.0);
+  const T c00 = (one - f[0]) * at(0, 0, 0) + f[0] * at(1, 0, 0);
+  const T c10 = (one - f[0]) * at(0, 1, 0) + f[0] * at(1, 1, 0);
+  const T c01 = (one - f[0]) * at(0, 0, 1) + f[0] * at(1, 0, 1);
+  const T c11 = (one - f[0]) * at(0, 1, 1) + f[0] * at(1, 1, 1);
+  const T c0 = (one - f[1]) * c00 + f[1] * c10;
+  const T c1 = (one - f[1]) * c01 + f[1] * c11;
+  return (one - f[2]) * c0 + f[2] * c1;
+}
+
 class TrilinearField {
  public:
   // `image` must outlive the field (it is referenced, not copied).
@@ -106,14 +120,7 @@ class TrilinearField {
       const std::int64_t k = std::min<std::int64_t>(cell[2] + dk, image_->size()[2] - 1);
       return static_cast<double>(image_->at(i, j, k));
     };
-    const T one(1.0);
-    const T c00 = (one - f[0]) * at(0, 0, 0) + f[0] * at(1, 0, 0);
-    const T c10 = (one - f[0]) * at(0, 1, 0) + f[0] * at(1, 1, 0);
-    const T c01 = (one - f[0]) * at(0, 0, 1) + f[0] * at(1, 0, 1);
-    const T c11 = (one - f[0]) * at(0, 1, 1) + f[0] * at(1, 1, 1);
-    const T c0 = (one - f[1]) * c00 + f[1] * c10;
-    const T c1 = (one - f[1]) * c01 + f[1] * c11;
-    return (one - f[2]) * c0 + f[2] * c1;
+    return trilinear_blend(f, at);
   }
 
   double value(const Eigen::Vector3d& world) const { return (*this)(world.data()); }
