@@ -67,11 +67,11 @@ voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
              DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
 voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
-# Slow (> 30 s in Release on the 2-core machine): the referee over every element type and
-# format, nibabel on an oblique knee, and improve --surface (the optimiser's untangle
-# rounds take minutes on the 8 mm phantom's held nodes today).
+# Slow (> 30 s in Release on the 2-core machine, or minutes under ASan): the referee over
+# every element type and format, nibabel on an oblique knee, and improve's Ceres-only
+# untangling (LM over every tangled node of the 8 mm phantom).
 voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
-             LONG_TESTS "Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel:ImproveCli.SurfaceFromTheImageHoldsNodesOnIt")
+             LONG_TESTS "ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
 voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
 # The image reader fuzzer (tests/fuzz_support/image_fuzz.h): a smoke run and the

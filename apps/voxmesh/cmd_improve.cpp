@@ -43,6 +43,7 @@ struct ImproveArgs {
   std::string region = "bad";
   int rings = 2;
   int max_iterations = 200;
+  bool no_laplacian_start = false;
   std::optional<double> smoothing;  // unset: LabelSurfaceOptions' default
   std::string json;
   bool ras = false, lps = false;
@@ -209,6 +210,7 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
   options.target_scaled_jacobian = a.target_sj;
   options.target_dihedral_deg = a.target_dihedral;
   options.max_iterations = a.max_iterations;
+  options.laplacian_start = !a.no_laplacian_start;
   options.num_threads = global.threads;
   if (auto s = options.validate(); !s) return report_error(improve_usage(s.message()));
   optimize::LabelSurfaceOptions surface_options;
@@ -378,6 +380,7 @@ int run_improve(const ImproveArgs& a, const GlobalOptions& global) {
     j["region"] = optimize::region_name(options.region);
     j["rings"] = options.rings;
     j["max_iterations"] = options.max_iterations;
+    j["laplacian_start"] = options.laplacian_start;
     nlohmann::json phases = nlohmann::json::object();
     for (const auto& [name, s] : timer.phases()) phases[name] = s;
     j["phase_seconds"] = phases;
@@ -422,6 +425,8 @@ Command add_improve_command(CLI::App& root, const GlobalOptions& global) {
       ->capture_default_str();
   app->add_option("--max-iterations", a->max_iterations, "Iterations per Ceres solve (>= 1)")
       ->capture_default_str();
+  app->add_flag("--no-laplacian-start", a->no_laplacian_start,
+                "Untangle with Ceres alone (no Laplacian smoothing of free interior nodes first)");
   app->add_option("--json", a->json, "Also write the report as JSON to this file");
   auto* ras = app->add_flag("--ras", a->ras, "Write RAS coordinates (default: the input's frame)");
   app->add_flag("--lps", a->lps, "Write LPS coordinates (default: the input's frame)")

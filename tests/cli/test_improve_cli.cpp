@@ -99,6 +99,23 @@ TEST_F(ImproveCli, TangledMeshesAreUntangled) {
   }
 }
 
+// --no-laplacian-start: Ceres' untangling stage alone removes every fold (the targets may
+// be missed: exit 0 or 4), and the report says which start was used.
+TEST_F(ImproveCli, CeresAloneUntanglesWithoutTheLaplacianStart) {
+  TempDir t;
+  for (const char* element : {"hex", "tet5"}) {
+    const std::string out = t.file(std::string(element) + "_ceres.vtu");
+    auto r = run_voxmesh({"improve", tangled(element), "-o", out, "--no-laplacian-start",
+                          "--max-iterations", "40", "--json", t.file("r.json")});
+    EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 4) << element << ": " << r.out << r.err;
+    const auto j = nlohmann::json::parse(read_file(t.file("r.json")));
+    EXPECT_EQ(j["laplacian_start"], false) << element;
+    EXPECT_GT(j["before"]["inverted_cells"].get<std::int64_t>(), 0) << element;
+    EXPECT_EQ(j["after"]["inverted_cells"], 0) << element;
+    EXPECT_EQ(j["after"]["inverted_gauss_points"], 0) << element;
+  }
+}
+
 // Positions change only; the clean mesh (nothing to improve) keeps the run short, the
 // tangled one goes through .vtu in TangledMeshesAreUntangled.
 TEST_F(ImproveCli, RoundTripsThroughEveryFormatKeepLabelsAndCells) {
