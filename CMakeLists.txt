@@ -28,6 +28,13 @@ if(VOXMESH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined)
+  # Eigen trusts glibc's 16-byte malloc alignment except under ASan (__SANITIZE_ADDRESS__),
+  # where it switches to its own aligned allocator that keeps the original pointer in
+  # front of each block. Debian's Ceres is built without ASan, so an Eigen matrix Ceres
+  # allocates and our code frees (ceres::GradientChecker::ProbeResults) was read before
+  # its block: a heap-buffer-overflow in every gradient-check test. One allocator for
+  # both sides; ASan's malloc is 16-byte aligned on x86-64 as glibc's is.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
