@@ -292,21 +292,7 @@ class Optimizer {
         }
       }
       // Grow by rings of neighbours (nodes sharing a cell).
-      for (int ring = 0; ring < opt_.rings && !layer.empty(); ++ring) {
-        std::vector<Index> next;
-        for (Index p : layer) {
-          for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
-            const Index* nodes = mesh_.cell_nodes(*c);
-            for (int k = 0; k < mesh_.cell_size(*c); ++k) {
-              if (!in[nodes[k]]) {
-                in[nodes[k]] = 1;
-                next.push_back(nodes[k]);
-              }
-            }
-          }
-        }
-        layer.swap(next);
-      }
+      grow_rings(layer, in, [](Index) { return true; });
     }
     std::vector<Index> cells;
     for (std::int64_t p = 0; p < np; ++p) {
@@ -355,6 +341,28 @@ class Optimizer {
     const Index* nodes = mesh_.cell_nodes(c);
     for (std::size_t k = 0; k < b.size(); ++k) b[k] = mesh_.points.data() + 3 * nodes[k];
     return b;
+  }
+
+  // Adds opt_.rings rings of neighbours (nodes sharing a cell) to the node set `in`,
+  // starting from `layer` (consumed); only nodes `admit` accepts join.
+  template <class Admit>
+  void grow_rings(std::vector<Index>& layer, std::vector<char>& in, const Admit& admit) const {
+    for (int ring = 0; ring < opt_.rings && !layer.empty(); ++ring) {
+      std::vector<Index> next;
+      for (Index p : layer) {
+        for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
+          const Index* nodes = mesh_.cell_nodes(*c);
+          for (int k = 0; k < mesh_.cell_size(*c); ++k) {
+            const Index q = nodes[k];
+            if (!in[q] && admit(q)) {
+              in[q] = 1;
+              next.push_back(q);
+            }
+          }
+        }
+      }
+      layer.swap(next);
+    }
   }
 
   bool movable(const FreeRegion& reg, const std::vector<char>& frozen, Index p) const {
@@ -628,22 +636,7 @@ class Optimizer {
     }
     std::vector<char> fixed_here = frozen;  // nodes this stage does not move
     if (!whole) {
-      for (int ring = 0; ring < opt_.rings && !layer.empty(); ++ring) {
-        std::vector<Index> next;
-        for (Index p : layer) {
-          for (const Index* c = inc_.begin(p); c != inc_.end(p); ++c) {
-            const Index* nodes = mesh_.cell_nodes(*c);
-            for (int k = 0; k < mesh_.cell_size(*c); ++k) {
-              const Index q = nodes[k];
-              if (movable(reg, frozen, q) && !in[q]) {
-                in[q] = 1;
-                next.push_back(q);
-              }
-            }
-          }
-        }
-        layer.swap(next);
-      }
+      grow_rings(layer, in, [&](Index q) { return movable(reg, frozen, q); });
       for (Index p : reg.free_nodes) {
         if (!in[p]) fixed_here[p] = 1;
       }
