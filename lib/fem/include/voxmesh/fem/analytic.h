@@ -1,0 +1,70 @@
+// Analytic potentials in multi-layer spheres (shared/docs/validation.md), in SI units at
+// the interface: positions in mm (the mesh's), potentials in V, gradients in V/m, dipole
+// moments in A m, conductivities in S/m. Radial/tangential anisotropy is exact in both.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/fem/sphere_model.h"
+
+namespace voxmesh::fem {
+
+using Vec3 = std::array<double, 3>;
+
+// The l = 1 (uniform-field) solution: in shell k, u = (A_k r^nu_k + B_k r^-(nu_k+1)) cos t,
+// r in metres from the centre, t the angle to +z, nu_k = (-1 + sqrt(1 + 8 st/sr)) / 2
+// (1 when isotropic), B_0 = 0. Continuity of u and of sigma_r du/dr at every interface.
+struct UniformFieldSolution {
+  enum class Variant {
+    // Spheres in an exterior isotropic medium (sigma_exterior) that fills the rest of
+    // space: the coefficient of the last (exterior) term is A_N = -E0, B_N unknown;
+    // N + 1 coefficient pairs.
+    kEmbedded,
+    // u = U0 cos t on the outer sphere r = R_N, no exterior; N coefficient pairs.
+    kDirichletOuterSphere,
+  };
+  Variant variant = Variant::kEmbedded;
+  ShellModel model;
+  double sigma_exterior = 0.33;  // S/m, kEmbedded only
+  // kEmbedded: E0 in V/m, the field far away is E0 along +z (u -> -E0 z).
+  // kDirichletOuterSphere: U0 in V, u = U0 cos t on r = R_N.
+  double amplitude = 1.0;
+  std::vector<double> a, b, nu;  // per shell (+ exterior): SI (r in metres)
+
+  // Potential (V) and gradient (V/m) at a point in mm. Beyond R_N (kDirichletOuterSphere)
+  // the outer shell's expression is continued.
+  double potential(const Vec3& x_mm) const;
+  Vec3 gradient(const Vec3& x_mm) const;
+};
+
+// Solves the 2N (embedded: 2N + 2 with the exterior) interface conditions.
+// kInvalidArgument for an invalid model or non-positive sigma_exterior.
+Result<UniformFieldSolution> solve_uniform_field(const ShellModel& model,
+                                                 UniformFieldSolution::Variant variant,
+                                                 double sigma_exterior = 0.33,
+                                                 double amplitude = 1.0);
+
+struct Dipole {
+  Vec3 position_mm{0, 0, 0};
+  Vec3 moment_am{0, 0, 1};  // A m
+};
+
+struct DipoleSeriesOptions {
+  double tolerance = 1e-12;  // stop when a term (and the next few) fall below this, relative
+  int max_terms = 20000;
+};
+
+// Potentials (V) on the outer sphere r = R_N at the unit `directions` (from the centre),
+// from the series (doc section 2). The dipole must lie strictly inside the innermost shell.
+// No reference: add a constant or average-reference (measures.h) before comparing.
+// kInvalidArgument for a dipole outside shell 0, a zero direction or an invalid model.
+Result<std::vector<double>> dipole_surface_potentials(const ShellModel& model, const Dipole& dipole,
+                                                      const std::vector<Vec3>& directions,
+                                                      const DipoleSeriesOptions& options = {});
+
+// `count` near-uniform unit directions (a Fibonacci spiral), count >= 1, deterministic.
+std::vector<Vec3> sphere_directions(int count);
+
+}  // namespace voxmesh::fem

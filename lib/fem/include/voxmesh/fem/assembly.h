@@ -1,0 +1,63 @@
+// Assembly of -div(sigma grad u) = f on a volume mesh: per-element conductivity tensors
+// by label, the global stiffness matrix (Eigen sparse, symmetric, both triangles), and
+// load vectors for boundary fluxes. SI throughout: coordinates in mm are scaled by
+// AssemblyOptions::length_unit_m, so K is in S and loads in A.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <array>
+#include <functional>
+#include <map>
+#include <vector>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/mesh/mesh.h"
+#include "voxmesh/mesh/sets.h"
+
+namespace voxmesh::fem {
+
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t>;
+
+// sigma = radial r r^T + tangential (I - r r^T), r the unit direction from `centre_mm` to
+// the element centroid (equal values: isotropic, no direction needed).
+struct LabelConductivity {
+  double radial = 1;      // S/m
+  double tangential = 1;  // S/m
+};
+
+struct ConductivityModel {
+  std::map<Label, LabelConductivity> by_label;
+  std::array<double, 3> centre_mm{0, 0, 0};
+  // The tensor of a cell with label `label` and centroid `centroid_mm` (row-major 3x3).
+  // The label must be present (validate_for).
+  std::array<double, 9> tensor(Label label, const double centroid_mm[3]) const;
+  // kInvalidArgument when a label of `mesh` has no entry or a value is not finite and > 0.
+  Status validate_for(const mesh::Mesh& mesh) const;
+};
+
+struct AssemblyOptions {
+  double length_unit_m = 1e-3;  // metres per mesh coordinate unit
+  // Quadrature degree for non-affine cells (hexahedra, wedges, pyramids): 2 = 2x2x2 Gauss.
+  int degree = 2;
+  Status validate() const;
+};
+
+// K_ij = sum_e int_e grad phi_i . sigma_e grad phi_j dV. Multi-threaded (TBB) over cells.
+// kUnsupportedFormat for a cell type element.h does not support (or 2-D cells),
+// kInvalidArgument for a bad conductivity model, kQualityFailure for an element with
+// det J <= 0 at a quadrature point (naming the cell).
+Result<SparseMatrix> assemble_stiffness(const mesh::Mesh& mesh, const ConductivityModel& sigma,
+                                        const AssemblyOptions& options = {});
+
+// Neumann data: load_i += int_F g phi_i dS over the given faces (outward from their
+// cell), g(x_mm) the outward current density sigma du/dn in A/m^2. load has #points rows.
+Status add_face_flux(const mesh::Mesh& mesh, const std::vector<mesh::CellFace>& faces,
+                     const std::function<double(const double* x_mm)>& g,
+                     const AssemblyOptions& options, Eigen::VectorXd& load);
+
+// Source term: load_i += int f phi_i dV, f(x_mm) in A/m^3.
+Status add_volume_source(const mesh::Mesh& mesh, const std::function<double(const double* x_mm)>& f,
+                         const AssemblyOptions& options, Eigen::VectorXd& load);
+
+}  // namespace voxmesh::fem

@@ -1,0 +1,52 @@
+// Solution of K u = load with Dirichlet values by preconditioned conjugate gradients
+// (Eigen). Dirichlet nodes are eliminated (their columns moved to the right-hand side).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/fem/assembly.h"
+
+namespace voxmesh::fem {
+
+enum class Preconditioner {
+  kIncompleteCholesky,  // Eigen::IncompleteCholesky (zero fill-in control by Eigen)
+  kJacobi,              // diagonal
+};
+
+struct SolveOptions {
+  Preconditioner preconditioner = Preconditioner::kIncompleteCholesky;
+  double relative_tolerance = 1e-10;  // ||r|| / ||b|| of the reduced system
+  int max_iterations = 20000;
+  Status validate() const;
+};
+
+struct DirichletCondition {
+  std::vector<Index> nodes;    // unique
+  std::vector<double> values;  // V, one per node
+};
+
+struct SolveReport {
+  std::int64_t unknowns = 0;  // free nodes
+  std::int64_t nonzeros = 0;  // of the reduced matrix
+  int iterations = 0;
+  double relative_residual = 0;
+  bool converged = false;
+  double setup_s = 0;  // reduction + preconditioner
+  double solve_s = 0;  // CG iterations
+  std::string brief() const;
+};
+
+// u (#points) with u = values at the Dirichlet nodes. Without Dirichlet nodes the problem
+// is pure Neumann: the load must sum to zero (relative 1e-8, else kInvalidArgument); one
+// node is fixed and the result has mean zero. Not converged within max_iterations:
+// kQualityFailure with the residual reached. kInvalidArgument for inconsistent sizes.
+Result<Eigen::VectorXd> solve_linear_system(const SparseMatrix& k, const Eigen::VectorXd& load,
+                                            const DirichletCondition& dirichlet,
+                                            const SolveOptions& options = {},
+                                            SolveReport* report = nullptr);
+
+}  // namespace voxmesh::fem
