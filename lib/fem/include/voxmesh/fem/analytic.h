@@ -34,7 +34,10 @@ struct UniformFieldSolution {
   std::vector<double> a, b, nu;  // per shell (+ exterior): SI (r in metres)
 
   // Potential (V) and gradient (V/m) at a point in mm. Beyond R_N (kDirichletOuterSphere)
-  // the outer shell's expression is continued.
+  // the outer shell's expression is continued. On an interface r = R_k the outer shell's
+  // expression is used (both agree in u). At the exact centre the gradient is A_0 e_z
+  // when nu_0 = 1 (isotropic shell 0), the limit 0 when nu_0 > 1 (sigma_t > sigma_r), and
+  // 0 as well when nu_0 < 1, where the field is singular (|grad u| ~ r^(nu_0 - 1)).
   double potential(const Vec3& x_mm) const;
   Vec3 gradient(const Vec3& x_mm) const;
 };
@@ -56,13 +59,36 @@ struct DipoleSeriesOptions {
   int max_terms = 20000;
 };
 
-// Potentials (V) on the outer sphere r = R_N at the unit `directions` (from the centre),
-// from the series (doc section 2). The dipole must lie strictly inside the innermost shell.
-// No reference: add a constant or average-reference (measures.h) before comparing.
-// kInvalidArgument for a dipole outside shell 0, a zero direction or an invalid model.
+// What a series evaluation did (optional output).
+struct DipoleSeriesReport {
+  int terms = 0;  // orders n = 1..terms summed
+};
+
+// Potentials (V) on the outer sphere r = R_N at the `directions` (from the centre; any
+// non-zero length, normalised here), from the series (doc section 2): radii normalised by
+// R_N, per order n the radial functions once (an outward sweep with a running log scale,
+// so large n and strong anisotropy never overflow), then P_n and P_n' by recurrences per
+// direction. About 0.1 ms per dipole for 200 directions at eccentricity 0.99.
+//
+// Eccentricity convention of the doc's check values: r0 = ecc x R_1, the INNERMOST radius
+// (ecc 0.99 of the 4-shell model: 77.22 mm; 0.99 R_N = 91.08 mm would lie in the scalp).
+//
+// Convergence: the order-n term is bounded for every direction by
+// |c_n p_r| + |d_n| n |p_t| (|P_n| <= 1 and Bernstein's sqrt(1 - x^2) |P_n'| <= n); the sum
+// stops once that bound stays below options.tolerance x (sum of the bounds so far) for 3
+// consecutive orders. At tolerance 1e-12 in the standard 4-shell model: 35 / 104 / 160
+// terms at eccentricity 0.5 / 0.9 / 0.99 (radial or tangential; the doc: 35 / 110 / 170-190).
+//
+// The dipole must lie strictly inside the innermost shell (anisotropy there included; at
+// the exact centre only n = 1 contributes). No reference: add a constant or
+// average-reference (measures.h) before comparing.
+// kInvalidArgument for a dipole outside shell 0, a zero or non-finite direction, an
+// invalid model or options, no convergence within options.max_terms, or a dipole at the
+// exact centre of an innermost shell with sigma_t < sigma_r (singular there).
 Result<std::vector<double>> dipole_surface_potentials(const ShellModel& model, const Dipole& dipole,
                                                       const std::vector<Vec3>& directions,
-                                                      const DipoleSeriesOptions& options = {});
+                                                      const DipoleSeriesOptions& options = {},
+                                                      DipoleSeriesReport* report = nullptr);
 
 // `count` near-uniform unit directions (a Fibonacci spiral), count >= 1, deterministic.
 std::vector<Vec3> sphere_directions(int count);
