@@ -42,8 +42,13 @@ struct UniformFieldSolution {
   Vec3 gradient(const Vec3& x_mm) const;
 };
 
-// Solves the 2N (embedded: 2N + 2 with the exterior) interface conditions.
-// kInvalidArgument for an invalid model or non-positive sigma_exterior.
+// Solves the interface conditions as one small dense system (LU with partial pivoting),
+// coefficients scaled by R_N so it stays well conditioned under strong anisotropy:
+// embedded 2N unknowns (A_0..A_{N-1}, B_1..B_N), Dirichlet 2N - 1 (A_0..A_{N-1},
+// B_1..B_{N-1}). kInvalidArgument for an invalid model, a non-finite amplitude or
+// (kEmbedded) a non-positive sigma_exterior; kInternal if the system is singular.
+// Matches the doc's check values to their 7 printed digits and an independent sweep to
+// 1e-12.
 Result<UniformFieldSolution> solve_uniform_field(const ShellModel& model,
                                                  UniformFieldSolution::Variant variant,
                                                  double sigma_exterior = 0.33,
@@ -55,8 +60,10 @@ struct Dipole {
 };
 
 struct DipoleSeriesOptions {
-  double tolerance = 1e-12;  // stop when a term (and the next few) fall below this, relative
-  int max_terms = 20000;
+  // Relative: the estimated tail of the direction-independent term bound, against the
+  // sum of the bounds (see dipole_surface_potentials), > 0.
+  double tolerance = 1e-12;
+  int max_terms = 20000;  // more needed: kInvalidArgument, never a silently truncated sum
 };
 
 // What a series evaluation did (optional output).
@@ -68,16 +75,19 @@ struct DipoleSeriesReport {
 // non-zero length, normalised here), from the series (doc section 2): radii normalised by
 // R_N, per order n the radial functions once (an outward sweep with a running log scale,
 // so large n and strong anisotropy never overflow), then P_n and P_n' by recurrences per
-// direction. About 0.1 ms per dipole for 200 directions at eccentricity 0.99.
+// direction. About 0.2 ms per dipole for 200 directions at eccentricity 0.99 (Release,
+// this 2-core machine); thread-safe (no state).
 //
 // Eccentricity convention of the doc's check values: r0 = ecc x R_1, the INNERMOST radius
 // (ecc 0.99 of the 4-shell model: 77.22 mm; 0.99 R_N = 91.08 mm would lie in the scalp).
 //
 // Convergence: the order-n term is bounded for every direction by
-// |c_n p_r| + |d_n| n |p_t| (|P_n| <= 1 and Bernstein's sqrt(1 - x^2) |P_n'| <= n); the sum
-// stops once that bound stays below options.tolerance x (sum of the bounds so far) for 3
-// consecutive orders. At tolerance 1e-12 in the standard 4-shell model: 35 / 104 / 160
-// terms at eccentricity 0.5 / 0.9 / 0.99 (radial or tangential; the doc: 35 / 110 / 170-190).
+// T_n = |c_n p_r| + |d_n| n |p_t| (|P_n| <= 1 and Bernstein's sqrt(1 - x^2) |P_n'| <= n);
+// the bounds decay geometrically with a ratio q ~ r0 / R_1, so the neglected tail is
+// ~ T_n q / (1 - q); the sum stops once that stays below options.tolerance x (sum of
+// the T_n so far) for 3 consecutive orders. At tolerance 1e-12 in the standard 4-shell
+// model: 35 / 109 / 170 terms at eccentricity 0.5 / 0.9 / 0.99, radial or tangential (the
+// doc: 35 / 110 / 170-190); with a 10:1 anisotropic skull 30 / 70 / 90.
 //
 // The dipole must lie strictly inside the innermost shell (anisotropy there included; at
 // the exact centre only n = 1 contributes). No reference: add a constant or
@@ -90,7 +100,9 @@ Result<std::vector<double>> dipole_surface_potentials(const ShellModel& model, c
                                                       const DipoleSeriesOptions& options = {},
                                                       DipoleSeriesReport* report = nullptr);
 
-// `count` near-uniform unit directions (a Fibonacci spiral), count >= 1, deterministic.
+// `count` near-uniform unit directions (a Fibonacci spiral: z at the centres of `count`
+// equal-area bands, longitude advancing by the golden angle), deterministic; empty for
+// count < 1. For 200: nearest-neighbour distances 0.87..0.99 x sqrt(4 pi / count).
 std::vector<Vec3> sphere_directions(int count);
 
 }  // namespace voxmesh::fem
