@@ -116,39 +116,55 @@ Result<UniformFieldSolution> solve_uniform_field(const ShellModel& model,
 }
 
 namespace {
-// The region (shell, or the exterior) holding a point at r mm for a solution.
-int uniform_region(const UniformFieldSolution& s, double r_mm) {
-  const int k = s.model.shell_of(r_mm);
-  return std::min(k, static_cast<int>(s.a.size()) - 1);
+// Radial factors of region k at r (m): u = g(r) z, g = A r^(nu-1) + B r^-(nu+2), and
+// g'(r) / r. Isotropic regions (nu = 1, the common case, called per quadrature point by
+// the error norms) avoid pow: g = A + B / r^3, g' / r = -3 B / r^5.
+struct UniformRadial {
+  double g, gp_over_r;
+};
+UniformRadial uniform_radial(const UniformFieldSolution& s, int k, double r) {
+  const double a = s.a[k], b = s.b[k], nu = s.nu[k];
+  if (nu == 1.0) {
+    const double r3 = r * r * r;
+    return {a + b / r3, -3.0 * b / (r3 * r * r)};
+  }
+  return {a * std::pow(r, nu - 1) + b * std::pow(r, -(nu + 2)),
+          (nu - 1) * a * std::pow(r, nu - 3) - (nu + 2) * b * std::pow(r, -(nu + 4))};
+}
+
+// The offset from the centre in metres and the region (shell, or the exterior; beyond
+// R_N the outer shell in the Dirichlet variant) holding it; -1 at the exact centre.
+int uniform_locate(const UniformFieldSolution& s, const Vec3& x_mm, Vec3& d_m, double& r_m) {
+  const Vec3 d_mm{x_mm[0] - s.model.centre_mm[0], x_mm[1] - s.model.centre_mm[1],
+                  x_mm[2] - s.model.centre_mm[2]};
+  const double r_mm = norm3(d_mm);
+  d_m = {d_mm[0] * 1e-3, d_mm[1] * 1e-3, d_mm[2] * 1e-3};
+  r_m = r_mm * 1e-3;
+  if (r_mm == 0) return -1;
+  return std::min(s.model.shell_of(r_mm), static_cast<int>(s.a.size()) - 1);
 }
 }  // namespace
 
-// u = f(r) z / r = g(r) z with g = A r^(nu-1) + B r^-(nu+2).
 double UniformFieldSolution::potential(const Vec3& x_mm) const {
   if (a.empty()) return 0;
-  const Vec3 d{(x_mm[0] - model.centre_mm[0]) * 1e-3, (x_mm[1] - model.centre_mm[1]) * 1e-3,
-               (x_mm[2] - model.centre_mm[2]) * 1e-3};
-  const double r = norm3(d);
-  if (r == 0) return 0;  // nu > 0 and B_0 = 0: f(0) = 0
-  const int k = uniform_region(*this, r * 1e3);
-  const double g = a[k] * std::pow(r, nu[k] - 1) + b[k] * std::pow(r, -(nu[k] + 2));
-  return g * d[2];
+  Vec3 d;
+  double r;
+  const int k = uniform_locate(*this, x_mm, d, r);
+  if (k < 0) return 0;  // nu > 0 and B_0 = 0: f(0) = 0
+  return uniform_radial(*this, k, r).g * d[2];
 }
 
-// grad(g(r) z) = g e_z + g'(r) z x / r, g' = (nu-1) A r^(nu-2) - (nu+2) B r^-(nu+3).
-// At the exact centre (shell 0, B = 0): A e_z when nu = 1 (isotropic), the limit 0 when
-// nu > 1 (sigma_t > sigma_r) and 0 as well when nu < 1, where the field is singular.
+// grad(g(r) z) = g e_z + g'(r) z x / r. At the exact centre (shell 0, B = 0): A e_z when
+// nu = 1 (isotropic), the limit 0 when nu > 1 (sigma_t > sigma_r) and 0 as well when
+// nu < 1, where the field is singular.
 Vec3 UniformFieldSolution::gradient(const Vec3& x_mm) const {
   if (a.empty()) return {0, 0, 0};
-  const Vec3 d{(x_mm[0] - model.centre_mm[0]) * 1e-3, (x_mm[1] - model.centre_mm[1]) * 1e-3,
-               (x_mm[2] - model.centre_mm[2]) * 1e-3};
-  const double r = norm3(d);
-  if (r == 0) return {0, 0, nu[0] == 1.0 ? a[0] : 0.0};
-  const int k = uniform_region(*this, r * 1e3);
-  const double g = a[k] * std::pow(r, nu[k] - 1) + b[k] * std::pow(r, -(nu[k] + 2));
-  const double gp_over_r =
-      (nu[k] - 1) * a[k] * std::pow(r, nu[k] - 3) - (nu[k] + 2) * b[k] * std::pow(r, -(nu[k] + 4));
-  return {gp_over_r * d[2] * d[0], gp_over_r * d[2] * d[1], g + gp_over_r * d[2] * d[2]};
+  Vec3 d;
+  double r;
+  const int k = uniform_locate(*this, x_mm, d, r);
+  if (k < 0) return {0, 0, nu[0] == 1.0 ? a[0] : 0.0};
+  const UniformRadial f = uniform_radial(*this, k, r);
+  return {f.gp_over_r * d[2] * d[0], f.gp_over_r * d[2] * d[1], f.g + f.gp_over_r * d[2] * d[2]};
 }
 
 // ---------------------------------------------------------------------------------------
