@@ -14,7 +14,7 @@ namespace voxmesh::fem {
 namespace {
 
 constexpr double kAnalyticPi = 3.14159265358979323846;
-using Variant = UniformFieldSolution::Variant;
+using AnalyticVariant = UniformFieldSolution::Variant;
 
 // The doc prints 7 significant digits: half a unit in the last printed place (the check
 // values cannot be met more tightly than they are printed; the independent computations
@@ -32,10 +32,10 @@ Vec3 analytic_point(double r_mm, double theta, double phi) {
 // Independent l = 1 solution by an outward sweep (no global system): start with
 // (A, B) = (1, 0) in shell 0, carry u and sigma_r du/dr across each interface by a 2x2
 // solve, then scale by the outer condition. Isotropic shells only (nu = 1), r in metres.
-void analytic_sweep_l1(const ShellModel& m, Variant variant, double sigma_ext,
+void analytic_sweep_l1(const ShellModel& m, AnalyticVariant variant, double sigma_ext,
                        std::vector<double>& a, std::vector<double>& b) {
   const int n = m.num_shells();
-  const bool embedded = variant == Variant::kEmbedded;
+  const bool embedded = variant == AnalyticVariant::kEmbedded;
   const int regions = embedded ? n + 1 : n;
   auto sigma = [&](int k) { return k < n ? m.sigma_radial[k] : sigma_ext; };
   a.assign(regions, 0);
@@ -63,7 +63,7 @@ void analytic_sweep_l1(const ShellModel& m, Variant variant, double sigma_ext,
 }
 
 TEST(UniformField, EmbeddedCheckValues) {
-  auto s = solve_uniform_field(standard_four_shell(), Variant::kEmbedded, 0.33, 1.0);
+  auto s = solve_uniform_field(standard_four_shell(), AnalyticVariant::kEmbedded, 0.33, 1.0);
   ASSERT_TRUE(s) << s.status().message();
   const std::vector<double> a_doc{-0.3653587, -0.2660246, -5.124673, -0.9577226, -1};
   const std::vector<double> b_doc{0, -4.713915e-5, 2.440489e-3, -2.099250e-4, -1.770040e-4};
@@ -75,7 +75,7 @@ TEST(UniformField, EmbeddedCheckValues) {
   }
   // Potentials: from the printed coefficients (to their precision) and from the sweep.
   std::vector<double> a_ref, b_ref;
-  analytic_sweep_l1(standard_four_shell(), Variant::kEmbedded, 0.33, a_ref, b_ref);
+  analytic_sweep_l1(standard_four_shell(), AnalyticVariant::kEmbedded, 0.33, a_ref, b_ref);
   for (int k = 0; k < 5; ++k) {
     EXPECT_NEAR(s->a[k], a_ref[k], 1e-12 * std::abs(a_ref[k])) << "A_" << k;
     EXPECT_NEAR(s->b[k], b_ref[k], 1e-12 * std::abs(b_ref[k])) << "B_" << k;
@@ -96,13 +96,14 @@ TEST(UniformField, EmbeddedCheckValues) {
 }
 
 TEST(UniformField, DirichletCheckValues) {
-  auto s = solve_uniform_field(standard_four_shell(), Variant::kDirichletOuterSphere, 0.33, 1.0);
+  auto s =
+      solve_uniform_field(standard_four_shell(), AnalyticVariant::kDirichletOuterSphere, 0.33, 1.0);
   ASSERT_TRUE(s) << s.status().message();
   const std::vector<double> a_doc{3.235766, 2.356023, 45.38620, 8.481983};
   const std::vector<double> b_doc{0, 4.174836e-4, -2.161397e-2, 1.859181e-3};
   ASSERT_EQ(s->a.size(), 4u);
   std::vector<double> a_ref, b_ref;
-  analytic_sweep_l1(standard_four_shell(), Variant::kDirichletOuterSphere, 0, a_ref, b_ref);
+  analytic_sweep_l1(standard_four_shell(), AnalyticVariant::kDirichletOuterSphere, 0, a_ref, b_ref);
   for (int k = 0; k < 4; ++k) {
     EXPECT_NEAR(s->a[k], a_doc[k], analytic_printed_tol(a_doc[k])) << "A_" << k;
     EXPECT_NEAR(s->b[k], b_doc[k], analytic_printed_tol(b_doc[k])) << "B_" << k;
@@ -115,7 +116,7 @@ TEST(UniformField, DirichletCheckValues) {
   // Amplitude and centre: u = U0 cos t around the centre.
   ShellModel shifted = standard_four_shell();
   shifted.centre_mm = {10, -5, 3};
-  auto s2 = solve_uniform_field(shifted, Variant::kDirichletOuterSphere, 0.33, 2.5);
+  auto s2 = solve_uniform_field(shifted, AnalyticVariant::kDirichletOuterSphere, 0.33, 2.5);
   ASSERT_TRUE(s2);
   const Vec3 p = analytic_point(92, 0.6, 0.2);
   EXPECT_NEAR(s2->potential({p[0] + 10, p[1] - 5, p[2] + 3}), 2.5 * std::cos(0.6), 1e-12);
@@ -124,7 +125,8 @@ TEST(UniformField, DirichletCheckValues) {
 // u and sigma_r du/dr continuous across every interface, from potential()/gradient().
 void analytic_expect_interface_conditions(const UniformFieldSolution& s) {
   const ShellModel& m = s.model;
-  const int interfaces = s.variant == Variant::kEmbedded ? m.num_shells() : m.num_shells() - 1;
+  const int interfaces =
+      s.variant == AnalyticVariant::kEmbedded ? m.num_shells() : m.num_shells() - 1;
   auto sigma_r = [&](int k) { return k < m.num_shells() ? m.sigma_radial[k] : s.sigma_exterior; };
   for (int k = 0; k < interfaces; ++k) {
     // Exactly, from the coefficients: f = A r^nu + B r^-(nu+1) and sigma_r f' agree.
@@ -164,7 +166,7 @@ void analytic_expect_interface_conditions(const UniformFieldSolution& s) {
 void analytic_expect_gradient_matches(const UniformFieldSolution& s) {
   const double h = 1e-4;  // mm
   for (double r_mm : {5.0, 40.0, 77.0, 79.0, 83.0, 85.0, 90.0, 100.0}) {
-    if (s.variant == Variant::kDirichletOuterSphere && r_mm > 92) continue;
+    if (s.variant == AnalyticVariant::kDirichletOuterSphere && r_mm > 92) continue;
     for (double theta : {0.2, 1.2, 2.7}) {
       const Vec3 x = analytic_point(r_mm, theta, 0.9);
       const Vec3 g = s.gradient(x);
@@ -182,7 +184,7 @@ void analytic_expect_gradient_matches(const UniformFieldSolution& s) {
 }
 
 TEST(UniformField, InterfaceConditionsAndGradient) {
-  for (Variant v : {Variant::kEmbedded, Variant::kDirichletOuterSphere}) {
+  for (AnalyticVariant v : {AnalyticVariant::kEmbedded, AnalyticVariant::kDirichletOuterSphere}) {
     for (const ShellModel& m : {standard_four_shell(), standard_three_shell(),
                                 with_anisotropic_shell(standard_four_shell(), 2, 10),
                                 with_anisotropic_shell(standard_four_shell(), 0, 3)}) {
@@ -196,7 +198,7 @@ TEST(UniformField, InterfaceConditionsAndGradient) {
 
 TEST(UniformField, AnisotropicReducesToIsotropicAndSolvesThePde) {
   const ShellModel iso = standard_four_shell();
-  for (Variant v : {Variant::kEmbedded, Variant::kDirichletOuterSphere}) {
+  for (AnalyticVariant v : {AnalyticVariant::kEmbedded, AnalyticVariant::kDirichletOuterSphere}) {
     auto s_iso = solve_uniform_field(iso, v);
     auto s_one = solve_uniform_field(with_anisotropic_shell(iso, 2, 1.0), v);
     ShellModel near = iso;  // tangential 1 + 1e-9 x radial: the anisotropic code path
@@ -213,7 +215,7 @@ TEST(UniformField, AnisotropicReducesToIsotropicAndSolvesThePde) {
   // Ratio 10 in the skull: nu = (-1 + sqrt(1 + 80)) / 2 = 4 there, and
   // div(sigma grad u) = 0 inside the anisotropic shell (central differences of the flux).
   const ShellModel aniso = with_anisotropic_shell(iso, 2, 10);
-  auto s = solve_uniform_field(aniso, Variant::kEmbedded);
+  auto s = solve_uniform_field(aniso, AnalyticVariant::kEmbedded);
   ASSERT_TRUE(s);
   EXPECT_NEAR(s->nu[2], 4.0, 1e-14);
   EXPECT_EQ(s->nu[1], 1.0);
@@ -243,20 +245,23 @@ TEST(UniformField, AnisotropicReducesToIsotropicAndSolvesThePde) {
 }
 
 TEST(UniformField, CentreAndInvalidInput) {
-  auto s = solve_uniform_field(standard_four_shell(), Variant::kEmbedded);
+  auto s = solve_uniform_field(standard_four_shell(), AnalyticVariant::kEmbedded);
   ASSERT_TRUE(s);
   EXPECT_EQ(s->potential({0, 0, 0}), 0.0);
   EXPECT_EQ(s->gradient({0, 0, 0})[2], s->a[0]);  // u = A_0 z in an isotropic shell 0
   ShellModel bad = standard_four_shell();
   bad.radii_mm[1] = 70;
-  EXPECT_EQ(solve_uniform_field(bad, Variant::kEmbedded).status().code(),
+  EXPECT_EQ(solve_uniform_field(bad, AnalyticVariant::kEmbedded).status().code(),
             ErrorCode::kInvalidArgument);
-  EXPECT_EQ(solve_uniform_field(standard_four_shell(), Variant::kEmbedded, 0.0).status().code(),
-            ErrorCode::kInvalidArgument);
-  EXPECT_EQ(solve_uniform_field(standard_four_shell(), Variant::kEmbedded, -1).status().code(),
-            ErrorCode::kInvalidArgument);
+  EXPECT_EQ(
+      solve_uniform_field(standard_four_shell(), AnalyticVariant::kEmbedded, 0.0).status().code(),
+      ErrorCode::kInvalidArgument);
+  EXPECT_EQ(
+      solve_uniform_field(standard_four_shell(), AnalyticVariant::kEmbedded, -1).status().code(),
+      ErrorCode::kInvalidArgument);
   // The Dirichlet variant does not use sigma_exterior.
-  EXPECT_TRUE(solve_uniform_field(standard_four_shell(), Variant::kDirichletOuterSphere, 0.0));
+  EXPECT_TRUE(
+      solve_uniform_field(standard_four_shell(), AnalyticVariant::kDirichletOuterSphere, 0.0));
 }
 
 // ---------------------------------------------------------------------------------------
