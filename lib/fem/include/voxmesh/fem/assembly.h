@@ -17,7 +17,10 @@
 
 namespace voxmesh::fem {
 
-using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, std::int64_t>;
+// Row-major (Eigen's CG multiplies a RowMajor matrix in parallel under OpenMP) with 32-bit
+// indices, what Eigen's IncompleteCholesky factors: up to 2^31 entries (~80 M hexahedral
+// nodes); beyond, assembly fails with kTooLarge.
+using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
 
 // sigma = radial r r^T + tangential (I - r r^T), r the unit direction from `centre_mm` to
 // the element centroid (equal values: isotropic, no direction needed).
