@@ -68,7 +68,7 @@ if(NOT TARGET NIFTI::nifti2)
 endif()
 # Ceres: templates' parameter fitting (privately).
 find_package(Ceres 2.1 REQUIRED CONFIG)
-find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy)
+find_package(VTK 9.1 REQUIRED COMPONENTS CommonCore CommonDataModel IOXML IOLegacy IOImage)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(VISTAIO REQUIRED IMPORTED_TARGET libvistaio)
 

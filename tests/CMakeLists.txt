@@ -71,7 +71,8 @@ voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
 # CalculiX solve run in the Release job only.
 voxmesh_test(fit LONG_TESTS "FitPipeline.*:FitKnee.*:CalculixKnee.*:Repair.MappedMeniscus*"
              DEPS voxmesh::fit voxmesh::io voxmesh::validate voxmesh::pipeline)
-voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO)
+voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO
+             VTK::IOImage)
 # Slow (> 30 s in Release on the 2-core machine, or minutes under ASan): the referee over
 # every element type and format, nibabel on an oblique knee, and improve's Ceres-only
 # untangling (LM over every tangled node of the 8 mm phantom).

@@ -5,5 +5,6 @@ voxmesh_module(io
   SOURCES ${VOXMESH_IO_SOURCES}
   PUBLIC_DEPS voxmesh::image voxmesh::mesh
   PRIVATE_DEPS voxmesh::itk VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy
-               PkgConfig::VISTAIO NIFTI::nifti2 ZLIB::ZLIB nlohmann_json::nlohmann_json)
-vtk_module_autoinit(TARGETS voxmesh_io MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy)
+               VTK::IOImage PkgConfig::VISTAIO NIFTI::nifti2 ZLIB::ZLIB nlohmann_json::nlohmann_json)
+vtk_module_autoinit(TARGETS voxmesh_io MODULES VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOLegacy
+                    VTK::IOImage)
