@@ -8,11 +8,13 @@
 #include <vtkPNGReader.h>
 #include <vtkPointData.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "util/process.h"
@@ -138,33 +140,81 @@ TEST(Plot, EverySeriesColourSitsAtItsDataPoints) {
   }
 }
 
+// Pixels of exactly a series colour inside and outside the plot area.
+struct PlotColourCount {
+  std::size_t inside = 0, outside = 0;
+};
+PlotColourCount plot_count_series_colours(const LinePlot& plot) {
+  PlotColourCount count;
+  Result<std::vector<std::uint8_t>> rgb = render_line_plot(plot);
+  Result<PlotArea> area = plot_area(plot);
+  if (!rgb.is_ok() || !area.is_ok()) {
+    ADD_FAILURE() << rgb.status().message() << area.status().message();
+    return count;
+  }
+  EXPECT_GT(area->left, 0);
+  EXPECT_GT(area->top, 0);
+  EXPECT_LT(area->right, plot.width);
+  EXPECT_LT(area->bottom, plot.height);
+  const std::size_t colours = std::min<std::size_t>(plot.series.size(), 7);
+  for (int r = 0; r < plot.height; ++r) {
+    for (int c = 0; c < plot.width; ++c) {
+      const std::size_t i = (static_cast<std::size_t>(r) * plot.width + c) * 3;
+      const std::array<std::uint8_t, 3> px{(*rgb)[i], (*rgb)[i + 1], (*rgb)[i + 2]};
+      for (std::size_t s = 0; s < colours; ++s) {
+        if (px != plot_series_colour(s)) continue;
+        const bool in = c >= area->left && c < area->right && r >= area->top && r < area->bottom;
+        (in ? count.inside : count.outside) += 1;
+      }
+    }
+  }
+  return count;
+}
+
 TEST(Plot, SeriesColoursStayInsideThePlotArea) {
   // Points far apart in value, so that lines run along the plot's edges; the legend holds
   // colours too, and must sit inside the frame.
   LinePlot plot = plot_convergence_sample();
   plot.series.push_back({"wide", {1, 1e9}, {1e-6, 10}});
-  Result<std::vector<std::uint8_t>> rgb = render_line_plot(plot);
-  ASSERT_TRUE(rgb.is_ok());
-  Result<PlotArea> area = plot_area(plot);
-  ASSERT_TRUE(area.is_ok());
-  EXPECT_GT(area->left, 0);
-  EXPECT_GT(area->top, 0);
-  EXPECT_LT(area->right, plot.width);
-  EXPECT_LT(area->bottom, plot.height);
-  std::size_t outside = 0, inside = 0;
-  for (int r = 0; r < plot.height; ++r) {
-    for (int c = 0; c < plot.width; ++c) {
-      const std::size_t i = (static_cast<std::size_t>(r) * plot.width + c) * 3;
-      const std::array<std::uint8_t, 3> px{(*rgb)[i], (*rgb)[i + 1], (*rgb)[i + 2]};
-      for (std::size_t s = 0; s < plot.series.size(); ++s) {
-        if (px != plot_series_colour(s)) continue;
-        const bool in = c >= area->left && c < area->right && r >= area->top && r < area->bottom;
-        (in ? inside : outside) += 1;
-      }
+  PlotColourCount count = plot_count_series_colours(plot);
+  EXPECT_EQ(count.outside, 0u);
+  EXPECT_GT(count.inside, 1000u);
+
+  // More and longer names than the plot area holds (and non-ASCII ones): the legend is cut
+  // at the frame rather than drawn over the axes.
+  plot = plot_convergence_sample();
+  plot.width = 300;
+  plot.height = 240;
+  for (int i = 0; i < 30; ++i) {
+    plot.series.push_back({"method " + std::to_string(i) + " with a long name, 1 \xc2\xb5m",
+                           {1e3 * (i + 1), 1e4 * (i + 1)},
+                           {1e-3 * (i + 1), 1e-2}});
+  }
+  count = plot_count_series_colours(plot);
+  EXPECT_EQ(count.outside, 0u);
+  EXPECT_GT(count.inside, 100u);
+}
+
+TEST(Plot, ExtremeAndNearlyEqualValuesStillDraw) {
+  const std::vector<std::pair<std::vector<double>, bool>> cases = {
+      {{1, 1 + 1e-15}, true},           {{1e-300, 1e300}, true},   {{2e-300, 3e-300}, true},
+      {{-1e300, 1e300}, false},         {{0, 1e-305}, false},      {{1e16, 1e16 + 2}, false},
+      {{-5e-281, 5e-281}, false},       {{0.3, 0.3 + 1e-8}, true}, {{123456789, 987654321}, true},
+      {{-123456.5, -123456.25}, false}, {{1e-12, 3e-12}, false},
+  };
+  for (const auto& [values, log] : cases) {
+    LinePlot plot;
+    plot.log_x = plot.log_y = log;
+    plot.series = {{"s", values, values}};
+    const Result<std::vector<std::uint8_t>> rgb = render_line_plot(plot);
+    ASSERT_TRUE(rgb.is_ok()) << values[0] << " " << values[1] << ": " << rgb.status().message();
+    PlotImage image{plot.width, plot.height, 3, *rgb};
+    for (double v : values) {
+      const PlotPixel p = plot_pixel(plot, v, v).value();
+      EXPECT_TRUE(plot_colour_near(image, p.column, p.row, plot_series_colour(0)))
+          << values[0] << " " << values[1] << " at " << v;
     }
   }
-  EXPECT_EQ(outside, 0u);
-  EXPECT_GT(inside, 1000u);
 }
 
 TEST(Plot, PointsAreJoinedInOrderOfX) {

@@ -159,6 +159,8 @@ const char* glyph_art(char c) {
   return kGlyphs['?' - 32];
 }
 
+bool utf8_continuation(char c) { return (static_cast<unsigned char>(c) & 0xC0) == 0x80; }
+
 bool glyph_ink(const char* art, int row, int column) {
   return art[row * (kGlyphColumns + 1) + column] == '#';
 }
@@ -191,6 +193,7 @@ TextBox measure(const RichText& text, int scale) {
     const int s = run.superscript ? superscript_scale(scale) : scale;
     const int v0 = run.superscript ? 3 * scale - kCapRows * s : 0;
     for (char c : run.text) {
+      if (utf8_continuation(c)) continue;  // one '?' per non-ASCII character
       const char* art = glyph_art(c);
       for (int r = 0; r < kGlyphRows; ++r) {
         for (int col = 0; col < kGlyphColumns; ++col) {
@@ -249,10 +252,6 @@ class Canvas {
       p[k] = static_cast<std::uint8_t>(std::lround(p[k] + (c[k] - p[k]) * alpha));
     }
   }
-  void fill(const PixelRect& r, Rgb colour) {
-    for (int y = r.y0; y < r.y1; ++y)
-      for (int x = r.x0; x < r.x1; ++x) blend(x, y, colour, 1.0, bounds());
-  }
   std::vector<std::uint8_t> take() && { return std::move(rgb_); }
 
  private:
@@ -268,12 +267,13 @@ enum class TextDirection { kHorizontal, kUpwards };
 // pixel (x, y) for horizontal text; for upward text u runs up from row y and v to the right
 // from column x.
 void draw_text(Canvas& canvas, const RichText& text, int scale, int x, int y,
-               TextDirection direction, Rgb colour) {
+               TextDirection direction, Rgb colour, const PixelRect& clip) {
   int u_start = 0;
   for (const TextRun& run : text) {
     const int s = run.superscript ? superscript_scale(scale) : scale;
     const int v0 = run.superscript ? 3 * scale - kCapRows * s : 0;
     for (char c : run.text) {
+      if (utf8_continuation(c)) continue;  // one '?' per non-ASCII character
       const char* art = glyph_art(c);
       for (int r = 0; r < kGlyphRows; ++r) {
         for (int col = 0; col < kGlyphColumns; ++col) {
@@ -283,9 +283,9 @@ void draw_text(Canvas& canvas, const RichText& text, int scale, int x, int y,
               const int u = u_start + col * s + du;
               const int v = v0 + r * s + dv;
               if (direction == TextDirection::kHorizontal) {
-                canvas.blend(x + u, y + v, colour, 1.0, canvas.bounds());
+                canvas.blend(x + u, y + v, colour, 1.0, clip);
               } else {
-                canvas.blend(x + v, y - 1 - u, colour, 1.0, canvas.bounds());
+                canvas.blend(x + v, y - 1 - u, colour, 1.0, clip);
               }
             }
           }
@@ -301,13 +301,13 @@ enum class Align { kStart, kCentre, kEnd };
 // Horizontal text placed by its box: `ax` at the box's start/centre/end, `ay` likewise for
 // top/middle/bottom.
 void place_text(Canvas& canvas, const RichText& text, int scale, double ax, Align hx, double ay,
-                Align hy, Rgb colour = kInk) {
+                Align hy, const PixelRect& clip) {
   const TextBox box = measure(text, scale);
   const double fx = hx == Align::kStart ? 0.0 : hx == Align::kCentre ? 0.5 : 1.0;
   const double fy = hy == Align::kStart ? 0.0 : hy == Align::kCentre ? 0.5 : 1.0;
   const int x = static_cast<int>(std::lround(ax - fx * box.width));
   const int y = static_cast<int>(std::lround(ay - fy * box.height())) - box.top;
-  draw_text(canvas, text, scale, x, y, TextDirection::kHorizontal, colour);
+  draw_text(canvas, text, scale, x, y, TextDirection::kHorizontal, kInk, clip);
 }
 
 // ---------------------------------------------------------------------------------------
@@ -490,12 +490,13 @@ RichText number_label(double v, double step) {
   if (v == 0) return plain("0");
   const double a = std::abs(v);
   const int step_exponent = static_cast<int>(std::floor(std::log10(step) + 1e-9));
-  if (a >= 1e5 || a < 1e-3) {
-    // Digits needed to tell neighbouring ticks apart.
-    const int e = static_cast<int>(std::floor(std::log10(a)));
-    return scientific_label(v, std::clamp(e - step_exponent + 1, 1, 6));
-  }
-  return plain(format_fixed(v, std::max(0, -step_exponent)));
+  const int e = static_cast<int>(std::floor(std::log10(a)));
+  const int digits = e - step_exponent + 1;  // significant digits that tell ticks apart
+  // Fixed notation for moderate magnitudes, and for large ones whose ticks differ only in
+  // many digits (-123456.25, -123456.3: fixed reads better than -1.2345625 x 10^5).
+  const bool fixed = (a >= 1e-3 && a < 1e5) || (a < 1e15 && digits > 4 && step_exponent >= -6);
+  if (fixed) return plain(format_fixed(v, std::max(0, -step_exponent)));
+  return scientific_label(v, std::clamp(digits, 1, 15));
 }
 
 // 1, 2 or 5 times a power of ten, near span / target.
@@ -512,7 +513,9 @@ TickSet linear_ticks(const AxisScale& scale, double from, double to, int target)
   TickSet set;
   const double step = nice_step(to - from, target);
   const double first = std::ceil(from / step - 1e-9);
-  for (double k = first;; k += 1) {
+  // The axis range is at least 1e-9 of its magnitude wide, so k stays far below 2^53 and
+  // there are about `target` ticks; the bound is a guard only.
+  for (double k = first; k < first + 100; k += 1) {
     const double v = k * step;
     if (v > to + 1e-9 * step) break;
     if (scale.log && v <= 0) continue;
@@ -573,7 +576,7 @@ std::vector<TickSet> tick_candidates(const AxisScale& axis) {
       // Every `stride`-th decade from a multiple of the stride, so 10^0 stays labelled.
       if (((k % stride) + stride) % stride == 0) {
         set.labelled.push_back({static_cast<double>(k), decade_label(k)});
-      } else {
+      } else if (k % std::max(1, stride / 5) == 0) {  // minor decades >= 1/5 stride apart
         set.minor.push_back(k);
       }
       // 2..9 between decades while they are at least ~6 pixels apart at 8 decades.
@@ -588,8 +591,9 @@ std::vector<TickSet> tick_candidates(const AxisScale& axis) {
         }
       }
     }
-    if (set.labelled.size() >= 1) out.push_back(std::move(set));
-    if (set.labelled.size() <= 2) break;
+    const std::size_t labels = set.labelled.size();
+    if (labels >= 1) out.push_back(std::move(set));
+    if (labels <= 2) break;
   }
   return out;
 }
@@ -606,17 +610,21 @@ Status axis_range(const LinePlot& plot, bool x_axis, AxisScale& axis) {
       hi = std::max(hi, c);
     }
   }
-  double span = hi - lo;
+  // validate() bounds magnitudes by 1e300, so spans are finite. Values equal to about 9
+  // digits are drawn as one value (ticks need distinct numbers; on a log axis 1e-9 decades
+  // is a relative difference of 2.3e-9); on a linear axis a range at least 1e-280 wide
+  // keeps every tick step a normal double.
+  const double span = hi - lo;
+  const double tiny =
+      axis.log ? 1e-9 : std::max(1e-9 * std::max(std::abs(lo), std::abs(hi)), 1e-280);
   if (!std::isfinite(span)) {
-    return Status::error(ErrorCode::kInvalidArgument, std::string("plot: the ") +
-                                                          (x_axis ? "x" : "y") +
-                                                          " values span a range too large to draw");
+    return Status::error(ErrorCode::kInternal, "plot: an axis range is not finite");
   }
-  if (span == 0) {
-    const double half = axis.log ? 0.5 : (lo != 0 ? std::abs(lo) * 0.1 : 1.0);
-    lo -= half;
-    hi += half;
-    span = hi - lo;
+  if (span < tiny) {
+    const double centre = (lo + hi) / 2;
+    const double half = axis.log ? 0.5 : std::max(std::abs(centre) * 0.1, 1e-280);
+    lo = centre - half;
+    hi = centre + half;
   } else {
     lo -= 0.05 * span;
     hi += 0.05 * span;
@@ -878,27 +886,29 @@ void draw_grid_and_axes(Canvas& canvas, const Layout& L) {
   const int label_top = a.y1 + 1 + L.tick_length + L.label_gap;
   for (const Tick& t : L.x_ticks.labelled) {
     place_text(canvas, t.label, L.scale, L.column_at(t.at), Align::kCentre, label_top,
-               Align::kStart);
+               Align::kStart, all);
   }
   const int label_right = a.x0 - 1 - L.tick_length - L.label_gap;
   for (const Tick& t : L.y_ticks.labelled) {
-    place_text(canvas, t.label, L.scale, label_right, Align::kEnd, L.row_at(t.at), Align::kCentre);
+    place_text(canvas, t.label, L.scale, label_right, Align::kEnd, L.row_at(t.at), Align::kCentre,
+               all);
   }
 }
 
 void draw_titles(Canvas& canvas, const LinePlot& plot, const Layout& L) {
   const PixelRect& a = L.area;
+  const PixelRect all = canvas.bounds();
   if (!plot.title.empty()) {
     const RichText text = plain(plot.title);
     const int w = measure(text, L.title_scale).width;
     // Centred over the plot area, moved left if it would leave the image.
     const double centre = std::clamp((a.x0 + a.x1) / 2.0, w / 2.0 + L.pad,
                                      std::max(w / 2.0 + L.pad, plot.width - w / 2.0 - L.pad));
-    place_text(canvas, text, L.title_scale, centre, Align::kCentre, L.pad, Align::kStart);
+    place_text(canvas, text, L.title_scale, centre, Align::kCentre, L.pad, Align::kStart, all);
   }
   if (!plot.x_label.empty()) {
     place_text(canvas, plain(plot.x_label), L.scale, (a.x0 + a.x1) / 2.0, Align::kCentre,
-               plot.height - L.pad, Align::kEnd);
+               plot.height - L.pad, Align::kEnd, all);
   }
   if (!plot.y_label.empty()) {
     const RichText text = plain(plot.y_label);
@@ -906,14 +916,18 @@ void draw_titles(Canvas& canvas, const LinePlot& plot, const Layout& L) {
     // Upward text: u runs up the image from row y, v rightwards from column x.
     const int x = L.pad - box.top;
     const int y = static_cast<int>(std::lround((a.y0 + a.y1) / 2.0 + box.width / 2.0));
-    draw_text(canvas, text, L.scale, x, std::min(y, plot.height), TextDirection::kUpwards, kInk);
+    draw_text(canvas, text, L.scale, x, std::min(y, plot.height), TextDirection::kUpwards, kInk,
+              all);
   }
 }
 
+// Clipped to the plot area: a legend too large for it (many or long names) is cut rather
+// than drawn over the axes.
 void draw_legend(Canvas& canvas, const LinePlot& plot, const Layout& L, const LegendBox& legend) {
   const PixelRect& b = legend.box;
-  canvas.fill(b, kWhite);
-  const PixelRect all = canvas.bounds();
+  const PixelRect all = L.area;
+  for (int y = b.y0; y < b.y1; ++y)
+    for (int x = b.x0; x < b.x1; ++x) canvas.blend(x, y, kWhite, 1.0, all);
   for (int x = b.x0; x < b.x1; ++x) {
     canvas.blend(x, b.y0, kLegendFrame, 1.0, all);
     canvas.blend(x, b.y1 - 1, kLegendFrame, 1.0, all);
@@ -931,9 +945,9 @@ void draw_legend(Canvas& canvas, const LinePlot& plot, const Layout& L, const Le
     Mask mask(canvas.width(), canvas.height());
     cover_segment(mask, {x0, centre_y}, {x1, centre_y}, L.line_width, all);
     cover_marker(mask, marker_shape(i), {(x0 + x1) / 2, centre_y}, L.marker_radius, all);
-    mask.paint(canvas, kPalette[i % 7], b);
+    mask.paint(canvas, kPalette[i % 7], all);
     place_text(canvas, plain(plot.series[i].name), L.scale, x1 + 4 * L.scale, Align::kStart,
-               centre_y, Align::kCentre);
+               centre_y, Align::kCentre, all);
     ++row;
   }
 }
@@ -1026,10 +1040,12 @@ Status LinePlot::validate() const {
         const std::string at = series_name(*this, i) + ": " + name + "[" + std::to_string(k) +
                                "] = " + number_text(values[k]);
         if (!std::isfinite(values[k])) return invalid(at + " is not finite");
+        if (std::abs(values[k]) > 1e300) return invalid(at + " is beyond +-1e300");
         if (log && values[k] <= 0) {
           return invalid(at + " cannot be drawn on a logarithmic " + name +
                          " axis (values must be > 0)");
         }
+        if (log && values[k] < 1e-300) return invalid(at + " is below 1e-300 on a log axis");
       }
     }
   }

@@ -38,14 +38,14 @@ struct PlotSeries {
   // Legend text (ASCII; other bytes are drawn as '?'). An empty name leaves the series out
   // of the legend.
   std::string name;
-  std::vector<double> x, y;  // same length >= 1, finite
+  std::vector<double> x, y;  // same length >= 1, finite, magnitudes <= 1e300
 };
 
 struct LinePlot {
   // Texts drawn above the plot, below the x axis and (rotated) left of the y axis; each may
   // be empty. ASCII; other bytes are drawn as '?'.
   std::string title, x_label, y_label;
-  // Logarithmic axes (base 10) need every value on that axis > 0.
+  // Logarithmic axes (base 10) need every value on that axis >= 1e-300.
   bool log_x = true, log_y = true;
   // At least one. Series i is drawn in plot_series_colour(i) with marker shape i % 7
   // (shapes change again after 7 colours, so 49 series stay distinct).
@@ -53,8 +53,8 @@ struct LinePlot {
   int width = 900, height = 600;  // pixels, each in [200, 8192]
 
   // kInvalidArgument naming the first problem: image size, no series, a series without
-  // points or with x and y of different lengths, a non-finite value, a value <= 0 on a log
-  // axis.
+  // points or with x and y of different lengths, a non-finite value or one beyond +-1e300,
+  // a value <= 0 (or below 1e-300) on a log axis.
   Status validate() const;
 };
 
