@@ -318,12 +318,15 @@ TEST(Plot, AnUnwritablePathIsAnIoErrorAndLeavesNoFile) {
   const std::string missing = dir.file("no/such/dir/plot.png");
   const Status st = write_line_plot_png(plot, missing);
   EXPECT_EQ(st.code(), ErrorCode::kIoError) << st.message();
+  EXPECT_NE(st.message().find("no/such/dir/plot.png"), std::string::npos) << st.message();
   EXPECT_FALSE(file_exists(missing));
   EXPECT_TRUE(dir.listing().empty());
   // A directory where the file should go.
   const std::string sub = dir.file("sub");
   ASSERT_EQ(::mkdir(sub.c_str(), 0755), 0);
-  EXPECT_EQ(write_line_plot_png(plot, sub).code(), ErrorCode::kIoError);
+  const Status on_directory = write_line_plot_png(plot, sub);
+  EXPECT_EQ(on_directory.code(), ErrorCode::kIoError);
+  EXPECT_NE(on_directory.message().find("directory"), std::string::npos) << on_directory.message();
   // A read-only directory (root may write there anyway).
   if (::geteuid() != 0) {
     ASSERT_EQ(::chmod(sub.c_str(), 0555), 0);

@@ -14,6 +14,7 @@
 #include <vtkImageData.h>
 #include <vtkNew.h>
 #include <vtkPNGWriter.h>
+#include <vtkUnsignedCharArray.h>
 
 #include <algorithm>
 #include <cmath>
@@ -26,6 +27,7 @@
 #include <utility>
 #include <vector>
 
+#include "mesh_writers.h"  // OutputFile
 #include "voxmesh/io/atomic_file.h"
 
 namespace voxmesh::io {
@@ -1095,22 +1097,26 @@ Status write_line_plot_png(const LinePlot& plot, const std::string& path) {
     std::memcpy(out + static_cast<std::size_t>(plot.height - 1 - r) * row_bytes,
                 rgb->data() + static_cast<std::size_t>(r) * row_bytes, row_bytes);
   }
+  // Encoded in memory and written by us: VTK 9.1's writer leaks libpng's structs when it
+  // cannot open its file, and our own write names the errno (disk full, permissions).
   vtkNew<vtkPNGWriter> writer;
   vtkNew<PlotMessageCapture> capture;
   writer->AddObserver(vtkCommand::ErrorEvent, capture);
   writer->AddObserver(vtkCommand::WarningEvent, capture);
   writer->SetInputData(image);
-  writer->SetFileName(atomic.temp_path().c_str());
+  writer->WriteToMemoryOn();
   writer->Write();
-  if (writer->GetErrorCode() != vtkErrorCode::NoError || !capture->error().empty()) {
-    std::string message = "cannot write " + path;
-    if (writer->GetErrorCode() == vtkErrorCode::OutOfDiskSpaceError) {
-      message += ": out of disk space (or over the file size limit)";
-    } else if (!capture->error().empty()) {
-      message += ": " + capture->error();
-    }
-    return Status::error(ErrorCode::kIoError, message);
+  vtkUnsignedCharArray* png = writer->GetResult();
+  if (writer->GetErrorCode() != vtkErrorCode::NoError || !capture->error().empty() ||
+      png == nullptr || png->GetNumberOfValues() == 0) {
+    return Status::error(ErrorCode::kIoError,
+                         "cannot encode " + path + " as PNG" +
+                             (capture->error().empty() ? "" : ": " + capture->error()));
   }
+  OutputFile file;
+  VOXMESH_RETURN_IF_ERROR(file.open(atomic.temp_path(), path));
+  file.raw(png->GetPointer(0), static_cast<std::size_t>(png->GetNumberOfValues()));
+  VOXMESH_RETURN_IF_ERROR(file.close());
   return atomic.commit();
 }
 
