@@ -59,17 +59,19 @@ struct LinePlot {
 };
 
 // Writes `plot` as an 8-bit RGB PNG of width x height pixels: white background, axes with
-// ticks and tick labels (decades as 10^n on log axes, with 2 and 5 between them when a
-// range spans less than two decades; 1-2-5 steps on linear axes), grid lines, one colour
-// and marker per series joined by lines (clipped to the plot area), a legend, the title and
-// the axis labels.
+// ticks and tick labels, grid lines, one colour and marker per series joined by lines
+// (clipped to the plot area), a legend of the named series, the title and the axis labels.
+// Ticks: on a log axis the decades (10^n; every 2nd, 5th, ... when they would crowd), or,
+// when fewer than three decades fall in the range, 1-2-5 multiples in plain numbers
+// (0.01 0.02 0.05 0.1); on a linear axis 1-2-5 steps. Labels that would overlap are thinned.
 //
 // Atomic (AtomicFile): no file appears under `path` unless the whole PNG was written.
-// plot.validate()'s error (nothing written), or kIoError when the file cannot be written.
+// plot.validate()'s error or kInvalidArgument when the image is too small for its labels
+// (nothing written), or kIoError when the file cannot be written.
 Status write_line_plot_png(const LinePlot& plot, const std::string& path);
 
 // The same image as write_line_plot_png writes, as rows from the top, each `width` RGB
-// triples (size 3 * width * height). plot.validate()'s error when the plot is invalid.
+// triples (size 3 * width * height). Errors as write_line_plot_png's (but no kIoError).
 Result<std::vector<std::uint8_t>> render_line_plot(const LinePlot& plot);
 
 // Where the data point (x, y) lands in the image of `plot`: column and row as continuous
