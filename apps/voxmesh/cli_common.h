@@ -85,5 +85,6 @@ Command add_check_command(CLI::App& root, const GlobalOptions& global);
 Command add_surface_command(CLI::App& root, const GlobalOptions& global);
 Command add_improve_command(CLI::App& root, const GlobalOptions& global);
 Command add_fit_command(CLI::App& root, const GlobalOptions& global);
+Command add_validate_command(CLI::App& root, const GlobalOptions& global);
 
 }  // namespace voxmesh::cli

@@ -2,4 +2,5 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 voxmesh_module(pipeline SOURCES ${SOURCES}
   PUBLIC_DEPS voxmesh::voxel voxmesh::boundary voxmesh::quality voxmesh::order voxmesh::optimize
-              TBB::tbb)
+              voxmesh::fem TBB::tbb
+  PRIVATE_DEPS voxmesh::validate)

@@ -81,27 +81,35 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealImage, testing::ValuesIn(kImages),
                          });
 
 // The oblique, mirrored knee: every element type at full resolution, centroids back in
-// their own voxels, and the shared referee agrees (volumes against the image).
-TEST(RealKnee, EveryElementTypeAndReferee) {
+// their own voxels, and the shared referee agrees (volumes against the image). One test per
+// element type, so that CTest runs them side by side (together they take minutes).
+class RealKnee : public testing::TestWithParam<ElementType> {};
+
+TEST_P(RealKnee, ElementTypeAndReferee) {
   const std::string path = testutil::shared_real("knee/pymskt_right_knee_labels.nrrd");
   if (path.empty()) GTEST_SKIP() << "shared data absent";
   auto image = io::read_label_image(path);
   ASSERT_TRUE(image);
   EXPECT_TRUE(image->geometry().is_mirrored() || !image->geometry().direction().isIdentity());
   testutil::TempDir dir;
-  for (ElementType t : {ElementType::kHex, ElementType::kTet5, ElementType::kTet6}) {
-    auto r = pipeline::mesh_label_image(*image, options(t, 1));
-    ASSERT_TRUE(r) << r.status().message();
-    EXPECT_TRUE(r->report.finish.quality.all_valid());
-    expect_faithful(r->mesh, *image, true);
-    if (t == ElementType::kHex && testutil::meshcheck_available()) {
-      const std::string out = dir.file("knee_hex.vtu");
-      ASSERT_TRUE(io::write_mesh(r->mesh, out).is_ok());
-      auto mc = testutil::run_meshcheck(out, {"--image", path});
-      EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
-    }
+  const ElementType t = GetParam();
+  auto r = pipeline::mesh_label_image(*image, options(t, 1));
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_TRUE(r->report.finish.quality.all_valid());
+  expect_faithful(r->mesh, *image, true);
+  if (t == ElementType::kHex && testutil::meshcheck_available()) {
+    const std::string out = dir.file("knee_hex.vtu");
+    ASSERT_TRUE(io::write_mesh(r->mesh, out).is_ok());
+    auto mc = testutil::run_meshcheck(out, {"--image", path});
+    EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(EveryType, RealKnee,
+                         testing::Values(ElementType::kHex, ElementType::kTet5, ElementType::kTet6),
+                         [](const testing::TestParamInfo<ElementType>& i) {
+                           return std::string(voxel::element_type_name(i.param));
+                         });
 
 TEST(RealHead, RefereeOnShiftedTets) {
   const std::string path = testutil::shared_real("head/colin27_mcx_labels.nii.gz");

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -40,10 +41,38 @@ struct SolveReport {
   std::string brief() const;
 };
 
-// u (#points) with u = values at the Dirichlet nodes. Without Dirichlet nodes the problem
-// is pure Neumann: the load must sum to zero (relative 1e-8, else kInvalidArgument); one
-// node is fixed and the result has mean zero. Not converged within max_iterations:
-// kQualityFailure with the residual reached. kInvalidArgument for inconsistent sizes.
+// The system reduced to the free nodes of a fixed set of Dirichlet nodes, with its
+// preconditioner built once, for many loads and Dirichlet values (a dipole study solves
+// dozens of sources on one mesh). `k` must outlive the solver.
+class LinearSolver {
+ public:
+  // `fixed_nodes` unique; empty: pure Neumann (node 0 is fixed at 0 and every solution has
+  // mean zero; loads must sum to zero). report: unknowns, nonzeros, setup_s. Errors as
+  // solve_linear_system's.
+  static Result<LinearSolver> prepare(const SparseMatrix& k, const std::vector<Index>& fixed_nodes,
+                                      const SolveOptions& options = {},
+                                      SolveReport* report = nullptr);
+  // u (#points) with u = fixed_values (one per fixed node) there. report: iterations,
+  // residual, solve_s.
+  Result<Eigen::VectorXd> solve(const Eigen::VectorXd& load,
+                                const std::vector<double>& fixed_values,
+                                SolveReport* report = nullptr) const;
+
+  LinearSolver(LinearSolver&&) noexcept;
+  LinearSolver& operator=(LinearSolver&&) noexcept;
+  ~LinearSolver();
+
+ private:
+  struct Impl;
+  explicit LinearSolver(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+// u (#points) with u = values at the Dirichlet nodes (LinearSolver::prepare, then solve). Without
+// Dirichlet nodes the problem is pure Neumann: the load must sum to zero (relative 1e-8, else
+// kInvalidArgument); one node is fixed and the result has mean zero. Not converged within
+// max_iterations: kQualityFailure with the residual reached. kInvalidArgument for inconsistent
+// sizes.
 Result<Eigen::VectorXd> solve_linear_system(const SparseMatrix& k, const Eigen::VectorXd& load,
                                             const DirichletCondition& dirichlet,
                                             const SolveOptions& options = {},

@@ -1,0 +1,64 @@
+// `voxmesh validate sphere`: builds the multi-layer sphere phantom, meshes it with each
+// meshing method, and judges every mesh by FE solutions against the analytic ones
+// (fem/sphere_validation.h): the l = 1 uniform-field problem on the phantom embedded in a
+// box of exterior medium, and EEG dipoles on the spheres alone.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "voxmesh/core/status.h"
+#include "voxmesh/fem/sphere_validation.h"
+#include "voxmesh/mesh/mesh.h"
+
+namespace voxmesh::pipeline {
+
+// The meshing methods, in table order: staircase and node-shifted (S = 0.3) hexahedra,
+// 5- and 6-tet splits.
+//   hex, hex-shift, tet5, tet5-shift, tet6, tet6-shift
+const std::vector<std::string>& sphere_study_methods();
+
+struct SphereStudyOptions {
+  double voxel_mm = 2;           // isotropic phantom voxel, e_min = 1
+  int shells = 4;                // 4: standard_four_shell, 3: standard_three_shell (no CSF)
+  double anisotropic_skull = 1;  // skull tangential:radial ratio (volume constraint); 1: isotropic
+  std::vector<std::string> methods;  // empty: all of sphere_study_methods()
+  // Exterior medium between the scalp and the box faces, mm; 0: max(2 voxels, 4 mm).
+  double margin_mm = 0;
+  double shift_factor = 0.3;  // of the *-shift methods
+  bool uniform_field = true;  // run the l = 1 problem
+  bool dipoles = true;        // run the dipole problems
+  bool keep_meshes = false;   // keep each method's l = 1 mesh (for --write-solutions)
+  // Model, exterior, dipoles, electrodes and solver; model is replaced from shells and
+  // anisotropic_skull.
+  fem::SphereValidationOptions validation;
+  Status validate() const;
+  // The model the options describe.
+  fem::ShellModel model() const;
+};
+
+struct SphereMethodResult {
+  std::string method;
+  std::int64_t nodes = 0, elements = 0;  // of the sphere mesh (no exterior)
+  double mesh_s = 0;                     // both meshes
+  double solve_s = 0;                    // assembly + solves, both problems
+  std::optional<fem::UniformFieldResult> uniform_field;
+  std::optional<fem::DipoleStudy> dipoles;
+  std::optional<mesh::Mesh> embedded_mesh;  // keep_meshes: the l = 1 mesh (with exterior)
+};
+
+struct SphereStudy {
+  fem::ShellModel model;
+  double voxel_mm = 0;
+  double box_mm = 0;  // edge of the embedded phantom's cube
+  std::vector<SphereMethodResult> methods;
+};
+
+// `log` gets a line per finished step (may be empty). Errors: an unknown method, bad
+// options, and those of the phantom, mesher and solver.
+Result<SphereStudy> run_sphere_study(const SphereStudyOptions& options,
+                                     const std::function<void(const std::string&)>& log = {});
+
+}  // namespace voxmesh::pipeline
