@@ -1,0 +1,51 @@
+// The sphere study: every method meshed twice (embedded, spheres only) and judged.
+#include <gtest/gtest.h>
+
+#include "voxmesh/pipeline/sphere_study.h"
+
+namespace voxmesh::pipeline {
+namespace {
+
+TEST(SphereStudy, EveryMethodAtACoarseVoxel) {
+  SphereStudyOptions o;
+  o.voxel_mm = 12;
+  o.validation.eccentricities = {0.5};
+  o.validation.dipole_directions = 1;
+  o.validation.electrodes = 30;
+  o.keep_meshes = true;
+  auto study = run_sphere_study(o);
+  ASSERT_TRUE(study) << study.status().message();
+  ASSERT_EQ(study->methods.size(), sphere_study_methods().size());
+  EXPECT_EQ(study->model.num_shells(), 4);
+  EXPECT_GT(study->box_mm, 2 * 92.0);
+  for (const auto& m : study->methods) {
+    ASSERT_TRUE(m.uniform_field && m.dipoles && m.embedded_mesh) << m.method;
+    EXPECT_EQ(m.uniform_field->variant, "embedded");
+    EXPECT_GT(m.uniform_field->nodes, m.nodes) << "the exterior adds nodes";
+    EXPECT_EQ(m.embedded_mesh->num_points(), m.uniform_field->nodes);
+    EXPECT_EQ(m.dipoles->groups.size(), 2u);
+    EXPECT_GT(m.uniform_field->rel_l2, 0);
+  }
+  // Same lattice, same node counts: hex and its shifted variant.
+  EXPECT_EQ(study->methods[0].nodes, study->methods[1].nodes);
+}
+
+TEST(SphereStudy, OptionsAreChecked) {
+  SphereStudyOptions o;
+  o.methods = {"hex", "octree"};
+  EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
+  o = SphereStudyOptions{};
+  o.shells = 2;
+  EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
+  o = SphereStudyOptions{};
+  o.anisotropic_skull = 10;
+  const fem::ShellModel m = o.model();
+  EXPECT_NEAR(m.sigma_tangential[2] / m.sigma_radial[2], 10, 1e-12);
+  EXPECT_EQ(m.sigma_radial[3], m.sigma_tangential[3]);
+  o.shells = 3;
+  EXPECT_EQ(o.model().radii_mm.size(), 3u);
+  EXPECT_NEAR(o.model().sigma_tangential[1] / o.model().sigma_radial[1], 10, 1e-12);
+}
+
+}  // namespace
+}  // namespace voxmesh::pipeline
