@@ -15,7 +15,7 @@ TEST(SphereStudy, EveryMethodAtACoarseVoxel) {
   o.keep_meshes = true;
   auto study = run_sphere_study(o);
   ASSERT_TRUE(study) << study.status().message();
-  ASSERT_EQ(study->methods.size(), sphere_study_methods().size());
+  ASSERT_EQ(study->methods.size(), sphere_study_default_methods().size());
   EXPECT_EQ(study->model.num_shells(), 4);
   EXPECT_GT(study->box_mm, 2 * 92.0);
   for (const auto& m : study->methods) {

@@ -16,13 +16,20 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+bool strip_suffix(std::string& name, const std::string& suffix) {
+  if (name.size() <= suffix.size() ||
+      name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) {
+    return false;
+  }
+  name.resize(name.size() - suffix.size());
+  return true;
+}
+
 Result<VoxelMeshOptions> method_options(const std::string& method, double shift_factor) {
   VoxelMeshOptions o;
   std::string element = method;
-  const std::string suffix = "-shift";
-  const bool shift = element.size() > suffix.size() &&
-                     element.compare(element.size() - suffix.size(), suffix.size(), suffix) == 0;
-  if (shift) element.resize(element.size() - suffix.size());
+  const bool smooth = strip_suffix(element, "-smooth");
+  const bool shift = smooth || strip_suffix(element, "-shift");
   auto type = voxel::parse_element_type(element);
   if (!type) {
     return Status::error(ErrorCode::kInvalidArgument,
@@ -33,12 +40,25 @@ Result<VoxelMeshOptions> method_options(const std::string& method, double shift_
     o.shift.surface_factor = shift_factor;
     o.shift.interface_factor = shift_factor;
   }
+  if (smooth) {
+    // `voxmesh mesh --shift S --improve --smooth-surface`: the optimiser slides surface and
+    // interface nodes onto smooth label surfaces while keeping every element valid.
+    ImproveSettings improve;
+    improve.smooth_surface = true;
+    o.improve = improve;
+  }
   return o;
 }
 
 }  // namespace
 
 const std::vector<std::string>& sphere_study_methods() {
+  static const std::vector<std::string> methods = {"hex",        "hex-shift", "hex-smooth", "tet5",
+                                                   "tet5-shift", "tet6",      "tet6-shift"};
+  return methods;
+}
+
+const std::vector<std::string>& sphere_study_default_methods() {
   static const std::vector<std::string> methods = {"hex",        "hex-shift", "tet5",
                                                    "tet5-shift", "tet6",      "tet6-shift"};
   return methods;
@@ -105,7 +125,7 @@ Result<SphereStudy> run_sphere_study(const SphereStudyOptions& options,
   }
 
   const std::vector<std::string>& methods =
-      options.methods.empty() ? sphere_study_methods() : options.methods;
+      options.methods.empty() ? sphere_study_default_methods() : options.methods;
   for (const std::string& method : methods) {
     SphereMethodResult result;
     result.method = method;

@@ -16,15 +16,20 @@
 namespace voxmesh::pipeline {
 
 // The meshing methods, in table order: staircase and node-shifted (S = 0.3) hexahedra,
-// 5- and 6-tet splits.
-//   hex, hex-shift, tet5, tet5-shift, tet6, tet6-shift
+// shifted hexahedra whose surface and interface nodes the optimiser then slides onto the
+// smooth label surfaces (`mesh --shift 0.3 --improve --smooth-surface`), 5- and 6-tet
+// splits, staircase and shifted.
+//   hex, hex-shift, hex-smooth, tet5, tet5-shift, tet6, tet6-shift
 const std::vector<std::string>& sphere_study_methods();
+// All but hex-smooth, whose optimiser takes minutes already at 4 mm (224 s for the two
+// meshes of the 4 mm phantom): what an empty method list runs.
+const std::vector<std::string>& sphere_study_default_methods();
 
 struct SphereStudyOptions {
   double voxel_mm = 2;           // isotropic phantom voxel, e_min = 1
   int shells = 4;                // 4: standard_four_shell, 3: standard_three_shell (no CSF)
   double anisotropic_skull = 1;  // skull tangential:radial ratio (volume constraint); 1: isotropic
-  std::vector<std::string> methods;  // empty: all of sphere_study_methods()
+  std::vector<std::string> methods;  // empty: sphere_study_default_methods()
   // Exterior medium between the scalp and the box faces, mm; 0: max(2 voxels, 4 mm).
   double margin_mm = 0;
   double shift_factor = 0.3;  // of the *-shift methods
