@@ -6,7 +6,7 @@ list(REMOVE_ITEM SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/naive_emitter.cpp
 if(SOURCES)
   add_executable(voxmesh_bench ${SOURCES})
   target_link_libraries(voxmesh_bench PRIVATE voxmesh::io voxmesh::pipeline voxmesh::optimize
-                        voxmesh::validate benchmark::benchmark TBB::tbb)
+                        voxmesh::validate voxmesh::fem benchmark::benchmark TBB::tbb)
 endif()
 
 # A deliberately naive, single-purpose 5-tets-per-voxel emitter with its own VTU writer:

@@ -201,12 +201,12 @@ Result<Eigen::VectorXd> solve_linear_system(const SparseMatrix& k, const Eigen::
     // Natural ordering: voxel meshes come numbered plane by plane, which suits IC; AMD
     // would cost time and memory on millions of nodes.
     Eigen::ConjugateGradient<
-        SparseMatrix, Eigen::Lower | Eigen::Upper,
+        SparseMatrix::Base, Eigen::Lower | Eigen::Upper,
         Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>
         cg;
     VOXMESH_RETURN_IF_ERROR(run_cg(cg, kff, b, options, x, report, setup_start));
   } else {
-    Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper,
+    Eigen::ConjugateGradient<SparseMatrix::Base, Eigen::Lower | Eigen::Upper,
                              Eigen::DiagonalPreconditioner<double>>
         cg;
     VOXMESH_RETURN_IF_ERROR(run_cg(cg, kff, b, options, x, report, setup_start));

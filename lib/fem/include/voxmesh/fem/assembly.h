@@ -19,8 +19,32 @@ namespace voxmesh::fem {
 
 // Row-major (Eigen's CG multiplies a RowMajor matrix in parallel under OpenMP) with 32-bit
 // indices, what Eigen's IncompleteCholesky factors: up to 2^31 entries (~80 M hexahedral
-// nodes); beyond, assembly fails with kTooLarge.
-using SparseMatrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+// nodes); beyond, assembly fails with kTooLarge. A thin subclass only to give it a move
+// constructor: Eigen 3.4's SparseMatrix has none, so a matrix returned through Result<>
+// would be copied two or three times (2.6 GB each for the 1 mm phantom). Use it as the
+// Eigen matrix it is (SparseMatrix::Base where an Eigen template needs the exact type).
+class SparseMatrix : public Eigen::SparseMatrix<double, Eigen::RowMajor, int> {
+ public:
+  using Base = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
+  SparseMatrix() = default;
+  SparseMatrix(Eigen::Index rows, Eigen::Index cols) : Base(rows, cols) {}
+  SparseMatrix(const SparseMatrix&) = default;
+  SparseMatrix(SparseMatrix&& other) noexcept { Base::swap(other); }
+  SparseMatrix& operator=(const SparseMatrix&) = default;
+  SparseMatrix& operator=(SparseMatrix&& other) noexcept {
+    Base::swap(other);
+    return *this;
+  }
+  ~SparseMatrix() = default;
+  // From any Eigen sparse expression (k.transpose(), a - b, ...).
+  template <class Other>
+  SparseMatrix(const Eigen::SparseMatrixBase<Other>& other) : Base(other) {}  // NOLINT
+  template <class Other>
+  SparseMatrix& operator=(const Eigen::SparseMatrixBase<Other>& other) {
+    Base::operator=(other);
+    return *this;
+  }
+};
 
 // sigma = radial r r^T + tangential (I - r r^T), r the unit direction from `centre_mm` to
 // the element centroid (equal values: isotropic, no direction needed).
