@@ -112,8 +112,11 @@ BENCHMARK(BM_FemAssemble)
 void BM_FemSolve(benchmark::State& state) {
   const FemProblem& p = fem_problem(static_cast<int>(state.range(0)), true);
   fem::SolveOptions o;
-  o.preconditioner =
-      state.range(1) == 0 ? fem::Preconditioner::kIncompleteCholesky : fem::Preconditioner::kJacobi;
+  const fem::Preconditioner kinds[3] = {fem::Preconditioner::kIncompleteCholesky,
+                                        fem::Preconditioner::kJacobi,
+                                        fem::Preconditioner::kAggregationAmg};
+  const char* names[3] = {"IC", "Jacobi", "AMG"};
+  o.preconditioner = kinds[state.range(1)];
   o.relative_tolerance = 1e-8;
   fem_reset_peak_memory();
   const double base = static_cast<double>(peak_memory_bytes());
@@ -133,12 +136,12 @@ void BM_FemSolve(benchmark::State& state) {
   state.counters["cg_s"] = report.solve_s;
   state.counters["peak_GiB"] = static_cast<double>(peak_memory_bytes()) / (1 << 30);
   state.counters["added_GiB"] = (static_cast<double>(peak_memory_bytes()) - base) / (1 << 30);
-  std::printf("# voxel %d mm, %s: %s\n", static_cast<int>(state.range(0)),
-              state.range(1) == 0 ? "IC" : "Jacobi", report.brief().c_str());
+  std::printf("# voxel %d mm, %s: %s\n", static_cast<int>(state.range(0)), names[state.range(1)],
+              report.brief().c_str());
 }
 BENCHMARK(BM_FemSolve)
-    ->ArgsProduct({{2, 1}, {0, 1}})
-    ->ArgNames({"voxel_mm", "jacobi"})
+    ->ArgsProduct({{2, 1}, {0, 1, 2}})
+    ->ArgNames({"voxel_mm", "precond"})
     ->Unit(benchmark::kSecond)
     ->Iterations(1);
 

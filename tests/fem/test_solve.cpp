@@ -87,11 +87,41 @@ TEST_P(SolvePreconditioners, MatchesADirectSolve) {
 
 INSTANTIATE_TEST_SUITE_P(Solve, SolvePreconditioners,
                          ::testing::Values(Preconditioner::kIncompleteCholesky,
-                                           Preconditioner::kJacobi),
+                                           Preconditioner::kJacobi,
+                                           Preconditioner::kAggregationAmg),
                          [](const auto& info) {
                            return info.param == Preconditioner::kJacobi ? "Jacobi"
-                                                                        : "IncompleteCholesky";
+                                  : info.param == Preconditioner::kAggregationAmg
+                                      ? "AggregationAmg"
+                                      : "IncompleteCholesky";
                          });
+
+TEST(Solve, MultigridOnSeveralLevelsMatchesIncompleteCholesky) {
+  // 21^3 nodes, two labels with a 100:1 contrast, distorted: a hierarchy of 2+ levels.
+  mesh::Mesh m = solver_test::hex_box(20, 1.0);
+  solver_test::distort_interior(m, 1.0, 0.2, 21);
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) m.labels[c] = (c / 20) % 20 < 7 ? 1 : 2;
+  ConductivityModel sigma;
+  sigma.by_label[1] = {1.0, 1.0};
+  sigma.by_label[2] = {0.01, 0.01};
+  auto k = assemble_stiffness(m, sigma);
+  ASSERT_TRUE(k);
+  DirichletCondition d;
+  d.nodes = solver_test::boundary_nodes(m);
+  for (Index n : d.nodes) d.values.push_back(std::sin(0.3 * m.point(n)[0]) + m.point(n)[2]);
+  const Eigen::VectorXd load = Eigen::VectorXd::Constant(m.num_points(), 1e-7);
+  SolveOptions opt;
+  opt.relative_tolerance = 1e-11;
+  SolveReport ic, amg;
+  auto x_ic = solve_linear_system(*k, load, d, opt, &ic);
+  opt.preconditioner = Preconditioner::kAggregationAmg;
+  auto x_amg = solve_linear_system(*k, load, d, opt, &amg);
+  ASSERT_TRUE(x_ic);
+  ASSERT_TRUE(x_amg) << x_amg.status().message();
+  EXPECT_LT((*x_amg - *x_ic).norm() / x_ic->norm(), 1e-9);
+  std::printf("IC: %s\nAMG: %s\n", ic.brief().c_str(), amg.brief().c_str());
+  EXPECT_LT(amg.iterations, 40);
+}
 
 TEST(Solve, PureNeumannLinearField) {
   // All-flux boundary data of u = g . x: solved up to a constant, returned with mean zero.

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "aggregation_amg.h"
+
 namespace voxmesh::fem {
 namespace {
 
@@ -101,7 +103,8 @@ Status SolveOptions::validate() const {
   }
   if (max_iterations < 1) return invalid("solve: max_iterations must be >= 1");
   if (preconditioner != Preconditioner::kIncompleteCholesky &&
-      preconditioner != Preconditioner::kJacobi) {
+      preconditioner != Preconditioner::kJacobi &&
+      preconditioner != Preconditioner::kAggregationAmg) {
     return invalid("solve: unknown preconditioner");
   }
   return Status::ok();
@@ -205,6 +208,21 @@ Result<Eigen::VectorXd> solve_linear_system(const SparseMatrix& k, const Eigen::
         Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>
         cg;
     VOXMESH_RETURN_IF_ERROR(run_cg(cg, kff, b, options, x, report, setup_start));
+  } else if (options.preconditioner == Preconditioner::kAggregationAmg) {
+    detail::AggregationAmg amg;
+    if (!amg.build(kff)) {
+      return Status::error(ErrorCode::kQualityFailure,
+                           "solve: the multigrid hierarchy could not be built (matrix not "
+                           "positive definite?)");
+    }
+    report.setup_s = seconds_since(setup_start);
+    const auto t = Clock::now();
+    const detail::FcgResult r =
+        detail::flexible_cg(kff, b, amg, options.relative_tolerance, options.max_iterations, x);
+    report.solve_s = seconds_since(t);
+    report.iterations = r.iterations;
+    report.relative_residual = r.relative_residual;
+    report.converged = r.converged;
   } else {
     Eigen::ConjugateGradient<SparseMatrix::Base, Eigen::Lower | Eigen::Upper,
                              Eigen::DiagonalPreconditioner<double>>

@@ -15,6 +15,9 @@ namespace voxmesh::fem {
 enum class Preconditioner {
   kIncompleteCholesky,  // Eigen::IncompleteCholesky (zero fill-in control by Eigen)
   kJacobi,              // diagonal
+  // Aggregation AMG (plain aggregation, K-cycle, l1-Jacobi smoothing; Notay 2010) in a
+  // flexible CG: iteration counts nearly independent of the mesh size.
+  kAggregationAmg,
 };
 
 struct SolveOptions {
