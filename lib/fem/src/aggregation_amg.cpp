@@ -10,6 +10,8 @@
 #include <numeric>
 #include <utility>
 
+#include "huge_pages.h"
+
 namespace voxmesh::fem::detail {
 namespace {
 
@@ -19,6 +21,13 @@ constexpr int kMaxAggregate = 8;       // nodes per aggregate in the first pass
 constexpr double kStrength = 0.25;     // -a_ij >= 0.25 max_k(-a_ik): strong coupling
 constexpr double kKCycleTrust = 0.25;  // one inner step suffices below this residual ratio
 constexpr std::int64_t kGrain = 4096;
+
+// Sized once, in huge pages when large.
+void allocate(Eigen::VectorXd& v, Eigen::Index n) {
+  v.resize(n);
+  advise_huge_pages(v.data(), sizeof(double) * static_cast<std::size_t>(n));
+  v.setZero();
+}
 
 template <class F>
 void parallel_rows(std::int64_t n, F&& f) {
@@ -257,6 +266,17 @@ bool AggregationAmg::build(const Csr& a) {
   }
   Eigen::SparseMatrix<double> last = *levels_.back().a;
   coarsest_.compute(last);
+  scratch_.assign(levels_.size(), Scratch{});
+  for (std::size_t l = 0; l + 1 < levels_.size(); ++l) {
+    Scratch& s = scratch_[l];
+    const Eigen::Index n = levels_[l].a->rows(), nc = levels_[l].num_coarse;
+    allocate(s.t, n);
+    allocate(s.rc, nc);
+    allocate(s.ec, nc);
+    if (l > 0) {  // the K-cycle runs on the coarse levels only
+      for (Eigen::VectorXd* v : {&s.c1, &s.v1, &s.c2, &s.v2, &s.rr}) allocate(*v, n);
+    }
+  }
   return coarsest_.info() == Eigen::Success;
 }
 
@@ -277,19 +297,18 @@ void AggregationAmg::apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
 // One two-grid step at `level` with the coarse problem solved by coarse_solve.
 void AggregationAmg::cycle(int level, const Eigen::VectorXd& r, Eigen::VectorXd& z) const {
   const Level& l = levels_[level];
+  Scratch& s = scratch_[level];
   const Csr& a = *l.a;
   const std::int64_t n = a.rows();
   z.resize(n);
   parallel_rows(n, [&](std::int64_t i) { z[i] = l.inv_diag[i] * r[i]; });  // pre-smoothing
-  Eigen::VectorXd t;
-  csr_residual(a, z, r, t);
-  Eigen::VectorXd rc = Eigen::VectorXd::Zero(l.num_coarse);
-  for (std::int64_t i = 0; i < n; ++i) rc[l.aggregate[i]] += t[i];  // P^T t
-  Eigen::VectorXd ec;
-  coarse_solve(level + 1, rc, ec);
-  parallel_rows(n, [&](std::int64_t i) { z[i] += ec[l.aggregate[i]]; });
-  csr_residual(a, z, r, t);
-  parallel_rows(n, [&](std::int64_t i) { z[i] += l.inv_diag[i] * t[i]; });  // post-smoothing
+  csr_residual(a, z, r, s.t);
+  s.rc.setZero();
+  for (std::int64_t i = 0; i < n; ++i) s.rc[l.aggregate[i]] += s.t[i];  // P^T t
+  coarse_solve(level + 1, s.rc, s.ec);
+  parallel_rows(n, [&](std::int64_t i) { z[i] += s.ec[l.aggregate[i]]; });
+  csr_residual(a, z, r, s.t);
+  parallel_rows(n, [&](std::int64_t i) { z[i] += l.inv_diag[i] * s.t[i]; });  // post-smoothing
 }
 
 // Approximate A_level^-1 b: exact on the coarsest level, else the K-cycle: up to two
@@ -300,43 +319,44 @@ void AggregationAmg::coarse_solve(int level, const Eigen::VectorXd& b, Eigen::Ve
     return;
   }
   const Csr& a = *levels_[level].a;
-  Eigen::VectorXd c1, v1;
-  cycle(level, b, c1);
-  csr_multiply(a, c1, v1);
-  const double rho1 = parallel_dot(c1, v1), alpha1 = parallel_dot(c1, b);
+  Scratch& s = scratch_[level];
+  cycle(level, b, s.c1);
+  csr_multiply(a, s.c1, s.v1);
+  const double rho1 = parallel_dot(s.c1, s.v1), alpha1 = parallel_dot(s.c1, b);
   if (!(rho1 > 0)) {
-    x = c1;
+    x = s.c1;
     return;
   }
-  const Eigen::VectorXd rr = b - (alpha1 / rho1) * v1;
-  if (rr.norm() <= kKCycleTrust * b.norm()) {
-    x = (alpha1 / rho1) * c1;
+  s.rr = b - (alpha1 / rho1) * s.v1;
+  if (s.rr.norm() <= kKCycleTrust * b.norm()) {
+    x = (alpha1 / rho1) * s.c1;
     return;
   }
-  Eigen::VectorXd c2, v2;
-  cycle(level, rr, c2);
-  csr_multiply(a, c2, v2);
-  const double gamma = parallel_dot(c2, v1), beta = parallel_dot(c2, v2),
-               alpha2 = parallel_dot(c2, rr);
+  cycle(level, s.rr, s.c2);
+  csr_multiply(a, s.c2, s.v2);
+  const double gamma = parallel_dot(s.c2, s.v1), beta = parallel_dot(s.c2, s.v2),
+               alpha2 = parallel_dot(s.c2, s.rr);
   const double rho2 = beta - gamma * gamma / rho1;
   if (!(rho2 > 0)) {
-    x = (alpha1 / rho1) * c1;
+    x = (alpha1 / rho1) * s.c1;
     return;
   }
-  x = (alpha1 / rho1 - gamma * alpha2 / (rho1 * rho2)) * c1 + (alpha2 / rho2) * c2;
+  x = (alpha1 / rho1 - gamma * alpha2 / (rho1 * rho2)) * s.c1 + (alpha2 / rho2) * s.c2;
 }
 
 FcgResult flexible_cg(const Csr& a, const Eigen::VectorXd& b, const AggregationAmg& amg,
                       double tolerance, int max_iterations, Eigen::VectorXd& x) {
   FcgResult res;
   const std::int64_t n = a.rows();
-  x = Eigen::VectorXd::Zero(n);
+  allocate(x, n);
   const double bnorm = std::sqrt(parallel_dot(b, b));
   if (bnorm == 0) {
     res.converged = true;
     return res;
   }
-  Eigen::VectorXd r = b, z, p, q(n);
+  Eigen::VectorXd r, z, p, q;
+  for (Eigen::VectorXd* v : {&r, &z, &p, &q}) allocate(*v, n);
+  r = b;
   amg.apply(r, z);
   p = z;
   while (res.iterations < max_iterations) {

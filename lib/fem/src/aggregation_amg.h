@@ -27,7 +27,7 @@ class AggregationAmg {
   // Builds the hierarchy of the SPD matrix a (kept by reference: it must outlive this).
   // False when a coarse matrix is singular (not SPD).
   bool build(const Csr& a);
-  // z = B r, one K-cycle from the finest level.
+  // z = B r, one K-cycle from the finest level. Not thread-safe (shared work vectors).
   void apply(const Eigen::VectorXd& r, Eigen::VectorXd& z) const;
   int num_levels() const { return static_cast<int>(levels_.size()); }
   // Sum of the levels' nonzeros over the finest's.
@@ -41,10 +41,17 @@ class AggregationAmg {
     std::vector<Index> aggregate;  // fine node -> coarse node (next level)
     Index num_coarse = 0;
   };
+  // Work vectors per level, allocated once: a fresh 64 MB vector per cycle would cost a
+  // page fault per 4 KB on every use. cycle(l) and the K-cycle at l touch only level l's.
+  struct Scratch {
+    Eigen::VectorXd t, rc, ec;           // cycle(l): residual, coarse residual/correction
+    Eigen::VectorXd c1, v1, c2, v2, rr;  // coarse_solve(l): the two K-cycle steps
+  };
   void cycle(int level, const Eigen::VectorXd& r, Eigen::VectorXd& z) const;
   void coarse_solve(int level, const Eigen::VectorXd& r, Eigen::VectorXd& z) const;
 
   std::vector<Level> levels_;
+  mutable std::vector<Scratch> scratch_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> coarsest_;
 };
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "huge_pages.h"
 #include "voxmesh/fem/element.h"
 #include "voxmesh/mesh/topology.h"
 
@@ -221,6 +222,8 @@ Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseM
   k.resizeNonZeros(nnz);
   auto* outer = k.outerIndexPtr();
   auto* inner = k.innerIndexPtr();
+  detail::advise_huge_pages(inner, sizeof(*inner) * nnz);
+  detail::advise_huge_pages(k.valuePtr(), sizeof(double) * nnz);
   for (std::int64_t i = 0; i <= np; ++i)
     outer[i] = static_cast<SparseMatrix::StorageIndex>(counts[i]);
   for (auto& m : markers) std::fill(m.begin(), m.end(), -1);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "aggregation_amg.h"
+#include "huge_pages.h"
 
 namespace voxmesh::fem {
 namespace {
@@ -52,6 +53,8 @@ void reduce(const SparseMatrix& k, const Eigen::VectorXd& load,
   kff.resize(nf, nf);
   kff.makeCompressed();
   kff.resizeNonZeros(counts[nf]);
+  detail::advise_huge_pages(kff.innerIndexPtr(), sizeof(*kff.innerIndexPtr()) * counts[nf]);
+  detail::advise_huge_pages(kff.valuePtr(), sizeof(double) * counts[nf]);
   auto* ko = kff.outerIndexPtr();
   for (std::int64_t r = 0; r <= nf; ++r) ko[r] = static_cast<SparseMatrix::StorageIndex>(counts[r]);
   auto* ki = kff.innerIndexPtr();
@@ -73,8 +76,9 @@ void reduce(const SparseMatrix& k, const Eigen::VectorXd& load,
   });
 }
 
+// Takes the Eigen base type: Eigen would copy a derived class into its Ref<> wrapper.
 template <class Solver>
-Status run_cg(Solver& cg, const SparseMatrix& kff, const Eigen::VectorXd& b,
+Status run_cg(Solver& cg, const SparseMatrix::Base& kff, const Eigen::VectorXd& b,
               const SolveOptions& options, Eigen::VectorXd& x, SolveReport& report,
               Clock::time_point setup_start) {
   cg.setTolerance(options.relative_tolerance);
