@@ -112,6 +112,7 @@ TEST(Solve, MultigridOnSeveralLevelsMatchesIncompleteCholesky) {
   const Eigen::VectorXd load = Eigen::VectorXd::Constant(m.num_points(), 1e-7);
   SolveOptions opt;
   opt.relative_tolerance = 1e-11;
+  opt.preconditioner = Preconditioner::kIncompleteCholesky;
   SolveReport ic, amg;
   auto x_ic = solve_linear_system(*k, load, d, opt, &ic);
   opt.preconditioner = Preconditioner::kAggregationAmg;
@@ -120,6 +121,24 @@ TEST(Solve, MultigridOnSeveralLevelsMatchesIncompleteCholesky) {
   ASSERT_TRUE(x_amg) << x_amg.status().message();
   EXPECT_LT((*x_amg - *x_ic).norm() / x_ic->norm(), 1e-9);
   std::printf("IC: %s\nAMG: %s\n", ic.brief().c_str(), amg.brief().c_str());
+  EXPECT_LT(amg.iterations, 40);
+
+  // Distorted tetrahedra (positive off-diagonal couplings occur): the same agreement.
+  mesh::Mesh t = solver_test::tet_box(16, 1.0);
+  solver_test::distort_interior(t, 1.0, 0.2, 22);
+  auto kt = assemble_stiffness(t, sigma);
+  ASSERT_TRUE(kt);
+  DirichletCondition dt;
+  dt.nodes = solver_test::boundary_nodes(t);
+  for (Index n : dt.nodes) dt.values.push_back(t.point(n)[0] - 0.5 * t.point(n)[1]);
+  const Eigen::VectorXd lt = Eigen::VectorXd::Constant(t.num_points(), 1e-7);
+  opt.preconditioner = Preconditioner::kIncompleteCholesky;
+  auto yt_ic = solve_linear_system(*kt, lt, dt, opt);
+  opt.preconditioner = Preconditioner::kAggregationAmg;
+  auto yt_amg = solve_linear_system(*kt, lt, dt, opt, &amg);
+  ASSERT_TRUE(yt_ic);
+  ASSERT_TRUE(yt_amg) << yt_amg.status().message();
+  EXPECT_LT((*yt_amg - *yt_ic).norm() / yt_ic->norm(), 1e-9);
   EXPECT_LT(amg.iterations, 40);
 }
 

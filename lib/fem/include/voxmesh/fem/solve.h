@@ -1,5 +1,8 @@
-// Solution of K u = load with Dirichlet values by preconditioned conjugate gradients
-// (Eigen). Dirichlet nodes are eliminated (their columns moved to the right-hand side).
+// Solution of K u = load with Dirichlet values by preconditioned conjugate gradients.
+// Dirichlet nodes are eliminated (their columns moved to the right-hand side). Measured on
+// the embedded 4-shell phantom (hexahedra, box faces Dirichlet, 2-core VM): at 2 mm (1 M
+// unknowns) AMG needs 28 iterations, IC 99, Jacobi 166; at 1 mm (7.9 M) AMG again 28,
+// IC 181, Jacobi 322 (bench/bench_fem.cpp, /tmp/p12/solver-notes.md).
 #pragma once
 
 #include <Eigen/Core>
@@ -13,15 +16,17 @@
 namespace voxmesh::fem {
 
 enum class Preconditioner {
-  kIncompleteCholesky,  // Eigen::IncompleteCholesky (zero fill-in control by Eigen)
-  kJacobi,              // diagonal
+  // Eigen::IncompleteCholesky (Lin-More, natural ordering) in Eigen's CG; serial
+  // factorisation and triangular solves.
+  kIncompleteCholesky,
+  kJacobi,  // diagonal, in Eigen's CG
   // Aggregation AMG (plain aggregation, K-cycle, l1-Jacobi smoothing; Notay 2010) in a
-  // flexible CG: iteration counts nearly independent of the mesh size.
+  // flexible CG: iteration counts nearly independent of the mesh size. The default.
   kAggregationAmg,
 };
 
 struct SolveOptions {
-  Preconditioner preconditioner = Preconditioner::kIncompleteCholesky;
+  Preconditioner preconditioner = Preconditioner::kAggregationAmg;
   double relative_tolerance = 1e-10;  // ||r|| / ||b|| of the reduced system
   int max_iterations = 20000;
   Status validate() const;
