@@ -25,7 +25,7 @@ struct ValidateCommon {
   std::vector<double> eccentricities = {0.5, 0.9, 0.99};
   int dipole_directions = 6;
   int electrodes = 200;
-  std::string preconditioner = "ic";
+  std::string preconditioner = "amg";
   double tolerance = 1e-10;
   bool no_dipoles = false;
   bool no_uniform_field = false;
@@ -63,8 +63,10 @@ void add_validate_common(CLI::App* app, ValidateCommon& c) {
   app->add_option("--electrodes", c.electrodes, "Electrodes on the outer surface")
       ->check(CLI::Range(3, 100000))
       ->capture_default_str();
-  app->add_option("--preconditioner", c.preconditioner, "CG preconditioner: ic or jacobi")
-      ->check(CLI::IsMember({"ic", "jacobi"}))
+  app->add_option("--preconditioner", c.preconditioner,
+                  "CG preconditioner: amg (aggregation multigrid), ic (incomplete Cholesky) or "
+                  "jacobi")
+      ->check(CLI::IsMember({"amg", "ic", "jacobi"}))
       ->capture_default_str();
   app->add_option("--tolerance", c.tolerance, "CG relative residual")
       ->check(CLI::Range(1e-15, 1e-2))
@@ -79,7 +81,8 @@ Status validate_apply_common(const ValidateCommon& c, fem::SphereValidationOptio
   v.dipole_directions = c.dipole_directions;
   v.electrodes = c.electrodes;
   v.solve.preconditioner = c.preconditioner == "jacobi" ? fem::Preconditioner::kJacobi
-                                                        : fem::Preconditioner::kIncompleteCholesky;
+                           : c.preconditioner == "ic"   ? fem::Preconditioner::kIncompleteCholesky
+                                                        : fem::Preconditioner::kAggregationAmg;
   v.solve.relative_tolerance = c.tolerance;
   if (c.no_dipoles && c.no_uniform_field) {
     return Status::error(ErrorCode::kInvalidArgument,

@@ -10,6 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "aggregation_amg.h"
+#include "huge_pages.h"
+
 namespace voxmesh::fem {
 namespace {
 
@@ -40,6 +43,8 @@ void reduce_matrix(const SparseMatrix& k, const std::vector<Index>& free_index,
   kff.resize(nf, nf);
   kff.makeCompressed();
   kff.resizeNonZeros(counts[nf]);
+  detail::advise_huge_pages(kff.innerIndexPtr(), sizeof(*kff.innerIndexPtr()) * counts[nf]);
+  detail::advise_huge_pages(kff.valuePtr(), sizeof(double) * counts[nf]);
   auto* ko = kff.outerIndexPtr();
   for (std::int64_t r = 0; r <= nf; ++r) ko[r] = static_cast<SparseMatrix::StorageIndex>(counts[r]);
   auto* ki = kff.innerIndexPtr();
@@ -83,11 +88,12 @@ void reduce_load(const SparseMatrix& k, const Eigen::VectorXd& load,
 }
 
 // Natural ordering: voxel meshes come numbered plane by plane, which suits IC; AMD would
-// cost time and memory on millions of nodes.
+// cost time and memory on millions of nodes. On the Eigen base type: Eigen would copy a
+// derived class into its Ref<> wrapper.
 using IcCg = Eigen::ConjugateGradient<
-    SparseMatrix, Eigen::Lower | Eigen::Upper,
+    SparseMatrix::Base, Eigen::Lower | Eigen::Upper,
     Eigen::IncompleteCholesky<double, Eigen::Lower, Eigen::NaturalOrdering<int>>>;
-using JacobiCg = Eigen::ConjugateGradient<SparseMatrix, Eigen::Lower | Eigen::Upper,
+using JacobiCg = Eigen::ConjugateGradient<SparseMatrix::Base, Eigen::Lower | Eigen::Upper,
                                           Eigen::DiagonalPreconditioner<double>>;
 
 template <class Solver>
@@ -108,7 +114,8 @@ Status SolveOptions::validate() const {
   }
   if (max_iterations < 1) return invalid("solve: max_iterations must be >= 1");
   if (preconditioner != Preconditioner::kIncompleteCholesky &&
-      preconditioner != Preconditioner::kJacobi) {
+      preconditioner != Preconditioner::kJacobi &&
+      preconditioner != Preconditioner::kAggregationAmg) {
     return invalid("solve: unknown preconditioner");
   }
   return Status::ok();
@@ -135,6 +142,7 @@ struct LinearSolver::Impl {
   SparseMatrix kff;  // the CG objects keep a reference to it: the Impl never moves
   std::unique_ptr<IcCg> ic;
   std::unique_ptr<JacobiCg> jacobi;
+  std::unique_ptr<detail::AggregationAmg> amg;
 };
 
 LinearSolver::LinearSolver(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -188,17 +196,21 @@ Result<LinearSolver> LinearSolver::prepare(const SparseMatrix& k,
     reduce_matrix(k, impl->free_index, impl->free_nodes, impl->kff);
     report.nonzeros = impl->kff.nonZeros();
     bool ok = false;
+    const SparseMatrix::Base& kff = impl->kff;
     if (options.preconditioner == Preconditioner::kIncompleteCholesky) {
       impl->ic = std::make_unique<IcCg>();
       impl->ic->setTolerance(options.relative_tolerance);
       impl->ic->setMaxIterations(options.max_iterations);
-      impl->ic->compute(impl->kff);
+      impl->ic->compute(kff);
       ok = impl->ic->info() == Eigen::Success;
+    } else if (options.preconditioner == Preconditioner::kAggregationAmg) {
+      impl->amg = std::make_unique<detail::AggregationAmg>();
+      ok = impl->amg->build(kff);
     } else {
       impl->jacobi = std::make_unique<JacobiCg>();
       impl->jacobi->setTolerance(options.relative_tolerance);
       impl->jacobi->setMaxIterations(options.max_iterations);
-      impl->jacobi->compute(impl->kff);
+      impl->jacobi->compute(kff);
       ok = impl->jacobi->info() == Eigen::Success;
     }
     if (!ok) {
@@ -256,6 +268,14 @@ Result<Eigen::VectorXd> LinearSolver::solve(const Eigen::VectorXd& load,
   reduce_load(*m.k, load, m.free_index, m.free_nodes, u, b);
   if (m.ic) {
     run_cg(*m.ic, b, x, report);
+  } else if (m.amg) {
+    const auto t = Clock::now();
+    const detail::FcgResult r = detail::flexible_cg(m.kff, b, *m.amg, m.options.relative_tolerance,
+                                                    m.options.max_iterations, x);
+    report.solve_s = seconds_since(t);
+    report.iterations = r.iterations;
+    report.relative_residual = r.relative_residual;
+    report.converged = r.converged;
   } else {
     run_cg(*m.jacobi, b, x, report);
   }
