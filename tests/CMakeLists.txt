@@ -77,9 +77,13 @@ voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate Pk
 # every element type and format, nibabel on an oblique knee, and improve's Ceres-only
 # untangling (LM over every tangled node of the 8 mm phantom).
 voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
-             LONG_TESTS "FitCli.*:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:Cli.RefereeAcceptsEveryElementTypeAndFormat:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+             LONG_TESTS "FitCli.*:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
-voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
+# Every test there is long, which the sanitiser job (.ci/run) leaves out: sanitiser builds
+# skip compiling them.
+if(NOT VOXMESH_SANITIZE)
+  voxmesh_test(real LONG DEPS voxmesh::io voxmesh::pipeline voxmesh::validate)
+endif()
 # The image reader fuzzer (tests/fuzz_support/image_fuzz.h): a smoke run and the
 # regression files in the quick suite, a long run in the `long` label, and
 # fuzz_image_readers for runs of any length.

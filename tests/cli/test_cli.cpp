@@ -128,25 +128,32 @@ TEST_F(Cli, SameBytesWhateverTheThreadCount) {
   }
 }
 
-TEST_F(Cli, RefereeAcceptsEveryElementTypeAndFormat) {
+// One test per element type, so that CTest runs them side by side (a minute each).
+class CliReferee : public Cli, public testing::WithParamInterface<const char*> {};
+
+TEST_P(CliReferee, AcceptsEveryFormat) {
   if (!testutil::meshcheck_available())
     GTEST_SKIP() << "meshcheck or python3-meshio/nibabel missing";
   TempDir t;
-  for (const char* element : {"hex", "tet5", "tet6"}) {
-    for (const char* ext : {".vtu", ".msh", ".v"}) {
-      const std::string out = t.file(std::string(element) + ext);
-      auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", element});
-      ASSERT_EQ(r.exit_code, 0) << r.err;
-      auto mc = testutil::run_meshcheck(out, {"--image", phantom_});
-      EXPECT_EQ(mc.exit_code, 0) << element << ext << "\n" << mc.out << mc.err;
-    }
-    const std::string shifted = t.file(std::string(element) + "_shift.vtu");
-    auto r = run_voxmesh({"mesh", phantom_, "-o", shifted, "--element", element, "--shift", "0.3"});
+  const std::string element = GetParam();
+  for (const char* ext : {".vtu", ".msh", ".v"}) {
+    const std::string out = t.file(element + ext);
+    auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", element});
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    auto mc = testutil::run_meshcheck(shifted, {"--min-scaled-jacobian", "0.0999"});
-    EXPECT_EQ(mc.exit_code, 0) << element << " shifted\n" << mc.out << mc.err;
+    auto mc = testutil::run_meshcheck(out, {"--image", phantom_});
+    EXPECT_EQ(mc.exit_code, 0) << element << ext << "\n" << mc.out << mc.err;
   }
+  const std::string shifted = t.file(element + "_shift.vtu");
+  auto r = run_voxmesh({"mesh", phantom_, "-o", shifted, "--element", element, "--shift", "0.3"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto mc = testutil::run_meshcheck(shifted, {"--min-scaled-jacobian", "0.0999"});
+  EXPECT_EQ(mc.exit_code, 0) << element << " shifted\n" << mc.out << mc.err;
 }
+
+INSTANTIATE_TEST_SUITE_P(EveryElementType, CliReferee, testing::Values("hex", "tet5", "tet6"),
+                         [](const testing::TestParamInfo<const char*>& i) {
+                           return std::string(i.param);
+                         });
 
 // Bad input: one line on stderr, a non-zero exit code, no output file.
 struct BadCase {
