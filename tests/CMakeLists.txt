@@ -62,7 +62,7 @@ voxmesh_test(boundary DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(quality DEPS voxmesh::quality)
 voxmesh_test(optimize DEPS voxmesh::optimize voxmesh::pipeline voxmesh::validate voxmesh::io Ceres::ceres)
 voxmesh_test(order DEPS voxmesh::order)
-voxmesh_test(fem DEPS voxmesh::fem)
+voxmesh_test(fem DEPS voxmesh::fem TBB::tbb)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"

@@ -1,8 +1,10 @@
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <Eigen/SparseCholesky>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <string>
 #include <vector>
 
@@ -194,6 +196,27 @@ TEST(Assembly, TwoLabelsIsotropicAndAnisotropicWithContinuousFlux) {
         assembly_direct_solve(*k, Eigen::VectorXd::Zero(m.num_points()), boundary_nodes(m), exact);
     EXPECT_LT(assembly_max_rel_error(u, exact), 1e-10) << (mixed ? "mixed" : "hex");
   }
+}
+
+TEST(Assembly, SameBitsForEveryThreadCount) {
+  mesh::Mesh m = solver_test::mixed_box(6, 1.0);
+  solver_test::distort_interior(m, 1.0, 0.2, 5);
+  ConductivityModel sigma;
+  sigma.by_label[1] = {0.3, 1.1};
+  sigma.centre_mm = {2, 3, 3};
+  auto many = assemble_stiffness(m, sigma);
+  ASSERT_TRUE(many);
+  SparseMatrix one;
+  {
+    tbb::global_control serial(tbb::global_control::max_allowed_parallelism, 1);
+    auto r = assemble_stiffness(m, sigma);
+    ASSERT_TRUE(r);
+    one = std::move(*r);
+  }
+  ASSERT_EQ(one.nonZeros(), many->nonZeros());
+  EXPECT_EQ(std::memcmp(one.valuePtr(), many->valuePtr(), sizeof(double) * one.nonZeros()), 0);
+  EXPECT_EQ(std::memcmp(one.innerIndexPtr(), many->innerIndexPtr(), sizeof(int) * one.nonZeros()),
+            0);
 }
 
 TEST(Assembly, UnitCubeHexMatrixHasKnownEntries) {

@@ -20,18 +20,6 @@ namespace {
 
 Status invalid(const std::string& m) { return Status::error(ErrorCode::kInvalidArgument, m); }
 
-// Lock-free add on a plain double (GCC/Clang generic atomics): cells sharing a node are
-// assembled by different threads at once only at chunk borders, so contention is rare.
-inline void atomic_add(double* target, double v) {
-  double old;
-  __atomic_load(target, &old, __ATOMIC_RELAXED);
-  double desired = old + v;
-  while (!__atomic_compare_exchange(target, &old, &desired, /*weak=*/true, __ATOMIC_RELAXED,
-                                    __ATOMIC_RELAXED)) {
-    desired = old + v;
-  }
-}
-
 inline void atomic_min(std::atomic<std::int64_t>& a, std::int64_t v) {
   std::int64_t cur = a.load(std::memory_order_relaxed);
   while (v < cur && !a.compare_exchange_weak(cur, v, std::memory_order_relaxed)) {
@@ -358,10 +346,8 @@ Result<SparseMatrix> assemble_stiffness(const mesh::Mesh& mesh, const Conductivi
   }
 
   SparseMatrix k;
-  {
-    const mesh::NodeCells inc = mesh::node_cells(mesh);
-    VOXMESH_RETURN_IF_ERROR(build_pattern(mesh, inc, k));
-  }
+  const mesh::NodeCells inc = mesh::node_cells(mesh);
+  VOXMESH_RETURN_IF_ERROR(build_pattern(mesh, inc, k));
   const RuleSet rules(options.degree, 1);
   const LabelTable table(sigma);
   const double scale = options.length_unit_m;  // (1/L)^2 from the gradients, L^3 from dV
@@ -370,33 +356,82 @@ Result<SparseMatrix> assemble_stiffness(const mesh::Mesh& mesh, const Conductivi
   double* values = k.valuePtr();
   std::atomic<std::int64_t> bad_cell{std::numeric_limits<std::int64_t>::max()};
 
-  // Element matrices are formed and scattered cell by cell (no per-cell blocks kept):
-  // peak memory is the matrix plus the node-cell incidence.
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, mesh.num_cells(), 1024),
-                    [&](const auto& range) {
-                      double coords[3 * kMaxCellNodes], centroid[3], s[9];
-                      double ke[kMaxCellNodes * kMaxCellNodes];
-                      for (std::int64_t c = range.begin(); c != range.end(); ++c) {
-                        const CellType t = mesh.cell_type(c);
-                        const ReferenceRule& rule = rules[t];
-                        const int nn = rule.num_nodes;
-                        const Index* nodes = mesh.cell_nodes(c);
-                        gather_coords(mesh, nodes, nn, coords, centroid);
-                        tensor_of(table.values[mesh.labels[c]], sigma.centre_mm, centroid, s);
-                        if (!element_stiffness(rule, coords, s, scale, ke)) {
-                          atomic_min(bad_cell, c);
-                          continue;
-                        }
-                        for (int a = 0; a < nn; ++a) {
-                          const auto* row = inner + outer[nodes[a]];
-                          const auto* end = inner + outer[nodes[a] + 1];
-                          for (int b = 0; b < nn; ++b) {
-                            const auto* pos = std::lower_bound(row, end, nodes[b]);
-                            atomic_add(values + (pos - inner), ke[a * nn + b]);
-                          }
-                        }
-                      }
-                    });
+  // Deterministic and lock-free: cells go in chunks; a chunk's element matrices are formed
+  // in parallel into one buffer (kChunk x 64 doubles, 134 MB: never all cells' blocks at
+  // once), then scattered in parallel over the rows, each row taking its cells' rows in
+  // ascending cell order. So K has the same bits for every thread count and run, and the
+  // peak stays the matrix plus the node-cell incidence plus the buffer.
+  constexpr std::int64_t kChunk = std::int64_t{1} << 18;
+  constexpr int kBlock = kMaxCellNodes * kMaxCellNodes;
+  const std::int64_t num_cells = mesh.num_cells();
+  std::vector<double> blocks(static_cast<std::size_t>(std::min(kChunk, num_cells)) * kBlock);
+  std::vector<std::int64_t> cursor(inc.start.begin(), inc.start.end() - 1);
+  for (std::int64_t c0 = 0; c0 < num_cells; c0 += kChunk) {
+    const std::int64_t c1 = std::min(num_cells, c0 + kChunk);
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(c0, c1, 1024), [&](const auto& range) {
+      // Voxel meshes are mostly translated copies of one cell with one tensor: a cell whose
+      // shape (coordinates relative to its first node), type and tensor equal those of the
+      // previous cell reuses its matrix (bit-identical, so determinism is kept).
+      double coords[3 * kMaxCellNodes], centroid[3], s[9];
+      double last_shape[3 * kMaxCellNodes], last_s[9];
+      CellType last_type{};
+      const double* last_block = nullptr;
+      for (std::int64_t c = range.begin(); c != range.end(); ++c) {
+        const CellType t = mesh.cell_type(c);
+        const ReferenceRule& rule = rules[t];
+        const int nn = rule.num_nodes;
+        gather_coords(mesh, mesh.cell_nodes(c), nn, coords, centroid);
+        tensor_of(table.values[mesh.labels[c]], sigma.centre_mm, centroid, s);
+        double shape[3 * kMaxCellNodes];
+        for (int i = 0; i < 3 * nn; ++i) shape[i] = coords[i] - coords[i % 3];
+        double* block = &blocks[(c - c0) * kBlock];
+        if (last_block && t == last_type && std::equal(shape, shape + 3 * nn, last_shape) &&
+            std::equal(s, s + 9, last_s)) {
+          std::copy(last_block, last_block + nn * nn, block);
+          continue;
+        }
+        // The matrix depends on the shape only: computing it from `shape` makes reuse exact.
+        if (!element_stiffness(rule, shape, s, scale, block)) {
+          atomic_min(bad_cell, c);
+          last_block = nullptr;
+          continue;
+        }
+        std::copy(shape, shape + 3 * nn, last_shape);
+        std::copy(s, s + 9, last_s);
+        last_type = t;
+        last_block = block;
+      }
+    });
+    if (bad_cell.load() != std::numeric_limits<std::int64_t>::max()) break;
+    // The node ids this chunk touches (a narrow band for voxel meshes).
+    Index lo = std::numeric_limits<Index>::max(), hi = -1;
+    for (auto p = mesh.cell_begin(c0);
+         p < (c1 == num_cells ? static_cast<std::int64_t>(mesh.connectivity.size())
+                              : mesh.cell_begin(c1));
+         ++p) {
+      lo = std::min(lo, mesh.connectivity[p]);
+      hi = std::max(hi, mesh.connectivity[p]);
+    }
+    tbb::parallel_for(tbb::blocked_range<Index>(lo, hi + 1, 2048), [&](const auto& range) {
+      for (Index i = range.begin(); i != range.end(); ++i) {
+        std::int64_t e = cursor[i];
+        const auto* row = inner + outer[i];
+        const auto* end = inner + outer[i + 1];
+        for (; e < inc.start[i + 1] && inc.cells[e] < c1; ++e) {
+          const Index c = inc.cells[e];
+          const Index* nodes = mesh.cell_nodes(c);
+          const int nn = mesh.cell_size(c);
+          int a = 0;
+          while (a < nn && nodes[a] != i) ++a;
+          const double* ke = &blocks[(c - c0) * kBlock + a * nn];
+          for (int b = 0; b < nn; ++b) {
+            values[std::lower_bound(row, end, nodes[b]) - inner] += ke[b];
+          }
+        }
+        cursor[i] = e;
+      }
+    });
+  }
   const std::int64_t bad = bad_cell.load();
   if (bad != std::numeric_limits<std::int64_t>::max()) {
     return Status::error(ErrorCode::kQualityFailure,
