@@ -171,32 +171,54 @@ bool element_stiffness(const ReferenceRule& rule, const double* coords, const do
   return true;
 }
 
+// Insertion sort: rows hold ~27 (hexahedra) to ~15 (tetrahedra) entries.
+void sort_small(Index* v, std::int64_t n) {
+  for (std::int64_t i = 1; i < n; ++i) {
+    const Index x = v[i];
+    std::int64_t j = i;
+    for (; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
+    v[j] = x;
+  }
+}
+
 // The symmetric sparsity pattern of K (row i: every node sharing a cell with i, sorted),
-// written straight into k's compressed storage.
+// written straight into k's compressed storage. One pass over the rows in blocks: each
+// block's rows go to a buffer of its own (the column ids, freed after the copy), then the
+// prefix sum places them.
 Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseMatrix& k) {
   const std::int64_t np = mesh.num_points();
+  constexpr std::int64_t kRows = 1 << 16;
+  const std::int64_t num_blocks = (np + kRows - 1) / kRows;
+  std::vector<std::vector<Index>> columns(num_blocks);
   std::vector<std::int64_t> counts(np + 1, 0);
-  // Per-thread "last row that saw this node" markers: dedupe without sorting.
+  // Per-thread "last row that saw this node" markers: dedupe without a search.
   tbb::enumerable_thread_specific<std::vector<Index>> markers;
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, np), [&](const auto& range) {
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, num_blocks, 1), [&](const auto& blocks) {
     std::vector<Index>& mark = markers.local();
     if (mark.empty()) mark.assign(np, -1);
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      std::int64_t n = 0;
-      for (std::int64_t e = inc.start[i]; e < inc.start[i + 1]; ++e) {
-        const Index c = inc.cells[e];
-        const Index* nodes = mesh.cell_nodes(c);
-        const int nn = mesh.cell_size(c);
-        for (int a = 0; a < nn; ++a) {
-          if (mark[nodes[a]] != static_cast<Index>(i)) {
-            mark[nodes[a]] = static_cast<Index>(i);
-            ++n;
+    for (std::int64_t blk = blocks.begin(); blk != blocks.end(); ++blk) {
+      std::vector<Index>& cols = columns[blk];
+      const std::int64_t r1 = std::min(np, (blk + 1) * kRows);
+      cols.reserve(static_cast<std::size_t>(r1 - blk * kRows) * 28);  // a hex row: 27
+      for (std::int64_t i = blk * kRows; i < r1; ++i) {
+        const std::size_t first = cols.size();
+        for (std::int64_t e = inc.start[i]; e < inc.start[i + 1]; ++e) {
+          const Index c = inc.cells[e];
+          const Index* nodes = mesh.cell_nodes(c);
+          const int nn = mesh.cell_size(c);
+          for (int a = 0; a < nn; ++a) {
+            if (mark[nodes[a]] != static_cast<Index>(i)) {
+              mark[nodes[a]] = static_cast<Index>(i);
+              cols.push_back(nodes[a]);
+            }
           }
         }
+        // Isolated nodes (in no cell) keep a diagonal entry: K stays square and the
+        // solver can refuse them by name.
+        if (cols.size() == first) cols.push_back(static_cast<Index>(i));
+        sort_small(cols.data() + first, static_cast<std::int64_t>(cols.size() - first));
+        counts[i + 1] = static_cast<std::int64_t>(cols.size() - first);
       }
-      // Isolated nodes (in no cell) keep a diagonal entry: K stays square and the solver
-      // can refuse or fix them.
-      counts[i + 1] = std::max<std::int64_t>(n, 1);
     }
   });
   for (std::int64_t i = 0; i < np; ++i) counts[i + 1] += counts[i];
@@ -205,6 +227,7 @@ Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseM
     return Status::error(ErrorCode::kTooLarge, "assembly: " + std::to_string(nnz) +
                                                    " matrix entries exceed the 32-bit index limit");
   }
+  markers.clear();
   k.resize(np, np);
   k.makeCompressed();
   k.resizeNonZeros(nnz);
@@ -212,31 +235,18 @@ Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseM
   auto* inner = k.innerIndexPtr();
   detail::advise_huge_pages(inner, sizeof(*inner) * nnz);
   detail::advise_huge_pages(k.valuePtr(), sizeof(double) * nnz);
-  for (std::int64_t i = 0; i <= np; ++i)
+  for (std::int64_t i = 0; i <= np; ++i) {
     outer[i] = static_cast<SparseMatrix::StorageIndex>(counts[i]);
-  for (auto& m : markers) std::fill(m.begin(), m.end(), -1);
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, np), [&](const auto& range) {
-    std::vector<Index>& mark = markers.local();
-    if (mark.empty()) mark.assign(np, -1);
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      auto* row = inner + outer[i];
-      std::int64_t n = 0;
-      for (std::int64_t e = inc.start[i]; e < inc.start[i + 1]; ++e) {
-        const Index c = inc.cells[e];
-        const Index* nodes = mesh.cell_nodes(c);
-        const int nn = mesh.cell_size(c);
-        for (int a = 0; a < nn; ++a) {
-          if (mark[nodes[a]] != static_cast<Index>(i)) {
-            mark[nodes[a]] = static_cast<Index>(i);
-            row[n++] = nodes[a];
-          }
-        }
-      }
-      if (n == 0) row[n++] = static_cast<SparseMatrix::StorageIndex>(i);
-      std::sort(row, row + n);
+  }
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, num_blocks, 1), [&](const auto& blocks) {
+    for (std::int64_t blk = blocks.begin(); blk != blocks.end(); ++blk) {
+      std::copy(columns[blk].begin(), columns[blk].end(), inner + counts[blk * kRows]);
+      std::vector<Index>().swap(columns[blk]);
     }
   });
-  std::fill(k.valuePtr(), k.valuePtr() + nnz, 0.0);
+  double* values = k.valuePtr();
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nnz, 1 << 16),
+                    [&](const auto& r) { std::fill(values + r.begin(), values + r.end(), 0.0); });
   return Status::ok();
 }
 
