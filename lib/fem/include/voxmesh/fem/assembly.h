@@ -65,12 +65,17 @@ struct ConductivityModel {
 
 struct AssemblyOptions {
   double length_unit_m = 1e-3;  // metres per mesh coordinate unit
-  // Quadrature degree for non-affine cells (hexahedra, wedges, pyramids): 2 = 2x2x2 Gauss.
+  // Quadrature degree for non-affine cells (hexahedra, wedges, pyramids): 2 = 2x2x2 Gauss,
+  // 1..18. Tetrahedra always take one point (constant gradients). Loads use degree + 1.
   int degree = 2;
   Status validate() const;
 };
 
-// K_ij = sum_e int_e grad phi_i . sigma_e grad phi_j dV. Multi-threaded (TBB) over cells.
+// K_ij = sum_e int_e grad phi_i . sigma_e grad phi_j dV, sigma_e the tensor at the cell's
+// centroid. Multi-threaded (TBB) and deterministic: the same bits for every thread count
+// (cells in chunks; each row sums its cells' contributions in cell order). Peak memory: K
+// (12 bytes per entry, ~27 entries per hexahedral node) + the node-cell incidence + a
+// 134 MB block buffer; 1 mm phantom (8 M hexahedra): 3.0 GB, 16-20 s on 2 cores.
 // kUnsupportedFormat for a cell type element.h does not support (or 2-D cells),
 // kInvalidArgument for a bad conductivity model, kQualityFailure for an element with
 // det J <= 0 at a quadrature point (naming the cell).
@@ -83,7 +88,8 @@ Status add_face_flux(const mesh::Mesh& mesh, const std::vector<mesh::CellFace>& 
                      const std::function<double(const double* x_mm)>& g,
                      const AssemblyOptions& options, Eigen::VectorXd& load);
 
-// Source term: load_i += int f phi_i dV, f(x_mm) in A/m^3.
+// Source term: load_i += int f phi_i dV, f(x_mm) in A/m^3. Sequential (f need not be
+// thread-safe).
 Status add_volume_source(const mesh::Mesh& mesh, const std::function<double(const double* x_mm)>& f,
                          const AssemblyOptions& options, Eigen::VectorXd& load);
 

@@ -19,7 +19,9 @@ struct EnergyNorm {
 
 // Over the cells with cell_mask[c] != 0 (empty mask: all), sigma the cell's tensor, the
 // exact gradient (V/m at a point in mm) sampled at the quadrature points of degree
-// options.degree + 2. kInvalidArgument for sizes or a bad model.
+// options.degree + 2 (tets included). exact_gradient is called from several threads at once
+// (TBB): it must be thread-safe (a const analytic solution is, if its methods keep no state).
+// Deterministic sum. kInvalidArgument for sizes or a bad model, kQualityFailure for det J <= 0.
 Result<EnergyNorm> energy_norm_error(const mesh::Mesh& mesh, const ConductivityModel& sigma,
                                      const Eigen::VectorXd& u,
                                      const std::function<Vec3(const Vec3& x_mm)>& exact_gradient,
