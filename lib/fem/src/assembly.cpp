@@ -20,18 +20,6 @@ namespace {
 
 Status invalid(const std::string& m) { return Status::error(ErrorCode::kInvalidArgument, m); }
 
-// Lock-free add on a plain double (GCC/Clang generic atomics): cells sharing a node are
-// assembled by different threads at once only at chunk borders, so contention is rare.
-inline void atomic_add(double* target, double v) {
-  double old;
-  __atomic_load(target, &old, __ATOMIC_RELAXED);
-  double desired = old + v;
-  while (!__atomic_compare_exchange(target, &old, &desired, /*weak=*/true, __ATOMIC_RELAXED,
-                                    __ATOMIC_RELAXED)) {
-    desired = old + v;
-  }
-}
-
 inline void atomic_min(std::atomic<std::int64_t>& a, std::int64_t v) {
   std::int64_t cur = a.load(std::memory_order_relaxed);
   while (v < cur && !a.compare_exchange_weak(cur, v, std::memory_order_relaxed)) {
@@ -183,32 +171,54 @@ bool element_stiffness(const ReferenceRule& rule, const double* coords, const do
   return true;
 }
 
+// Insertion sort: rows hold ~27 (hexahedra) to ~15 (tetrahedra) entries.
+void sort_small(Index* v, std::int64_t n) {
+  for (std::int64_t i = 1; i < n; ++i) {
+    const Index x = v[i];
+    std::int64_t j = i;
+    for (; j > 0 && v[j - 1] > x; --j) v[j] = v[j - 1];
+    v[j] = x;
+  }
+}
+
 // The symmetric sparsity pattern of K (row i: every node sharing a cell with i, sorted),
-// written straight into k's compressed storage.
+// written straight into k's compressed storage. One pass over the rows in blocks: each
+// block's rows go to a buffer of its own (the column ids, freed after the copy), then the
+// prefix sum places them.
 Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseMatrix& k) {
   const std::int64_t np = mesh.num_points();
+  constexpr std::int64_t kRows = 1 << 16;
+  const std::int64_t num_blocks = (np + kRows - 1) / kRows;
+  std::vector<std::vector<Index>> columns(num_blocks);
   std::vector<std::int64_t> counts(np + 1, 0);
-  // Per-thread "last row that saw this node" markers: dedupe without sorting.
+  // Per-thread "last row that saw this node" markers: dedupe without a search.
   tbb::enumerable_thread_specific<std::vector<Index>> markers;
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, np), [&](const auto& range) {
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, num_blocks, 1), [&](const auto& blocks) {
     std::vector<Index>& mark = markers.local();
     if (mark.empty()) mark.assign(np, -1);
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      std::int64_t n = 0;
-      for (std::int64_t e = inc.start[i]; e < inc.start[i + 1]; ++e) {
-        const Index c = inc.cells[e];
-        const Index* nodes = mesh.cell_nodes(c);
-        const int nn = mesh.cell_size(c);
-        for (int a = 0; a < nn; ++a) {
-          if (mark[nodes[a]] != static_cast<Index>(i)) {
-            mark[nodes[a]] = static_cast<Index>(i);
-            ++n;
+    for (std::int64_t blk = blocks.begin(); blk != blocks.end(); ++blk) {
+      std::vector<Index>& cols = columns[blk];
+      const std::int64_t r1 = std::min(np, (blk + 1) * kRows);
+      cols.reserve(static_cast<std::size_t>(r1 - blk * kRows) * 28);  // a hex row: 27
+      for (std::int64_t i = blk * kRows; i < r1; ++i) {
+        const std::size_t first = cols.size();
+        for (std::int64_t e = inc.start[i]; e < inc.start[i + 1]; ++e) {
+          const Index c = inc.cells[e];
+          const Index* nodes = mesh.cell_nodes(c);
+          const int nn = mesh.cell_size(c);
+          for (int a = 0; a < nn; ++a) {
+            if (mark[nodes[a]] != static_cast<Index>(i)) {
+              mark[nodes[a]] = static_cast<Index>(i);
+              cols.push_back(nodes[a]);
+            }
           }
         }
+        // Isolated nodes (in no cell) keep a diagonal entry: K stays square and the
+        // solver can refuse them by name.
+        if (cols.size() == first) cols.push_back(static_cast<Index>(i));
+        sort_small(cols.data() + first, static_cast<std::int64_t>(cols.size() - first));
+        counts[i + 1] = static_cast<std::int64_t>(cols.size() - first);
       }
-      // Isolated nodes (in no cell) keep a diagonal entry: K stays square and the solver
-      // can refuse or fix them.
-      counts[i + 1] = std::max<std::int64_t>(n, 1);
     }
   });
   for (std::int64_t i = 0; i < np; ++i) counts[i + 1] += counts[i];
@@ -217,6 +227,7 @@ Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseM
     return Status::error(ErrorCode::kTooLarge, "assembly: " + std::to_string(nnz) +
                                                    " matrix entries exceed the 32-bit index limit");
   }
+  markers.clear();
   k.resize(np, np);
   k.makeCompressed();
   k.resizeNonZeros(nnz);
@@ -224,31 +235,18 @@ Status build_pattern(const mesh::Mesh& mesh, const mesh::NodeCells& inc, SparseM
   auto* inner = k.innerIndexPtr();
   detail::advise_huge_pages(inner, sizeof(*inner) * nnz);
   detail::advise_huge_pages(k.valuePtr(), sizeof(double) * nnz);
-  for (std::int64_t i = 0; i <= np; ++i)
+  for (std::int64_t i = 0; i <= np; ++i) {
     outer[i] = static_cast<SparseMatrix::StorageIndex>(counts[i]);
-  for (auto& m : markers) std::fill(m.begin(), m.end(), -1);
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, np), [&](const auto& range) {
-    std::vector<Index>& mark = markers.local();
-    if (mark.empty()) mark.assign(np, -1);
-    for (std::int64_t i = range.begin(); i != range.end(); ++i) {
-      auto* row = inner + outer[i];
-      std::int64_t n = 0;
-      for (std::int64_t e = inc.start[i]; e < inc.start[i + 1]; ++e) {
-        const Index c = inc.cells[e];
-        const Index* nodes = mesh.cell_nodes(c);
-        const int nn = mesh.cell_size(c);
-        for (int a = 0; a < nn; ++a) {
-          if (mark[nodes[a]] != static_cast<Index>(i)) {
-            mark[nodes[a]] = static_cast<Index>(i);
-            row[n++] = nodes[a];
-          }
-        }
-      }
-      if (n == 0) row[n++] = static_cast<SparseMatrix::StorageIndex>(i);
-      std::sort(row, row + n);
+  }
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, num_blocks, 1), [&](const auto& blocks) {
+    for (std::int64_t blk = blocks.begin(); blk != blocks.end(); ++blk) {
+      std::copy(columns[blk].begin(), columns[blk].end(), inner + counts[blk * kRows]);
+      std::vector<Index>().swap(columns[blk]);
     }
   });
-  std::fill(k.valuePtr(), k.valuePtr() + nnz, 0.0);
+  double* values = k.valuePtr();
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, nnz, 1 << 16),
+                    [&](const auto& r) { std::fill(values + r.begin(), values + r.end(), 0.0); });
   return Status::ok();
 }
 
@@ -358,10 +356,8 @@ Result<SparseMatrix> assemble_stiffness(const mesh::Mesh& mesh, const Conductivi
   }
 
   SparseMatrix k;
-  {
-    const mesh::NodeCells inc = mesh::node_cells(mesh);
-    VOXMESH_RETURN_IF_ERROR(build_pattern(mesh, inc, k));
-  }
+  const mesh::NodeCells inc = mesh::node_cells(mesh);
+  VOXMESH_RETURN_IF_ERROR(build_pattern(mesh, inc, k));
   const RuleSet rules(options.degree, 1);
   const LabelTable table(sigma);
   const double scale = options.length_unit_m;  // (1/L)^2 from the gradients, L^3 from dV
@@ -370,33 +366,82 @@ Result<SparseMatrix> assemble_stiffness(const mesh::Mesh& mesh, const Conductivi
   double* values = k.valuePtr();
   std::atomic<std::int64_t> bad_cell{std::numeric_limits<std::int64_t>::max()};
 
-  // Element matrices are formed and scattered cell by cell (no per-cell blocks kept):
-  // peak memory is the matrix plus the node-cell incidence.
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, mesh.num_cells(), 1024),
-                    [&](const auto& range) {
-                      double coords[3 * kMaxCellNodes], centroid[3], s[9];
-                      double ke[kMaxCellNodes * kMaxCellNodes];
-                      for (std::int64_t c = range.begin(); c != range.end(); ++c) {
-                        const CellType t = mesh.cell_type(c);
-                        const ReferenceRule& rule = rules[t];
-                        const int nn = rule.num_nodes;
-                        const Index* nodes = mesh.cell_nodes(c);
-                        gather_coords(mesh, nodes, nn, coords, centroid);
-                        tensor_of(table.values[mesh.labels[c]], sigma.centre_mm, centroid, s);
-                        if (!element_stiffness(rule, coords, s, scale, ke)) {
-                          atomic_min(bad_cell, c);
-                          continue;
-                        }
-                        for (int a = 0; a < nn; ++a) {
-                          const auto* row = inner + outer[nodes[a]];
-                          const auto* end = inner + outer[nodes[a] + 1];
-                          for (int b = 0; b < nn; ++b) {
-                            const auto* pos = std::lower_bound(row, end, nodes[b]);
-                            atomic_add(values + (pos - inner), ke[a * nn + b]);
-                          }
-                        }
-                      }
-                    });
+  // Deterministic and lock-free: cells go in chunks; a chunk's element matrices are formed
+  // in parallel into one buffer (kChunk x 64 doubles, 134 MB: never all cells' blocks at
+  // once), then scattered in parallel over the rows, each row taking its cells' rows in
+  // ascending cell order. So K has the same bits for every thread count and run, and the
+  // peak stays the matrix plus the node-cell incidence plus the buffer.
+  constexpr std::int64_t kChunk = std::int64_t{1} << 18;
+  constexpr int kBlock = kMaxCellNodes * kMaxCellNodes;
+  const std::int64_t num_cells = mesh.num_cells();
+  std::vector<double> blocks(static_cast<std::size_t>(std::min(kChunk, num_cells)) * kBlock);
+  std::vector<std::int64_t> cursor(inc.start.begin(), inc.start.end() - 1);
+  for (std::int64_t c0 = 0; c0 < num_cells; c0 += kChunk) {
+    const std::int64_t c1 = std::min(num_cells, c0 + kChunk);
+    tbb::parallel_for(tbb::blocked_range<std::int64_t>(c0, c1, 1024), [&](const auto& range) {
+      // Voxel meshes are mostly translated copies of one cell with one tensor: a cell whose
+      // shape (coordinates relative to its first node), type and tensor equal those of the
+      // previous cell reuses its matrix (bit-identical, so determinism is kept).
+      double coords[3 * kMaxCellNodes], centroid[3], s[9];
+      double last_shape[3 * kMaxCellNodes], last_s[9];
+      CellType last_type{};
+      const double* last_block = nullptr;
+      for (std::int64_t c = range.begin(); c != range.end(); ++c) {
+        const CellType t = mesh.cell_type(c);
+        const ReferenceRule& rule = rules[t];
+        const int nn = rule.num_nodes;
+        gather_coords(mesh, mesh.cell_nodes(c), nn, coords, centroid);
+        tensor_of(table.values[mesh.labels[c]], sigma.centre_mm, centroid, s);
+        double shape[3 * kMaxCellNodes];
+        for (int i = 0; i < 3 * nn; ++i) shape[i] = coords[i] - coords[i % 3];
+        double* block = &blocks[(c - c0) * kBlock];
+        if (last_block && t == last_type && std::equal(shape, shape + 3 * nn, last_shape) &&
+            std::equal(s, s + 9, last_s)) {
+          std::copy(last_block, last_block + nn * nn, block);
+          continue;
+        }
+        // The matrix depends on the shape only: computing it from `shape` makes reuse exact.
+        if (!element_stiffness(rule, shape, s, scale, block)) {
+          atomic_min(bad_cell, c);
+          last_block = nullptr;
+          continue;
+        }
+        std::copy(shape, shape + 3 * nn, last_shape);
+        std::copy(s, s + 9, last_s);
+        last_type = t;
+        last_block = block;
+      }
+    });
+    if (bad_cell.load() != std::numeric_limits<std::int64_t>::max()) break;
+    // The node ids this chunk touches (a narrow band for voxel meshes).
+    Index lo = std::numeric_limits<Index>::max(), hi = -1;
+    for (auto p = mesh.cell_begin(c0);
+         p < (c1 == num_cells ? static_cast<std::int64_t>(mesh.connectivity.size())
+                              : mesh.cell_begin(c1));
+         ++p) {
+      lo = std::min(lo, mesh.connectivity[p]);
+      hi = std::max(hi, mesh.connectivity[p]);
+    }
+    tbb::parallel_for(tbb::blocked_range<Index>(lo, hi + 1, 2048), [&](const auto& range) {
+      for (Index i = range.begin(); i != range.end(); ++i) {
+        std::int64_t e = cursor[i];
+        const auto* row = inner + outer[i];
+        const auto* end = inner + outer[i + 1];
+        for (; e < inc.start[i + 1] && inc.cells[e] < c1; ++e) {
+          const Index c = inc.cells[e];
+          const Index* nodes = mesh.cell_nodes(c);
+          const int nn = mesh.cell_size(c);
+          int a = 0;
+          while (a < nn && nodes[a] != i) ++a;
+          const double* ke = &blocks[(c - c0) * kBlock + a * nn];
+          for (int b = 0; b < nn; ++b) {
+            values[std::lower_bound(row, end, nodes[b]) - inner] += ke[b];
+          }
+        }
+        cursor[i] = e;
+      }
+    });
+  }
   const std::int64_t bad = bad_cell.load();
   if (bad != std::numeric_limits<std::int64_t>::max()) {
     return Status::error(ErrorCode::kQualityFailure,
