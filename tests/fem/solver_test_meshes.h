@@ -3,6 +3,8 @@
 // interior distortion, boundary faces and nodes.
 #pragma once
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -10,6 +12,7 @@
 #include <random>
 #include <vector>
 
+#include "voxmesh/fem/assembly.h"
 #include "voxmesh/mesh/cell_type.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/mesh/sets.h"
@@ -220,6 +223,43 @@ inline std::vector<mesh::CellFace> boundary_faces(
     if (ok) faces.push_back({f.cell[0], f.local[0]});
   }
   return faces;
+}
+
+// Solves K u = load with u = values_all on `fixed` by a direct factorisation (LDLT) of the
+// reduced system: the reference, independent of solve.cpp. values_all has #points entries
+// (only those of the fixed nodes are read).
+inline Eigen::VectorXd direct_reference_solve(const SparseMatrix& k, const Eigen::VectorXd& load,
+                                              const std::vector<Index>& fixed,
+                                              const Eigen::VectorXd& values_all) {
+  const Eigen::Index n = k.rows();
+  std::vector<int> map(n, 0);
+  Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
+  for (Index f : fixed) {
+    map[f] = -1;
+    u[f] = values_all[f];
+  }
+  int nf = 0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (map[i] >= 0) map[i] = nf++;
+  std::vector<Eigen::Triplet<double>> t;
+  Eigen::VectorXd b(nf);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (map[i] < 0) continue;
+    b[map[i]] = load[i];
+    for (SparseMatrix::InnerIterator it(k, i); it; ++it) {
+      if (map[it.col()] >= 0)
+        t.emplace_back(map[i], map[it.col()], it.value());
+      else
+        b[map[i]] -= it.value() * u[it.col()];
+    }
+  }
+  Eigen::SparseMatrix<double> kff(nf, nf);
+  kff.setFromTriplets(t.begin(), t.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(kff);
+  const Eigen::VectorXd x = ldlt.solve(b);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (map[i] >= 0) u[i] = x[map[i]];
+  return u;
 }
 
 }  // namespace voxmesh::fem::solver_test

@@ -24,42 +24,6 @@ ConductivityModel assembly_iso(double s, Label label = 1) {
   return m;
 }
 
-// Solves K u = load with u = values on `fixed` by a direct factorisation of the reduced
-// system (independent of solve.cpp).
-Eigen::VectorXd assembly_direct_solve(const SparseMatrix& k, const Eigen::VectorXd& load,
-                                      const std::vector<Index>& fixed,
-                                      const Eigen::VectorXd& fixed_values_all) {
-  const Eigen::Index n = k.rows();
-  std::vector<int> map(n, 0);
-  for (Index f : fixed) map[f] = -1;
-  int nf = 0;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (map[i] >= 0) map[i] = nf++;
-  std::vector<Eigen::Triplet<double>> t;
-  Eigen::VectorXd b(nf);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (map[i] < 0) continue;
-    double r = load[i];
-    for (SparseMatrix::InnerIterator it(k, i); it; ++it) {
-      if (map[it.col()] >= 0) {
-        t.emplace_back(map[i], map[it.col()], it.value());
-      } else {
-        r -= it.value() * fixed_values_all[it.col()];
-      }
-    }
-    b[map[i]] = r;
-  }
-  Eigen::SparseMatrix<double> kff(nf, nf);
-  kff.setFromTriplets(t.begin(), t.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(kff);
-  EXPECT_EQ(ldlt.info(), Eigen::Success);
-  const Eigen::VectorXd x = ldlt.solve(b);
-  Eigen::VectorXd u = fixed_values_all;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (map[i] >= 0) u[i] = x[map[i]];
-  return u;
-}
-
 // u = a + g . x (x in mm, u in V).
 struct AssemblyLinearField {
   double a = 0.7;
@@ -113,8 +77,8 @@ TEST_P(AssemblyPatch, LinearFieldIsReproducedExactly) {
   assembly_expect_symmetric_zero_row_sums(*k);
   const AssemblyLinearField field;
   const Eigen::VectorXd exact = field.at_nodes(m);
-  const Eigen::VectorXd u =
-      assembly_direct_solve(*k, Eigen::VectorXd::Zero(m.num_points()), boundary_nodes(m), exact);
+  const Eigen::VectorXd u = solver_test::direct_reference_solve(
+      *k, Eigen::VectorXd::Zero(m.num_points()), boundary_nodes(m), exact);
   EXPECT_LT(assembly_max_rel_error(u, exact), 1e-10);
 }
 
@@ -151,7 +115,7 @@ TEST_P(AssemblyPatch, NeumannAndDirichletLinearFieldIsExact) {
     if (yz) fixed.push_back(static_cast<Index>(p));
   }
   const Eigen::VectorXd exact = field.at_nodes(m);
-  const Eigen::VectorXd u = assembly_direct_solve(*k, load, fixed, exact);
+  const Eigen::VectorXd u = solver_test::direct_reference_solve(*k, load, fixed, exact);
   EXPECT_LT(assembly_max_rel_error(u, exact), 1e-10);
 }
 
@@ -192,8 +156,8 @@ TEST(Assembly, TwoLabelsIsotropicAndAnisotropicWithContinuousFlux) {
     assembly_expect_symmetric_zero_row_sums(*k);
     const AssemblyLinearField field;
     const Eigen::VectorXd exact = field.at_nodes(m);
-    const Eigen::VectorXd u =
-        assembly_direct_solve(*k, Eigen::VectorXd::Zero(m.num_points()), boundary_nodes(m), exact);
+    const Eigen::VectorXd u = solver_test::direct_reference_solve(
+        *k, Eigen::VectorXd::Zero(m.num_points()), boundary_nodes(m), exact);
     EXPECT_LT(assembly_max_rel_error(u, exact), 1e-10) << (mixed ? "mixed" : "hex");
   }
 }

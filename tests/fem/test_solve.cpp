@@ -23,35 +23,9 @@ ConductivityModel solve_iso(double s) {
 // Reference: the reduced system by a direct LDLT.
 Eigen::VectorXd solve_direct_reference(const SparseMatrix& k, const Eigen::VectorXd& load,
                                        const DirichletCondition& d) {
-  const Eigen::Index n = k.rows();
-  std::vector<int> map(n, 0);
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(n);
-  for (std::size_t i = 0; i < d.nodes.size(); ++i) {
-    map[d.nodes[i]] = -1;
-    u[d.nodes[i]] = d.values[i];
-  }
-  int nf = 0;
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (map[i] >= 0) map[i] = nf++;
-  std::vector<Eigen::Triplet<double>> t;
-  Eigen::VectorXd b(nf);
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (map[i] < 0) continue;
-    b[map[i]] = load[i];
-    for (SparseMatrix::InnerIterator it(k, i); it; ++it) {
-      if (map[it.col()] >= 0)
-        t.emplace_back(map[i], map[it.col()], it.value());
-      else
-        b[map[i]] -= it.value() * u[it.col()];
-    }
-  }
-  Eigen::SparseMatrix<double> kff(nf, nf);
-  kff.setFromTriplets(t.begin(), t.end());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(kff);
-  const Eigen::VectorXd x = ldlt.solve(b);
-  for (Eigen::Index i = 0; i < n; ++i)
-    if (map[i] >= 0) u[i] = x[map[i]];
-  return u;
+  Eigen::VectorXd all = Eigen::VectorXd::Zero(k.rows());
+  for (std::size_t i = 0; i < d.nodes.size(); ++i) all[d.nodes[i]] = d.values[i];
+  return solver_test::direct_reference_solve(k, load, d.nodes, all);
 }
 
 class SolvePreconditioners : public ::testing::TestWithParam<Preconditioner> {};

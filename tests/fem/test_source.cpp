@@ -5,6 +5,7 @@
 #include <random>
 #include <vector>
 
+#include "fem/solver_test_meshes.h"
 #include "voxmesh/fem/element.h"
 #include "voxmesh/fem/source.h"
 #include "voxmesh/mesh/cell_type.h"
@@ -12,40 +13,11 @@
 namespace voxmesh::fem {
 namespace {
 
-// n^3 hexahedra of edge h from the origin, interior nodes moved by up to `jitter` h; or
-// each hex split into its 6 covering tets.
-mesh::Mesh source_test_cube(int n, double h, double jitter, bool tets, unsigned seed = 7) {
-  mesh::Mesh m;
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> d(-jitter * h, jitter * h);
-  const int v = n + 1;
-  for (int k = 0; k < v; ++k)
-    for (int j = 0; j < v; ++j)
-      for (int i = 0; i < v; ++i) {
-        const bool interior = i > 0 && j > 0 && k > 0 && i < n && j < n && k < n;
-        m.points.push_back(i * h + (interior ? d(rng) : 0));
-        m.points.push_back(j * h + (interior ? d(rng) : 0));
-        m.points.push_back(k * h + (interior ? d(rng) : 0));
-      }
-  auto id = [v](int i, int j, int k) { return static_cast<Index>(i + v * (j + v * k)); };
-  m.set_uniform(tets ? mesh::CellType::kTetrahedron : mesh::CellType::kHexahedron);
-  const auto& hex = mesh::cell_info(mesh::CellType::kHexahedron);
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const Index c[8] = {
-            id(i, j, k),     id(i + 1, j, k),     id(i + 1, j + 1, k),     id(i, j + 1, k),
-            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
-        if (!tets) {
-          m.add_cell(mesh::CellType::kHexahedron, c, 1);
-          continue;
-        }
-        for (int t = 0; t < hex.num_tets; ++t) {
-          const Index tn[4] = {c[hex.tets[t][0]], c[hex.tets[t][1]], c[hex.tets[t][2]],
-                               c[hex.tets[t][3]]};
-          m.add_cell(mesh::CellType::kTetrahedron, tn, 1);
-        }
-      }
+// n^3 hexahedra of edge h from the origin (or their Kuhn tets), interior nodes moved by up
+// to `jitter` h.
+mesh::Mesh source_test_cube(int n, double h, double jitter, bool tets) {
+  mesh::Mesh m = tets ? solver_test::tet_box(n, h) : solver_test::hex_box(n, h);
+  if (jitter > 0) solver_test::distort_interior(m, h, jitter, 7);
   return m;
 }
 
