@@ -12,14 +12,12 @@
 
 #include "aggregation_amg.h"
 #include "huge_pages.h"
+#include "voxmesh/core/timer.h"
 
 namespace voxmesh::fem {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 Status invalid(const std::string& m) { return Status::error(ErrorCode::kInvalidArgument, m); }
 

@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "voxmesh/core/timer.h"
 #include "voxmesh/fem/error_norms.h"
 #include "voxmesh/fem/measures.h"
 #include "voxmesh/fem/source.h"
@@ -14,10 +15,6 @@
 
 namespace voxmesh::fem {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 // Nodes on faces of one cell only.
 std::vector<Index> boundary_nodes(const mesh::Mesh& mesh) {

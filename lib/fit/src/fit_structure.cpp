@@ -6,6 +6,7 @@
 #include <string>
 #include <utility>
 
+#include "voxmesh/core/timer.h"
 #include "voxmesh/fit/node_mapping.h"
 #include "voxmesh/templates/voxelise.h"
 
@@ -58,10 +59,6 @@ nlohmann::json StructureFitReport::to_json() const {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 std::int64_t count_label(const image::LabelImage& image, Label label) {
   const auto& v = image.labels();

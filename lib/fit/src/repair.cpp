@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "voxmesh/core/timer.h"
 #include "voxmesh/mesh/cell_type.h"
 #include "voxmesh/mesh/topology.h"
 #include "voxmesh/templates/surface_tags.h"
@@ -21,9 +22,6 @@ namespace voxmesh::fit {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
 
 Status bad_options(const std::string& m) {
   return Status::error(ErrorCode::kInvalidArgument, "repair options: " + m);

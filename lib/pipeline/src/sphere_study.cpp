@@ -6,15 +6,12 @@
 #include <string>
 #include <utility>
 
+#include "voxmesh/core/timer.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
 #include "voxmesh/validate/phantom.h"
 
 namespace voxmesh::pipeline {
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 bool strip_suffix(std::string& name, const std::string& suffix) {
   if (name.size() <= suffix.size() ||

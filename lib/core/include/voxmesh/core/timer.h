@@ -8,6 +8,11 @@
 
 namespace voxmesh {
 
+// Seconds of wall clock since `start` (a steady_clock reading).
+inline double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
 class PhaseTimer {
  public:
   PhaseTimer() : start_(std::chrono::steady_clock::now()) {}
