@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace voxmesh::fem {
@@ -11,6 +12,19 @@ namespace {
 // Rules are precomputed up to this degree (once, thread-safe static initialisation).
 constexpr int kMaxDegree = 20;
 
+// P_n(z) by the three-term recurrence, and P_n'(z) = n (z P_n - P_{n-1}) / (z^2 - 1)
+// (|z| < 1), returned as {P_n, P_n'}.
+std::pair<double, double> legendre_with_derivative(int n, double z) {
+  double p0 = 1, p1 = z;
+  for (int k = 2; k <= n; ++k) {
+    const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
+    p0 = p1;
+    p1 = p2;
+  }
+  if (n == 1) p0 = 1;
+  return {p1, n * (z * p1 - p0) / (z * z - 1)};
+}
+
 // Gauss-Legendre nodes and weights on [0, 1] with n points (exact to degree 2n - 1):
 // Newton on P_n from the Chebyshev-like initial guess cos(pi (i + 3/4) / (n + 1/2)).
 void gauss_legendre01(int n, std::vector<double>& x, std::vector<double>& w) {
@@ -18,30 +32,14 @@ void gauss_legendre01(int n, std::vector<double>& x, std::vector<double>& w) {
   w.assign(n, 0);
   for (int i = 0; i < n; ++i) {
     double z = std::cos(M_PI * (i + 0.75) / (n + 0.5));
-    double dp = 1;
     for (int it = 0; it < 100; ++it) {
-      double p0 = 1, p1 = z;
-      for (int k = 2; k <= n; ++k) {
-        const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-        p0 = p1;
-        p1 = p2;
-      }
-      if (n == 1) p0 = 1;
-      // P_n'(z) = n (z P_n - P_{n-1}) / (z^2 - 1)
-      dp = n * (z * p1 - p0) / (z * z - 1);
-      const double dz = p1 / dp;
+      const auto [p, dp] = legendre_with_derivative(n, z);
+      const double dz = p / dp;
       z -= dz;
       if (std::abs(dz) < 1e-16) break;
     }
-    // Recompute P_n' at the converged node for the weight.
-    double p0 = 1, p1 = z;
-    for (int k = 2; k <= n; ++k) {
-      const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-      p0 = p1;
-      p1 = p2;
-    }
-    if (n == 1) p0 = 1;
-    dp = n * (z * p1 - p0) / (z * z - 1);
+    // P_n' at the converged node for the weight.
+    const double dp = legendre_with_derivative(n, z).second;
     x[i] = 0.5 * (1 - z);
     w[i] = 1.0 / ((1 - z * z) * dp * dp);  // 2 / ((1 - z^2) P'^2) on [-1,1], halved
   }
