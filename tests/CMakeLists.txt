@@ -28,8 +28,14 @@ endif()
 # the sources compile in batches of 5, so their anonymous-namespace helpers need distinct
 # names; NO_UNITY compiles a module's files one by one (io: many same-named helpers).
 # A listed module without test sources is a configuration error, not an empty suite.
+# CTest starts tests in descending COST order when it has no timings of its own (a clean
+# clone): long tests get COST 100 and COST n raises a module's other tests, so the slow
+# ones start first instead of trailing the -j2 run alone.
 function(voxmesh_test module)
-  cmake_parse_arguments(T "LONG;NO_UNITY" "LONG_TESTS" "DEPS" ${ARGN})
+  cmake_parse_arguments(T "LONG;NO_UNITY" "LONG_TESTS;COST" "DEPS" ${ARGN})
+  if(NOT T_COST)
+    set(T_COST 0)
+  endif()
   file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/*.cpp)
   if(NOT SOURCES)
     message(FATAL_ERROR "voxmesh_test(${module}): no test sources in "
@@ -42,14 +48,15 @@ function(voxmesh_test module)
   endif()
   if(T_LONG)
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60
-                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long)
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long COST 100)
   elseif(T_LONG_TESTS)
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_FILTER "${T_LONG_TESTS}"
-                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long)
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} LABELS long COST 100)
     gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${T_LONG_TESTS}"
-                         PROPERTIES ${VOXMESH_TEST_PROPERTIES})
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} COST ${T_COST})
   else()
-    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60 PROPERTIES ${VOXMESH_TEST_PROPERTIES})
+    gtest_discover_tests(test_${module} DISCOVERY_TIMEOUT 60
+                         PROPERTIES ${VOXMESH_TEST_PROPERTIES} COST ${T_COST})
   endif()
 endfunction()
 
@@ -65,7 +72,10 @@ voxmesh_test(order DEPS voxmesh::order)
 voxmesh_test(fem DEPS voxmesh::fem voxmesh::pipeline voxmesh::validate TBB::tbb)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
-voxmesh_test(templates LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*"
+# The meniscus parameter fits (Ceres over a voxelised template: 7-19 s in Release, 1-2 min
+# each under ASan) run in the Release job only.
+voxmesh_test(templates COST 10
+             LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*:FitParams.RecoversKnownMeniscusParameters:FitParams.MirroredFrame:FitParams.SimilarityPoseFoldsTheScaleIntoTheLengths"
              DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
 # Whole fits (registration + repair, 4-17 s each in Release; minutes under ASan) and the
 # CalculiX solve run in the Release job only.
@@ -76,8 +86,8 @@ voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate Pk
 # Slow (> 30 s in Release on the 2-core machine, or minutes under ASan): the referee over
 # every element type and format, nibabel on an oblique knee, and improve's Ceres-only
 # untangling (LM over every tangled node of the 8 mm phantom).
-voxmesh_test(cli DEPS voxmesh::io voxmesh::validate
-             LONG_TESTS "FitCli.*:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+voxmesh_test(cli COST 10 DEPS voxmesh::io voxmesh::validate
+             LONG_TESTS "FitCli.*:TemplateFitCli.FitsAndWritesTheTemplateAndReport:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
 # Every test there is long, which the sanitiser job (.ci/run) leaves out: sanitiser builds
 # skip compiling them.

@@ -12,6 +12,7 @@
 #include "voxmesh/image/label_ops.h"
 #include "voxmesh/io/image_io.h"
 #include "voxmesh/io/label_names.h"
+#include "voxmesh/io/material_file.h"
 #include "voxmesh/io/mesh_io.h"
 #include "voxmesh/mesh/operations.h"
 #include "voxmesh/mesh/surface.h"
@@ -27,6 +28,10 @@ struct MeshArgs {
   std::string output;
   std::string element = "hex";
   int e_min = 1;
+  int e_max = 0;  // 0: e_min (isotropic)
+  std::vector<int> keep_fine;
+  std::string materials;  // JSON {"e_max": {"LABEL": voxels}}
+  int boundary_layers = 0;
   LabelSelectionArgs selection;
   double shift = 0;
   std::optional<double> shift_surface, shift_interfaces;  // unset: take --shift
@@ -117,15 +122,78 @@ validate::ConformityReport check_each_label(const mesh::Mesh& m) {
   return total;
 }
 
+// e_max in voxels as an octree level over bricks of e_min: e_max = e_min * 2^level.
+Result<int> octree_level(int e_min, int e_max, const std::string& what) {
+  int level = 0;
+  while (level <= voxel::OctreeOptions::kMaxLevel && (std::int64_t{e_min} << level) < e_max)
+    ++level;
+  if (e_max < e_min || (std::int64_t{e_min} << level) != e_max) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         what + ": e_max " + std::to_string(e_max) + " must be e_min (" +
+                             std::to_string(e_min) + ") times a power of two up to 2^" +
+                             std::to_string(voxel::OctreeOptions::kMaxLevel));
+  }
+  return level;
+}
+
+// Per-label e_max of the material file (io/material_file.h) as octree levels.
+Status apply_material_file(const std::string& path, int e_min, voxel::OctreeOptions& octree) {
+  auto materials = io::read_material_file(path);
+  if (!materials) return materials.status();
+  for (const auto& [label, e_max] : *materials) {
+    auto level =
+        octree_level(e_min, e_max, "--materials " + path + ": label " + std::to_string(label));
+    if (!level) return Status::error(ErrorCode::kCorruptFile, level.status().message());
+    octree.label_max_level[label] = *level;
+  }
+  return Status::ok();
+}
+
+// --emax, --keep-fine, --materials, --boundary-layers and the element type they allow.
+Status parse_octree_options(const MeshArgs& a, pipeline::VoxelMeshOptions& options) {
+  const int e_max = a.e_max > 0 ? a.e_max : a.e_min;
+  auto level = octree_level(a.e_min, e_max, "--emax");
+  if (!level) return level.status();
+  options.octree.max_level = *level;
+  for (int l : a.keep_fine) {
+    if (l < 1 || l > kMaxLabel) {
+      return Status::error(ErrorCode::kInvalidArgument, "--keep-fine: " + std::to_string(l) +
+                                                            " is not a tissue label (1..65535)");
+    }
+    options.octree.keep_fine.push_back(static_cast<Label>(l));
+  }
+  options.octree.boundary_layers = a.boundary_layers;
+  if (!a.materials.empty()) {
+    VOXMESH_RETURN_IF_ERROR(apply_material_file(a.materials, a.e_min, options.octree));
+  }
+  if (auto s = options.octree.validate(); !s) return option_error("--emax", s);
+  const bool graded = options.octree.graded();
+  if (!graded && (!a.keep_fine.empty() || a.boundary_layers > 0)) {
+    std::fprintf(stderr,
+                 "voxmesh: warning: --keep-fine and --boundary-layers act on graded meshes "
+                 "(--emax > --emin) only; ignored\n");
+  }
+  if (a.element == "hex" && graded) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "--element hex: hexahedra have no conforming transitions between cell "
+                         "sizes; use --element hybrid (hexahedra plus tetrahedra and pyramids "
+                         "in transition cells) or tet5/tet6 with --emax");
+  }
+  return Status::ok();
+}
+
 int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   PhaseTimer timer;
   // Options first: a typo must not cost a long image read.
   pipeline::VoxelMeshOptions options;
-  auto element = voxel::parse_element_type(a.element);
+  // hybrid: hexahedra with tetrahedral/pyramidal transition cells, the graded path's
+  // reading of kHex (without --emax every cell is plain: a hex mesh).
+  auto element = voxel::parse_element_type(a.element == "hybrid" ? "hex" : a.element);
   if (!element) return report_error(element.status());
   options.element = *element;
   options.bricks.e_min = a.e_min;
   if (auto s = options.bricks.validate(); !s) return report_error(option_error("--emin", s));
+  if (auto s = parse_octree_options(a, options); !s) return report_error(s);
   options.shift.surface_factor = a.shift_surface.value_or(a.shift);
   options.shift.interface_factor = a.shift_interfaces.value_or(a.shift);
   if (a.improve) options.shift.max_factor = boundary::NodeShiftOptions::kMaxImprovedFactor;
@@ -210,9 +278,27 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   // Summary.
   std::printf("voxmesh mesh %s -> %s\n", a.image.c_str(), a.output.c_str());
   std::printf("image placed by its %s\n", io::frame_source_name(read_report.frame));
-  std::printf("element %s, e_min %d, %s coordinates (mm)\n",
-              voxel::element_type_name(options.element), a.e_min,
-              image::convention_name(write_options.frame));
+  if (rep.octree) {
+    std::printf("element %s (graded), e_min %d, e_max %lld, %s coordinates (mm)\n",
+                voxel::graded_element_name(pipeline::graded_element(options.element)), a.e_min,
+                static_cast<long long>(a.e_min) << options.octree.max_level,
+                image::convention_name(write_options.frame));
+    std::printf("octree cells by edge:");
+    for (std::size_t l = 0; l < rep.octree->cells_by_level.size(); ++l) {
+      std::printf(" %lld x %d", static_cast<long long>(rep.octree->cells_by_level[l]),
+                  a.e_min << l);
+    }
+    std::printf("; %lld plain, %lld transition cells; %lld tets, %lld pyramids, %lld hexes\n",
+                static_cast<long long>(rep.graded.plain_cells),
+                static_cast<long long>(rep.graded.transition_cells),
+                static_cast<long long>(rep.graded.tets),
+                static_cast<long long>(rep.graded.pyramids),
+                static_cast<long long>(rep.graded.hexes));
+  } else {
+    std::printf("element %s, e_min %d, %s coordinates (mm)\n",
+                voxel::element_type_name(options.element), a.e_min,
+                image::convention_name(write_options.frame));
+  }
   std::printf("bricks %lld, nodes %lld, elements %lld, bandwidth %lld",
               static_cast<long long>(rep.bricks), static_cast<long long>(rep.nodes),
               static_cast<long long>(rep.cells), static_cast<long long>(fin.bandwidth));
@@ -306,10 +392,26 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
       ->required();
   app->add_option("-o,--output", a->output, "Output mesh (.vtu .vtk .msh .inp .mesh .v)")
       ->required();
-  app->add_option("--element", a->element, "hex, tet5 or tet6")
-      ->check(CLI::IsMember({"hex", "tet5", "tet6"}))
+  app->add_option("--element", a->element,
+                  "hex, tet5, tet6, or hybrid (with --emax: hexahedra plus tetrahedral and "
+                  "pyramidal transition cells)")
+      ->check(CLI::IsMember({"hex", "tet5", "tet6", "hybrid"}))
       ->capture_default_str();
   app->add_option("--emin", a->e_min, "Brick edge in voxels (>= 1)")->capture_default_str();
+  app->add_option("--emax", a->e_max,
+                  "Graded mesh: largest cell edge in voxels, e_min times a power of two "
+                  "(same-label bricks merged in a 2:1 balanced octree); default e_min");
+  app->add_option("--keep-fine", a->keep_fine,
+                  "Graded mesh: labels kept at e_min (comma separated)")
+      ->delimiter(',');
+  app->add_option("--materials", a->materials,
+                  "Graded mesh: per-label e_max in voxels, JSON {\"e_max\": {\"3\": 1, \"1\": 8}} "
+                  "(overrides --emax for those labels)")
+      ->check(CLI::ExistingFile);
+  app->add_option("--boundary-layers", a->boundary_layers,
+                  "Graded mesh: keep this many layers of e_min cells along every interface "
+                  "and surface")
+      ->capture_default_str();
   add_label_selection_options(app, a->selection, "mesh");
   app->add_option("--shift", a->shift,
                   "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "

@@ -16,7 +16,20 @@ Status BrickMeshOptions::validate() const {
   if (max_flatten_rounds < 0) {
     return Status::error(ErrorCode::kInvalidArgument, "flattening rounds must be >= 0");
   }
+  VOXMESH_RETURN_IF_ERROR(octree.validate());
   return Status::ok();
+}
+
+voxel::GradedElement graded_element(voxel::ElementType element) {
+  switch (element) {
+    case voxel::ElementType::kTet5:
+      return voxel::GradedElement::kTet5;
+    case voxel::ElementType::kTet6:
+      return voxel::GradedElement::kTet6;
+    case voxel::ElementType::kHex:
+      break;
+  }
+  return voxel::GradedElement::kHybrid;
 }
 
 namespace {
@@ -69,6 +82,50 @@ void to_physical(const image::ImageGeometry& g, std::vector<double>& pts) {
   });
 }
 
+// Bricks -> octree -> graded elements -> (shift, recentre) -> physical coordinates.
+Result<BrickMeshProduct> produce_graded(const image::LabelImage& image,
+                                        const voxel::BrickGrid& grid,
+                                        const BrickMeshOptions& options, PhaseTimer& timer,
+                                        const ProgressCallback& progress) {
+  report_progress(progress, "octree", 0.15);
+  auto tree = voxel::CellOctree::build(grid, options.octree);
+  if (!tree) return tree.status();
+  timer.lap("octree");
+
+  report_progress(progress, "elements", 0.3);
+  auto graded = voxel::emit_graded_elements(grid, *tree, graded_element(options.element));
+  if (!graded) return graded.status();
+  timer.lap("elements");
+
+  BrickMeshProduct out;
+  out.octree = tree->report();
+  out.graded = graded->report;
+  out.bricks = tree->report().bricks;
+  voxel::GradedNodes& nodes = graded->nodes;
+  std::vector<double> unshifted;
+  if (options.shift.enabled()) {
+    report_progress(progress, "shift", 0.45);
+    unshifted = nodes.lattice.positions;
+    auto shifted = boundary::shift_nodes(grid, nodes.lattice, options.shift);
+    if (!shifted) return shifted.status();
+    out.shift = *shifted;
+    voxel::recentre_nodes(nodes);
+    timer.lap("shift");
+  }
+  out.mesh = std::move(graded->mesh);
+  out.mesh.points = std::move(nodes.lattice.positions);
+  nodes = {};  // free the lattice before the finishing stage
+  to_physical(image.geometry(), out.mesh.points);
+  if (options.shift.enabled()) {
+    to_physical(image.geometry(), unshifted);
+    out.mesh.point_data.set(
+        mesh::Attribute::float64(boundary::kUnshiftedPositionAttribute, 3, std::move(unshifted)));
+  }
+  timer.lap("coordinates");
+  out.phase_seconds = timer.phases();
+  return out;
+}
+
 }  // namespace
 
 Result<BrickMeshProduct> produce_brick_mesh(const image::LabelImage& image,
@@ -92,6 +149,10 @@ Result<BrickMeshProduct> produce_brick_mesh(const image::LabelImage& image,
   auto grid = voxel::BrickGrid::create(image, options.bricks);
   if (!grid) return grid.status();
   timer.lap("bricks");
+
+  if (options.octree.graded()) {
+    return produce_graded(image, *grid, options, timer, progress);
+  }
 
   report_progress(progress, "nodes", 0.2);
   auto lattice = voxel::number_lattice_nodes(*grid);

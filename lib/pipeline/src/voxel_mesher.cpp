@@ -19,6 +19,7 @@ Status ImproveSettings::validate() const {
 
 Status VoxelMeshOptions::validate() const {
   VOXMESH_RETURN_IF_ERROR(bricks.validate());
+  VOXMESH_RETURN_IF_ERROR(octree.validate());
   VOXMESH_RETURN_IF_ERROR(shift.validate());
   if (!improve && shift.max_factor > boundary::NodeShiftOptions::kMaxFactor) {
     return Status::error(ErrorCode::kInvalidArgument,
@@ -117,6 +118,7 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
   BrickMeshOptions produce;
   produce.bricks = options.bricks;
   produce.element = options.element;
+  produce.octree = options.octree;
   produce.shift = options.shift;
   auto product = produce_brick_mesh(image, produce, progress);
   if (!product) return product.status();
@@ -127,6 +129,8 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
   rep.bricks = product->bricks;
   rep.shift = product->shift;
   rep.flatten = product->flatten;
+  rep.octree = product->octree;
+  rep.graded = product->graded;
   rep.phase_seconds = product->phase_seconds;
 
   if (!options.label_names.empty()) {

@@ -41,7 +41,9 @@ struct ImproveSettings {
 
 struct VoxelMeshOptions {
   voxel::BrickOptions bricks;
+  // With a graded octree, kHex stands for the hybrid mesh (see BrickMeshOptions).
   voxel::ElementType element = voxel::ElementType::kHex;
+  voxel::OctreeOptions octree;  // graded meshes (e_max > e_min); default: isotropic
   boundary::NodeShiftOptions shift;
   QualityTargets targets;
   Renumbering renumbering = Renumbering::kKeep;
@@ -66,9 +68,11 @@ struct VoxelMeshReport {
   std::int64_t nodes = 0;
   std::int64_t cells = 0;
   boundary::NodeShiftReport shift;
-  boundary::FlattenReport flatten;  // nodes put back to flatten conflicting hex faces
-  mesh::SeparateReport separate;    // nodes copied for separated parts
-  FinishReport finish;              // outcome, repair, quality, bandwidth
+  boundary::FlattenReport flatten;            // nodes put back to flatten conflicting hex faces
+  std::optional<voxel::OctreeReport> octree;  // graded meshes: cells per level
+  voxel::GradedReport graded;                 // graded meshes: plain/transition cells
+  mesh::SeparateReport separate;              // nodes copied for separated parts
+  FinishReport finish;                        // outcome, repair, quality, bandwidth
   // With options.improve: the node roles and the optimiser's report.
   struct Improve {
     std::int64_t free_nodes = 0, held_nodes = 0, fixed_nodes = 0;  // by constraint role
