@@ -24,8 +24,8 @@ const char* graded_element_name(GradedElement e) {
 
 namespace {
 
-// Points in doubled lattice coordinates (2 x brick-lattice index): lattice points are
-// even on every axis; only the centres of level-0 cells are odd.
+// Points in doubled lattice coordinates (2 x brick-lattice index), so that centres and
+// midpoints of cells above level 0 are integers too; every node is a lattice point (even).
 using Point = std::array<std::int64_t, 3>;
 
 enum FaceKind : std::uint8_t { kPlainFace, kFanFace, kCoarseFace };
@@ -436,40 +436,26 @@ Result<GradedMesh> emit_graded_elements(const BrickGrid& grid, const CellOctree&
   for (std::int64_t c = 0; c < num_leaves; ++c) {
     const OctreeCell& cell = cells[static_cast<std::size_t>(c)];
     const CellState& st = states[static_cast<std::size_t>(c)];
-    if (!st.transition || cell.level == 0) continue;
+    if (!st.transition) continue;
     lattice.at(centre_point(cell)) = 0;
     for (int f = 0; f < 6; ++f)
       if (st.kind[f] == kFanFace && fans_from_centre(st, f))
         lattice.at(face_point(cell, f, 1, 1)) = 0;
   }
 
-  // 4. Number: lattice plane k, then the level-0 transition centres of brick layer k.
-  std::vector<std::int64_t> first_cell_of_layer(static_cast<std::size_t>(lz) + 1, num_leaves);
-  for (std::int64_t c = num_leaves - 1; c >= 0; --c)
-    first_cell_of_layer[static_cast<std::size_t>(cells[static_cast<std::size_t>(c)].k)] = c;
-  for (std::int64_t k = lz - 1; k >= 0; --k) {
-    first_cell_of_layer[static_cast<std::size_t>(k)] =
-        std::min(first_cell_of_layer[static_cast<std::size_t>(k)],
-                 first_cell_of_layer[static_cast<std::size_t>(k) + 1]);
-  }
+  // 4. Number in slice order (plane by plane, rows, x fastest). Every node is a lattice
+  //    point: level-0 cells have no hanging nodes, so they are never transition cells.
   std::vector<std::int64_t> per_plane(static_cast<std::size_t>(lz) + 1, 0);
   tbb::parallel_for(std::int64_t{0}, lz, [&](std::int64_t k) {
-    std::int64_t n = 0;
     const Index* plane = ids.data() + k * lx * ly;
-    for (std::int64_t p = 0; p < lx * ly; ++p) n += plane[p] >= 0;
-    for (std::int64_t c = first_cell_of_layer[static_cast<std::size_t>(k)];
-         c < first_cell_of_layer[static_cast<std::size_t>(k) + 1]; ++c) {
-      n += states[static_cast<std::size_t>(c)].transition &&
-           cells[static_cast<std::size_t>(c)].level == 0;
-    }
-    per_plane[static_cast<std::size_t>(k) + 1] = n;
+    per_plane[static_cast<std::size_t>(k) + 1] =
+        std::count_if(plane, plane + lx * ly, [](Index i) { return i >= 0; });
   });
   std::partial_sum(per_plane.begin(), per_plane.end(), per_plane.begin());
   auto fits = checked_index(per_plane.back(), "number of mesh nodes");
   if (!fits) return fits.status();
   std::vector<double>& pos = out.nodes.lattice.positions;
   pos.resize(static_cast<std::size_t>(per_plane.back()) * 3);
-  std::vector<Index> centre_of(cells.size(), -1);
   tbb::parallel_for(std::int64_t{0}, lz, [&](std::int64_t k) {
     std::int64_t id = per_plane[static_cast<std::size_t>(k)];
     Index* plane = ids.data() + k * lx * ly;
@@ -484,23 +470,12 @@ Result<GradedMesh> emit_graded_elements(const BrickGrid& grid, const CellOctree&
         ++id;
       }
     }
-    for (std::int64_t c = first_cell_of_layer[static_cast<std::size_t>(k)];
-         c < first_cell_of_layer[static_cast<std::size_t>(k) + 1]; ++c) {
-      const OctreeCell& cell = cells[static_cast<std::size_t>(c)];
-      if (!states[static_cast<std::size_t>(c)].transition || cell.level != 0) continue;
-      centre_of[static_cast<std::size_t>(c)] = static_cast<Index>(id);
-      const std::int64_t b[3] = {cell.i, cell.j, cell.k};
-      for (int a = 0; a < 3; ++a) {
-        pos[3 * id + a] =
-            0.5 * (grid.corner_coordinate(a, b[a]) + grid.corner_coordinate(a, b[a] + 1));
-      }
-      ++id;
-    }
   });
+  std::vector<Index> centre_of(cells.size(), -1);
   for (std::int64_t c = 0; c < num_leaves; ++c) {
-    const OctreeCell& cell = cells[static_cast<std::size_t>(c)];
-    if (states[static_cast<std::size_t>(c)].transition && cell.level > 0)
-      centre_of[static_cast<std::size_t>(c)] = lattice.at(centre_point(cell));
+    if (states[static_cast<std::size_t>(c)].transition)
+      centre_of[static_cast<std::size_t>(c)] =
+          lattice.at(centre_point(cells[static_cast<std::size_t>(c)]));
   }
 
   // 5. Centre nodes to recentre after shifting: transition-cell centres and the centres of

@@ -1,18 +1,20 @@
 // Conforming elements from a balanced CellOctree (octree.h): graded tetrahedra, or
 // hexahedra with tetrahedral/pyramidal transition cells (hybrid).
 //
-// Every cell is either PLAIN (no hanging node on its boundary and no coarser neighbour
-// across a face) or a TRANSITION cell. Plain cells are split like bricks: tet5 or tet6
-// (brick_mesher.h) on the cell's own scale, or kept as one hexahedron (hybrid).
-// A transition cell gets a node at its centre C and becomes the cones from C over a
-// triangulation (or, in hybrid, quads) of each of its six faces. Each face is
-// triangulated by a rule that depends only on the face, never on the cell, so the two
-// cells sharing a face see the same triangles:
-//
-//   (a) the face has a centre node or hanging edge midpoints (a finer neighbour across
-//       it, or finer cells along its edges): fan from the face centre F over the face's
-//       corners and existing edge midpoints. F is a node of the mesh (the finer cells'
-//       corner, or a new node shared by the two cells).
+// Every cell is either PLAIN (no hanging node on its boundary) or a TRANSITION cell
+// (hanging edge midpoints or a split face, i.e. finer cells along its edges or across a
+// face). Plain cells are split on their own scale:
+//   tet6:   Kuhn split around the diagonal from the cell's ODD corner (each coordinate an
+//           odd multiple of the cell edge) to its antipode: six tets, every face diagonal
+//           through the face's odd-odd corner;
+//   tet5:   the brick split whose face diagonals join the corners of EVEN parity on the
+//           cell's scale (the mirror of the isotropic tet5's convention);
+//   hybrid: one hexahedron.
+// A transition cell gets a node at its centre C and becomes the cones from C over its six
+// faces. Each face is triangulated by a rule that depends only on the face, never on the
+// cell, so the two cells sharing it see the same triangles:
+//   fan faces (a finer neighbour across, or hanging midpoints on its edges):
+//     split, or 3-4 midpoints: fan from the face centre F over the corners and midpoints;
 //           v3 ---- m2 ---- v2
 //           |  \     |    / |       corners v, edge midpoints m (those that exist),
 //           |    \   |  /   |       face centre F: triangles (p, next p, F) around
@@ -20,25 +22,25 @@
 //           |    /   |  \   |
 //           |  /     |    \ |
 //           v0 ---- m0 ---- v1
-//   (b) the neighbour across is one level coarser (the face is a quarter of the coarse
-//       face, which the coarse side fans as in (a)): the diagonal through the corner that
-//       is the coarse face's centre.
-//   (c) otherwise (same-level neighbour, or the mesh boundary): tet6 and hybrid-tet:
-//       the diagonal from the face's lowest to its highest corner (Kuhn, as tet6 bricks);
-//       tet5: the diagonal joining the corners of odd parity on the cell's scale (as
-//       tet5 bricks); hybrid: the face stays a quad (a pyramid from C), matching a
-//       hexahedral neighbour.
+//     1-2 midpoints, not split: fan from a midpoint (see emit_midpoint_fan);
+//     hybrid, split: the quarters (v, m, F, m') stay quads (pyramids), matching the
+//     hexahedra across.
+//   plain and coarse faces (the neighbour across one level coarser, or same level, or
+//   none): tets take the diagonal through the odd-odd corner (tet5: joining the even
+//   corners, the same on coarse faces, which lie on even planes); on a coarse face that
+//   corner is the coarse face's centre, so the coarse side's fan matches. Hybrid: quad.
+// So a cell next to a coarser one is not a transition cell: only the coarse side pays.
 //
-// Angle bound (index space, cubic cells): every transition tetrahedron is one of three
-// shapes, a Kuhn simplex (C, F, m, v), a quarter-pyramid tet (C, F, v, v') and a
-// half-face tet (C, v, v', v''), each with dihedral angles in [45, 120] degrees; plain
-// cells add the tet5 and tet6 brick shapes (>= 45 degrees). So no tetrahedron from a
-// transition is below 45 degrees. Anisotropic spacing scales this as for bricks.
+// Angle bound (index space, cubic cells): transition tets are cones from C over these
+// triangles; their dihedral angles lie in [30, 125.3] degrees (the midpoint fans give the
+// 30; the centre fans and diagonals 45 to 120). Plain cells give the tet5 and tet6 brick
+// shapes (>= 45). So no tetrahedron is below 30 degrees. Anisotropic spacing scales this
+// as for bricks.
 //
-// Nodes: brick-lattice points used by some cell (corners, edge midpoints, face and cell
-// centres of cells above level 0) plus one centre node per level-0 transition cell,
-// numbered slice by slice (lattice plane k, then the level-0 centres between planes k
-// and k + 1), so the bandwidth stays about one slice of nodes. Cells are emitted in the
+// Nodes: the brick-lattice points some cell uses (corners, hanging midpoints, centres of
+// transition cells and of their centre-fanned faces; a level-0 cell has no hanging node, so
+// it is never a transition cell), numbered slice by slice as the isotropic lattice, so the
+// bandwidth stays about one slice of nodes. Cells are emitted in the
 // octree's slice order. Orientation as for bricks: positive in voxel-corner index space,
 // node order flipped for mirrored frames.
 #pragma once
@@ -60,12 +62,11 @@ const char* graded_element_name(GradedElement e);
 
 // The smallest dihedral angle (degrees) of any tetrahedron the transition rules create
 // in a cubic cell (see above).
-inline constexpr double kTransitionMinDihedralDeg = 45.0;
+inline constexpr double kTransitionMinDihedralDeg = 30.0;
 
 struct GradedNodes {
-  // Lattice-point node ids (node_of_lattice, -1 unused) and the positions of ALL nodes
-  // (#nodes x 3, voxel-corner coordinates), ready for boundary::shift_nodes, which moves
-  // only lattice points.
+  // Node ids per lattice point (node_of_lattice, -1 unused) and their positions (#nodes
+  // x 3, voxel-corner coordinates), ready for boundary::shift_nodes.
   LatticeNodes lattice;
   // Nodes placed at the centre of their cell or face (transition-cell centres and the
   // fan centres of faces that are not split): after nodes move they go back to the mean
