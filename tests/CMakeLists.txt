@@ -64,7 +64,9 @@ voxmesh_test(core DEPS voxmesh::core)
 voxmesh_test(image DEPS voxmesh::image)
 voxmesh_test(itk DEPS voxmesh::itk)
 voxmesh_test(mesh DEPS voxmesh::mesh TBB::tbb)
-voxmesh_test(voxel DEPS voxmesh::pipeline voxmesh::validate)
+# Every transition case of the graded mesher (3 x 24840 small meshes: 30 s in Release,
+# minutes under ASan) in the Release job.
+voxmesh_test(voxel LONG_TESTS "Graded/TransitionCases.*" DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(boundary DEPS voxmesh::pipeline voxmesh::validate)
 voxmesh_test(quality DEPS voxmesh::quality)
 voxmesh_test(optimize DEPS voxmesh::optimize voxmesh::pipeline voxmesh::validate voxmesh::io Ceres::ceres)
