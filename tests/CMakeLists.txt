@@ -89,7 +89,7 @@ voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate Pk
 # every element type and format, nibabel on an oblique knee, and improve's Ceres-only
 # untangling (LM over every tangled node of the 8 mm phantom).
 voxmesh_test(cli COST 10 DEPS voxmesh::io voxmesh::validate
-             LONG_TESTS "FitCli.*:TemplateFitCli.FitsAndWritesTheTemplateAndReport:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+             LONG_TESTS "FitCli.*:Graded/GradedReferee.*:TemplateFitCli.FitsAndWritesTheTemplateAndReport:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
 # Real segmentations at full resolution: 20 s to 11 min each.
 # Every test there is long, which the sanitiser job (.ci/run) leaves out: sanitiser builds
 # skip compiling them.

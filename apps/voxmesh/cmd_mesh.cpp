@@ -173,6 +173,12 @@ Status parse_octree_options(const MeshArgs& a, pipeline::VoxelMeshOptions& optio
                  "voxmesh: warning: --keep-fine and --boundary-layers act on graded meshes "
                  "(--emax > --emin) only; ignored\n");
   }
+  if (a.element == "hybrid" && graded && io::file_extension(a.output) == ".v") {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "--element hybrid: the Vista FE mesh layout holds only tetrahedra and "
+                         "hexahedra, not the pyramids of transition cells; use .vtu, .msh, .inp "
+                         "or .mesh, or --element tet5/tet6");
+  }
   if (a.element == "hex" && graded) {
     return Status::error(ErrorCode::kInvalidArgument,
                          "--element hex: hexahedra have no conforming transitions between cell "

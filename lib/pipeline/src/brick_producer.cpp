@@ -120,6 +120,9 @@ Result<BrickMeshProduct> produce_graded(const image::LabelImage& image,
     to_physical(image.geometry(), unshifted);
     out.mesh.point_data.set(
         mesh::Attribute::float64(boundary::kUnshiftedPositionAttribute, 3, std::move(unshifted)));
+    if (graded_element(options.element) == voxel::GradedElement::kHybrid) {
+      out.flatten = boundary::orient_boundary_quads(out.mesh, options.max_flatten_rounds);
+    }
   }
   timer.lap("coordinates");
   out.phase_seconds = timer.phases();

@@ -39,6 +39,16 @@ FlattenReport flatten_hex_split_conflicts(const voxel::BrickGrid& grid,
                                           const std::vector<double>& unshifted,
                                           int max_rounds = 100);
 
+// Mixed meshes (graded hybrid: hexahedra and pyramids): the same care as
+// flatten_hex_split_conflicts, on the Mesh. Each warped boundary quad should be split along
+// its inward diagonal by the common cuts (pyramid: tets 0124 and 0234; hexahedron: the
+// central tet on local corners 1, 3, 4, 6). Pyramids rotate their base; hexahedra take
+// whichever of their two numberings their warped boundary faces vote for (weighted by
+// warp), and the nodes of the faces that lost the vote go back to
+// kUnshiftedPositionAttribute, until no boundary quad is split outward or `max_rounds`
+// rounds have put nodes back. Only node order changes otherwise: cells stay the same.
+FlattenReport orient_boundary_quads(mesh::Mesh& mesh, int max_rounds = 100);
+
 // Repair strategy for shifted meshes: puts every node of the given cells back to its
 // kUnshiftedPositionAttribute position. Returns how many nodes moved (0: nothing left
 // to try, e.g. no such attribute).

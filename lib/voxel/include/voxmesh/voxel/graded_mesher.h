@@ -35,7 +35,8 @@
 // triangles; their dihedral angles lie in [30, 125.3] degrees (the midpoint fans give the
 // 30; the centre fans and diagonals 45 to 120). Plain cells give the tet5 and tet6 brick
 // shapes (>= 45). So no tetrahedron is below 30 degrees. Anisotropic spacing scales this
-// as for bricks.
+// as for bricks, and bricks clipped by the image border (when e_min does not divide the
+// image size) are boxes, split as in the isotropic mesh (they stay level 0).
 //
 // Nodes: the brick-lattice points some cell uses (corners, hanging midpoints, centres of
 // transition cells and of their centre-fanned faces; a level-0 cell has no hanging node, so
