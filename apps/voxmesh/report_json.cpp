@@ -24,7 +24,9 @@ nlohmann::json quality_json(const quality::QualityStats& s) {
           {"max_dihedral_deg", measured(tets, s.max_dihedral_deg)},
           {"min_scaled_jacobian_corner", measured(hexes, s.min_scaled_jacobian_corner)},
           {"min_scaled_jacobian_gauss", measured(hexes, s.min_scaled_jacobian_gauss)},
-          {"inverted", s.inverted}};
+          {"inverted", s.inverted},
+          {"min_dihedral_histogram_10deg",
+           tets ? nlohmann::json(s.min_dihedral_histogram) : nlohmann::json(nullptr)}};
 }
 
 nlohmann::json conformity_json(const validate::ConformityReport& r) {
@@ -246,6 +248,14 @@ void print_quality_table(const quality::QualityReport& q) {
   };
   for (const auto& s : q.per_label) row(s, nullptr);
   row(q.total, "all");
+  if (q.total.tets > 0) {
+    std::printf("tets by smallest dihedral angle:");
+    for (int b = 0; b < quality::QualityStats::kDihedralBins; ++b) {
+      const std::int64_t n = q.total.min_dihedral_histogram[static_cast<std::size_t>(b)];
+      if (n > 0) std::printf(" [%d,%d) %lld", 10 * b, 10 * (b + 1), static_cast<long long>(n));
+    }
+    std::printf("\n");
+  }
 }
 
 }  // namespace voxmesh::cli

@@ -110,6 +110,13 @@ TEST(Report, PerLabelAndInverted) {
   EXPECT_FALSE(r.all_valid());
   EXPECT_EQ(find_invalid_cells(m), std::vector<std::int64_t>{1});
   EXPECT_NEAR(r.per_label[0].min_dihedral_deg, 54.7356, 1e-3);
+  // Histogram of each tet's smallest dihedral angle: the corner tet in [50, 60), the
+  // inverted one in the first bin, per label and in total.
+  EXPECT_EQ(r.per_label[0].min_dihedral_histogram[5], 1);
+  EXPECT_EQ(r.per_label[1].min_dihedral_histogram[0], 1);
+  std::int64_t sum = 0;
+  for (std::int64_t n : r.total.min_dihedral_histogram) sum += n;
+  EXPECT_EQ(sum, 2);
 }
 
 }  // namespace

@@ -102,6 +102,11 @@ void add(Accum& a, const mesh::CellTypeInfo& info, const CellQuality& q) {
   s.min_scaled_jacobian_corner = std::min(s.min_scaled_jacobian_corner, q.sj_corner);
   s.min_scaled_jacobian_gauss = std::min(s.min_scaled_jacobian_gauss, q.sj_gauss);
   s.inverted += q.inverted;
+  if (info.dimension == 3 && info.num_nodes == 4) {
+    const double deg = q.inverted ? 0.0 : dihedral_deg_from_key(q.max_dihedral_key);
+    const int bin = std::clamp(static_cast<int>(deg / 10), 0, QualityStats::kDihedralBins - 1);
+    ++s.min_dihedral_histogram[static_cast<std::size_t>(bin)];
+  }
 }
 
 void merge(Accum& x, const Accum& y) {
@@ -119,6 +124,9 @@ void merge(Accum& x, const Accum& y) {
       std::min(a.min_scaled_jacobian_corner, b.min_scaled_jacobian_corner);
   a.min_scaled_jacobian_gauss = std::min(a.min_scaled_jacobian_gauss, b.min_scaled_jacobian_gauss);
   a.inverted += b.inverted;
+  for (int i = 0; i < QualityStats::kDihedralBins; ++i)
+    a.min_dihedral_histogram[static_cast<std::size_t>(i)] +=
+        b.min_dihedral_histogram[static_cast<std::size_t>(i)];
 }
 
 // Degrees from the keys; the "no such element" sentinels become neutral values.

@@ -1,6 +1,7 @@
 // Quality of every element, summarised per label and overall.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -20,6 +21,10 @@ struct QualityStats {
   double min_scaled_jacobian_corner = 0;              // hexes only (1 when none)
   double min_scaled_jacobian_gauss = 0;
   std::int64_t inverted = 0;  // volume <= 0, or a hex Jacobian <= 0 at a corner or Gauss point
+  // Tets by their smallest dihedral angle in 10-degree bins: [0, 10), [10, 20), ...,
+  // [80, 90] (inverted tets count in the first bin).
+  static constexpr int kDihedralBins = 9;
+  std::array<std::int64_t, kDihedralBins> min_dihedral_histogram{};
 
   std::int64_t cells() const { return tets + hexes + other_cells; }
 };
