@@ -70,6 +70,31 @@ TEST_P(RealImage, ShiftedTetsAtEmin2) {
   }
 }
 
+// Graded meshes (e_max = 8 e_min) at full resolution: conforming, valid, exact volumes,
+// within the transition bound (isotropic images whose size e_min divides), and fewer
+// elements than the isotropic tet5 mesh.
+TEST_P(RealImage, GradedTetAndHybridAtFullResolution) {
+  const std::string path = testutil::shared_real(GetParam());
+  if (path.empty()) GTEST_SKIP() << "shared data absent";
+  auto image = io::read_label_image(path);
+  ASSERT_TRUE(image);
+  auto flat = pipeline::mesh_label_image(*image, options(ElementType::kTet5, 1));
+  ASSERT_TRUE(flat);
+  for (ElementType t : {ElementType::kTet6, ElementType::kHex}) {
+    pipeline::VoxelMeshOptions o = options(t, 1);
+    o.octree.max_level = 3;
+    auto r = pipeline::mesh_label_image(*image, o);
+    ASSERT_TRUE(r) << r.status().message();
+    EXPECT_TRUE(r->report.finish.quality.all_valid());
+    EXPECT_LT(r->mesh.num_cells(), flat->mesh.num_cells());
+    const auto& sp = image->geometry().spacing();
+    if (sp.maxCoeff() == sp.minCoeff() && r->report.finish.quality.total.tets > 0) {
+      EXPECT_GE(r->report.finish.quality.total.min_dihedral_deg, 30 - 1e-9);
+    }
+    expect_faithful(r->mesh, *image, true);
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Shared, RealImage, testing::ValuesIn(kImages),
                          [](const testing::TestParamInfo<const char*>& i) {
                            std::string n = i.param;
