@@ -137,7 +137,7 @@ void validate_add_l1_json(const fem::UniformFieldResult& u, nlohmann::json& j) {
 
 void validate_print_dipoles(const std::string& method, const fem::DipoleStudy& d) {
   for (const auto& g : d.groups) {
-    std::printf("  %-12s %5.2f %-10s %8.4f %8.4f %9.4f %9.4f%s\n", method.c_str(), g.eccentricity,
+    std::printf("  %-19s %5.2f %-10s %8.4f %8.4f %9.4f %9.4f%s\n", method.c_str(), g.eccentricity,
                 g.orientation.c_str(), g.rdm_median, g.rdm_max, g.lnmag_median, g.lnmag_max,
                 g.outside_source_shell > 0
                     ? ("  (" + std::to_string(g.outside_source_shell) + " outside shell 1)").c_str()
@@ -146,7 +146,7 @@ void validate_print_dipoles(const std::string& method, const fem::DipoleStudy& d
 }
 
 void validate_print_dipole_header() {
-  std::printf("  %-12s %5s %-10s %8s %8s %9s %9s\n", "method", "ecc", "dipole", "RDM med",
+  std::printf("  %-19s %5s %-10s %8s %8s %9s %9s\n", "method", "ecc", "dipole", "RDM med",
               "RDM max", "lnMAG med", "lnMAG max");
 }
 
@@ -219,10 +219,10 @@ int run_validate_sphere(const ValidateSphereArgs& a, const ValidateCommon& c,
     }
     std::printf(" S/m), %.4g mm voxels, box %.4g mm, exterior %.4g S/m\n", voxel, study->box_mm,
                 options.validation.sigma_exterior);
-    std::printf("  %-12s %9s %9s %11s %11s %8s %8s\n", "method", "nodes", "elements", "l1 rel L2",
+    std::printf("  %-19s %9s %9s %11s %11s %8s %8s\n", "method", "nodes", "elements", "l1 rel L2",
                 "l1 energy", "mesh s", "solve s");
     for (const auto& r : study->methods) {
-      std::printf("  %-12s %9lld %9lld %11.3e %11.3e %8.2f %8.2f\n", r.method.c_str(),
+      std::printf("  %-19s %9lld %9lld %11.3e %11.3e %8.2f %8.2f\n", r.method.c_str(),
                   static_cast<long long>(r.nodes), static_cast<long long>(r.elements),
                   r.uniform_field ? r.uniform_field->rel_l2 : NAN,
                   r.uniform_field ? r.uniform_field->energy : NAN, r.mesh_s, r.solve_s);
@@ -271,7 +271,7 @@ int run_validate_sphere(const ValidateSphereArgs& a, const ValidateCommon& c,
   if (a.voxels.size() > 1 && options.uniform_field) {
     std::printf(
         "convergence of the l = 1 errors against the voxel edge (slope of log error / log h)\n");
-    std::printf("  %-12s %12s %12s\n", "method", "energy", "rel L2");
+    std::printf("  %-19s %12s %12s\n", "method", "energy", "rel L2");
     report["convergence"] = nlohmann::json::array();
     for (const auto& method : method_order) {
       std::vector<double> h, en, l2;
@@ -281,7 +281,7 @@ int run_validate_sphere(const ValidateSphereArgs& a, const ValidateCommon& c,
         l2.push_back(p[3]);
       }
       const double se = validate_slope(h, en), sl = validate_slope(h, l2);
-      std::printf("  %-12s %12.3f %12.3f\n", method.c_str(), se, sl);
+      std::printf("  %-19s %12.3f %12.3f\n", method.c_str(), se, sl);
       report["convergence"].push_back(
           {{"method", method}, {"voxel_mm", h}, {"energy_slope", se}, {"l2_slope", sl}});
     }
@@ -382,7 +382,7 @@ Command add_validate_command(CLI::App& root, const GlobalOptions& global) {
   s->add_option("--voxel", sphere->voxels, "Voxel edge(s) in mm; several: a convergence study")
       ->delimiter(',')
       ->capture_default_str();
-  std::string methods_help = "Meshing methods (default: all but hex-smooth, which is slow):";
+  std::string methods_help = "Meshing methods (default: the isotropic ones but hex-smooth, which is slow):";
   for (const auto& m : pipeline::sphere_study_methods()) methods_help += " " + m;
   s->add_option("--methods", sphere->methods, methods_help)->delimiter(',');
   s->add_option("--shells", sphere->shells, "4 (brain/CSF/skull/scalp) or 3 (no CSF)")

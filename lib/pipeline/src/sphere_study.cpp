@@ -27,12 +27,17 @@ Result<VoxelMeshOptions> method_options(const std::string& method, double shift_
   std::string element = method;
   const bool smooth = strip_suffix(element, "-smooth");
   const bool shift = smooth || strip_suffix(element, "-shift");
+  // Graded (e_max = 8 e_min): tet6 or hybrid (the graded reading of hex).
+  const bool graded = strip_suffix(element, "-graded");
+  if (graded && element == "hybrid") element = "hex";
+  if (graded && element != "tet6" && element != "hex") element = "?";
   auto type = voxel::parse_element_type(element);
   if (!type) {
     return Status::error(ErrorCode::kInvalidArgument,
                          "validate sphere: unknown method '" + method + "'");
   }
   o.element = *type;
+  if (graded) o.octree.max_level = 3;
   if (shift) {
     o.shift.surface_factor = shift_factor;
     o.shift.interface_factor = shift_factor;
@@ -50,8 +55,11 @@ Result<VoxelMeshOptions> method_options(const std::string& method, double shift_
 }  // namespace
 
 const std::vector<std::string>& sphere_study_methods() {
-  static const std::vector<std::string> methods = {"hex",        "hex-shift", "hex-smooth", "tet5",
-                                                   "tet5-shift", "tet6",      "tet6-shift"};
+  static const std::vector<std::string> methods = {
+      "hex",           "hex-shift",          "hex-smooth",
+      "tet5",          "tet5-shift",         "tet6",
+      "tet6-shift",    "tet6-graded",        "tet6-graded-shift",
+      "hybrid-graded", "hybrid-graded-shift"};
   return methods;
 }
 

@@ -18,11 +18,13 @@ namespace voxmesh::pipeline {
 // The meshing methods, in table order: staircase and node-shifted (S = 0.3) hexahedra,
 // shifted hexahedra whose surface and interface nodes the optimiser then slides onto the
 // smooth label surfaces (`mesh --shift 0.3 --improve --smooth-surface`), 5- and 6-tet
-// splits, staircase and shifted.
-//   hex, hex-shift, hex-smooth, tet5, tet5-shift, tet6, tet6-shift
+// splits, staircase and shifted; graded meshes (e_max = 8 e_min, voxel/octree.h) of
+// tetrahedra and of hexahedra with tet/pyramid transitions, staircase and shifted.
+//   hex, hex-shift, hex-smooth, tet5, tet5-shift, tet6, tet6-shift,
+//   tet6-graded, tet6-graded-shift, hybrid-graded, hybrid-graded-shift
 const std::vector<std::string>& sphere_study_methods();
-// All but hex-smooth, whose optimiser takes minutes already at 4 mm (224 s for the two
-// meshes of the 4 mm phantom): what an empty method list runs.
+// The isotropic methods but hex-smooth, whose optimiser takes minutes already at 4 mm
+// (224 s for the two meshes of the 4 mm phantom): what an empty method list runs.
 const std::vector<std::string>& sphere_study_default_methods();
 
 struct SphereStudyOptions {
