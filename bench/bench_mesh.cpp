@@ -1,5 +1,6 @@
 // Benchmarks of the voxel path on the 1 mm 4-shell phantom (200^3 voxels, 3.3 M tissue
-// voxels, 16.3 M tets): meshing alone and binary VTU writing, reported as elements/s.
+// voxels, 16.3 M tets): meshing alone (isotropic and graded) and binary VTU writing,
+// reported as elements/s.
 // Run: build/bench/voxmesh_bench [--benchmark_filter=...]
 #include <benchmark/benchmark.h>
 
@@ -25,10 +26,8 @@ const image::LabelImage& phantom_1mm() {
   return image;
 }
 
-void BM_MeshPhantom(benchmark::State& state) {
-  pipeline::VoxelMeshOptions o;
-  o.element = static_cast<voxel::ElementType>(state.range(0));
-  o.shift.surface_factor = o.shift.interface_factor = state.range(1) / 100.0;
+// Meshes the phantom with `o` per iteration; elements and elements/s as counters.
+void mesh_phantom(benchmark::State& state, const pipeline::VoxelMeshOptions& o) {
   std::int64_t cells = 0;
   for (auto _ : state) {
     auto r = pipeline::mesh_label_image(phantom_1mm(), o);
@@ -43,12 +42,36 @@ void BM_MeshPhantom(benchmark::State& state) {
   state.counters["elements_per_s"] =
       benchmark::Counter(static_cast<double>(cells), benchmark::Counter::kIsIterationInvariantRate);
 }
+
+void BM_MeshPhantom(benchmark::State& state) {
+  pipeline::VoxelMeshOptions o;
+  o.element = static_cast<voxel::ElementType>(state.range(0));
+  o.shift.surface_factor = o.shift.interface_factor = state.range(1) / 100.0;
+  mesh_phantom(state, o);
+}
 BENCHMARK(BM_MeshPhantom)
     ->ArgsProduct({{static_cast<int>(voxel::ElementType::kHex),
                     static_cast<int>(voxel::ElementType::kTet5),
                     static_cast<int>(voxel::ElementType::kTet6)},
                    {0, 30}})
     ->ArgNames({"element", "shift%"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+
+// Graded meshes (e_max = 2^level e_min) of the same phantom; element 0 = hex stands for
+// hybrid (hex + tet + pyramid transitions).
+void BM_MeshPhantomGraded(benchmark::State& state) {
+  pipeline::VoxelMeshOptions o;
+  o.element = static_cast<voxel::ElementType>(state.range(0));
+  o.octree.max_level = static_cast<int>(state.range(1));
+  mesh_phantom(state, o);
+}
+BENCHMARK(BM_MeshPhantomGraded)
+    ->ArgsProduct({{static_cast<int>(voxel::ElementType::kHex),
+                    static_cast<int>(voxel::ElementType::kTet5),
+                    static_cast<int>(voxel::ElementType::kTet6)},
+                   {1, 3}})
+    ->ArgNames({"element", "level"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 

@@ -73,7 +73,8 @@ voxmesh_test(optimize DEPS voxmesh::optimize voxmesh::pipeline voxmesh::validate
 voxmesh_test(order DEPS voxmesh::order)
 voxmesh_test(fem DEPS voxmesh::fem voxmesh::pipeline voxmesh::validate TBB::tbb)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
-voxmesh_test(pipeline DEPS voxmesh::pipeline voxmesh::validate)
+# The graded sphere-study methods solve FE problems at 4 mm (8 s in Release): Release job.
+voxmesh_test(pipeline LONG_TESTS "SphereStudy.GradedMethods" DEPS voxmesh::pipeline voxmesh::validate)
 # The meniscus parameter fits (Ceres over a voxelised template: 7-19 s in Release, 1-2 min
 # each under ASan) run in the Release job only.
 voxmesh_test(templates COST 10

@@ -382,7 +382,8 @@ Command add_validate_command(CLI::App& root, const GlobalOptions& global) {
   s->add_option("--voxel", sphere->voxels, "Voxel edge(s) in mm; several: a convergence study")
       ->delimiter(',')
       ->capture_default_str();
-  std::string methods_help = "Meshing methods (default: the isotropic ones but hex-smooth, which is slow):";
+  std::string methods_help =
+      "Meshing methods (default: the isotropic ones but hex-smooth, which is slow):";
   for (const auto& m : pipeline::sphere_study_methods()) methods_help += " " + m;
   s->add_option("--methods", sphere->methods, methods_help)->delimiter(',');
   s->add_option("--shells", sphere->shells, "4 (brain/CSF/skull/scalp) or 3 (no CSF)")

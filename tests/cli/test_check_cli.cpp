@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "sphere_phantom_suite.h"
 #include "util/process.h"
 
 namespace voxmesh {
@@ -27,20 +28,7 @@ bool contains(const std::string& text, const std::string& part) {
 }
 
 // An 8 mm sphere phantom (labels 1..4), small enough to mesh into every format quickly.
-class CheckCli : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    phantom_ = dir_->file("phantom8.nii.gz");
-    auto r = run_voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "8"});
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static TempDir* dir_;
-  static std::string phantom_;
-};
-TempDir* CheckCli::dir_ = nullptr;
-std::string CheckCli::phantom_;
+class CheckCli : public testutil::SpherePhantomSuite<8> {};
 
 // ---- every format we write --------------------------------------------------------------
 

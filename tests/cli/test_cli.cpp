@@ -6,6 +6,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "sphere_phantom_suite.h"
 #include "util/process.h"
 #include "util/synthetic.h"
 
@@ -26,20 +27,7 @@ int count_files(const std::string& dir) {
 }
 
 // A shared 4 mm phantom image for the suite.
-class Cli : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    phantom_ = dir_->file("phantom4.nii.gz");
-    auto r = run_voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "4"});
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static TempDir* dir_;
-  static std::string phantom_;
-};
-TempDir* Cli::dir_ = nullptr;
-std::string Cli::phantom_;
+class Cli : public testutil::SpherePhantomSuite<4> {};
 
 TEST_F(Cli, InfoReportsLabels) {
   TempDir t;

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "sphere_phantom_suite.h"
 #include "util/process.h"
 
 namespace voxmesh {
@@ -16,20 +17,7 @@ using testutil::run_voxmesh;
 using testutil::TempDir;
 using testutil::write_file;
 
-class GradedCli : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    phantom_ = dir_->file("phantom4.nii.gz");
-    auto r = run_voxmesh({"phantom", "sphere4", "-o", phantom_, "--voxel", "4"});
-    ASSERT_EQ(r.exit_code, 0) << r.err;
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static TempDir* dir_;
-  static std::string phantom_;
-};
-TempDir* GradedCli::dir_ = nullptr;
-std::string GradedCli::phantom_;
+class GradedCli : public testutil::SpherePhantomSuite<4> {};
 
 class GradedReferee : public GradedCli, public testing::WithParamInterface<const char*> {};
 
