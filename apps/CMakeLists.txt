@@ -1,5 +1,10 @@
 file(GLOB SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/voxmesh/*.cpp)
 add_executable(voxmesh ${SOURCES})
+# The sanitiser build has no CLI suite (tests/CMakeLists.txt): the executable is built only
+# on request there (cmake --build build-asan --target voxmesh).
+if(VOXMESH_SANITIZE)
+  set_target_properties(voxmesh PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()
 if(VOXMESH_UNITY_BUILD)
   set_target_properties(voxmesh PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
 endif()

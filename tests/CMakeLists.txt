@@ -89,8 +89,13 @@ voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate Pk
 # Slow (> 30 s in Release on the 2-core machine, or minutes under ASan): the referee over
 # every element type and format, nibabel on an oblique knee, and improve's Ceres-only
 # untangling (LM over every tangled node of the 8 mm phantom).
-voxmesh_test(cli COST 10 DEPS voxmesh::io voxmesh::validate
-             LONG_TESTS "FitCli.*:Graded/GradedReferee.*:TemplateFitCli.FitsAndWritesTheTemplateAndReport:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+# The CLI suite runs the voxmesh executable (8.5 min of CPU under ASan, most of it the
+# library code the module suites already run sanitised): the Release job only, so that
+# the sanitiser job (.ci/run) neither builds nor runs it, keeping CI within 40 minutes.
+if(NOT VOXMESH_SANITIZE)
+  voxmesh_test(cli COST 10 DEPS voxmesh::io voxmesh::validate
+               LONG_TESTS "FitCli.*:Graded/GradedReferee.*:TemplateFitCli.FitsAndWritesTheTemplateAndReport:ImproveCli.CeresAloneUntanglesWithoutTheLaplacianStart:EveryElementType/CliReferee.*:Coordinates.CentroidsLandInTheirVoxelsPerNibabel")
+endif()
 # Real segmentations at full resolution: 20 s to 11 min each.
 # Every test there is long, which the sanitiser job (.ci/run) leaves out: sanitiser builds
 # skip compiling them.
@@ -124,7 +129,7 @@ endif()
 # ...) with different struct layouts: no program voxmesh builds may load ITK's NIfTI
 # libraries. ldd lists what each binary loads, transitively.
 find_program(LDD_EXE ldd)
-if(LDD_EXE)
+if(LDD_EXE AND TARGET test_cli)
   add_test(NAME no_itk_niftiio
            COMMAND sh -c "out=$(${LDD_EXE} \"$@\") || exit 1; if echo \"$out\" | grep -i 'ITKniftiio\\|ITKIONIFTI'; then exit 1; fi; echo \"$out\" | grep -q libnifti2"
                    sh $<TARGET_FILE:voxmesh> $<TARGET_FILE:test_io> $<TARGET_FILE:test_itk>
