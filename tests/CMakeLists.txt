@@ -75,15 +75,19 @@ voxmesh_test(fem DEPS voxmesh::fem voxmesh::pipeline voxmesh::validate TBB::tbb)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
 # The graded sphere-study methods solve FE problems at 4 mm (8 s in Release): Release job.
 voxmesh_test(pipeline LONG_TESTS "SphereStudy.GradedMethods" DEPS voxmesh::pipeline voxmesh::validate)
-# The meniscus parameter fits (Ceres over a voxelised template: 7-19 s in Release, 1-2 min
-# each under ASan) run in the Release job only.
-voxmesh_test(templates COST 10
-             LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*:FitParams.RecoversKnownMeniscusParameters:FitParams.MirroredFrame:FitParams.SimilarityPoseFoldsTheScaleIntoTheLengths"
-             DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
-# Whole fits (registration + repair, 4-17 s each in Release; minutes under ASan) and the
-# CalculiX solve run in the Release job only.
-voxmesh_test(fit LONG_TESTS "FitPipeline.*:FitKnee.*:CalculixKnee.*:Repair.MappedMeniscus*"
-             DEPS voxmesh::fit voxmesh::io voxmesh::validate voxmesh::pipeline)
+# Templates and fitting are ITK- and Ceres-heavy to compile (registration.cpp alone took
+# 155 s under ASan) and their suites Ceres-heavy to run: the Release job only. With the
+# CLI suite (below) that keeps the sanitiser job to the meshing core, IO, FEM and the
+# optimiser, and CI within 40 minutes on 2 cores.
+if(NOT VOXMESH_SANITIZE)
+  # The meniscus parameter fits: 7-19 s each.
+  voxmesh_test(templates COST 10
+               LONG_TESTS "FitParamsReal.*:*QuarterMillimetre*:FitParams.RecoversKnownMeniscusParameters:FitParams.MirroredFrame:FitParams.SimilarityPoseFoldsTheScaleIntoTheLengths"
+               DEPS voxmesh::templates voxmesh::itk voxmesh::io voxmesh::validate Ceres::ceres)
+  # Whole fits (registration + repair, 4-17 s each) and the CalculiX solve.
+  voxmesh_test(fit LONG_TESTS "FitPipeline.*:FitKnee.*:CalculixKnee.*:Repair.MappedMeniscus*"
+               DEPS voxmesh::fit voxmesh::io voxmesh::validate voxmesh::pipeline)
+endif()
 voxmesh_test(io NO_UNITY DEPS voxmesh::io voxmesh::pipeline voxmesh::validate PkgConfig::VISTAIO
              VTK::IOImage)
 # Slow (> 30 s in Release on the 2-core machine, or minutes under ASan): the referee over

@@ -5,3 +5,7 @@ voxmesh_module(templates SOURCES ${SOURCES}
   PUBLIC_DEPS voxmesh::pipeline voxmesh::image voxmesh::mesh nlohmann_json::nlohmann_json
               Eigen3::Eigen
   PRIVATE_DEPS TBB::tbb voxmesh::itk Ceres::ceres)
+# Not in the sanitiser build's default targets (no suite there uses it; tests/CMakeLists.txt).
+if(VOXMESH_SANITIZE)
+  set_target_properties(voxmesh_templates PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()

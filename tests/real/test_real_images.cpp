@@ -105,29 +105,23 @@ INSTANTIATE_TEST_SUITE_P(Shared, RealImage, testing::ValuesIn(kImages),
                            return n;
                          });
 
-// The oblique, mirrored knee: every element type at full resolution, centroids back in
-// their own voxels, and the shared referee agrees (volumes against the image). One test per
-// element type, so that CTest runs them side by side (together they take minutes).
+// The oblique, mirrored knee: every element type at full resolution, exact volumes and
+// centroids back in their own voxels. (The shared referee on the hex mesh took 160 s of
+// CI; it is run by hand and reported in notes; the CLI suite runs it on oblique and
+// mirrored frames.) One test per element type, so that CTest runs them side by side.
 class RealKnee : public testing::TestWithParam<ElementType> {};
 
-TEST_P(RealKnee, ElementTypeAndReferee) {
+TEST_P(RealKnee, ElementTypeAndVolumes) {
   const std::string path = testutil::shared_real("knee/pymskt_right_knee_labels.nrrd");
   if (path.empty()) GTEST_SKIP() << "shared data absent";
   auto image = io::read_label_image(path);
   ASSERT_TRUE(image);
   EXPECT_TRUE(image->geometry().is_mirrored() || !image->geometry().direction().isIdentity());
-  testutil::TempDir dir;
   const ElementType t = GetParam();
   auto r = pipeline::mesh_label_image(*image, options(t, 1));
   ASSERT_TRUE(r) << r.status().message();
   EXPECT_TRUE(r->report.finish.quality.all_valid());
   expect_faithful(r->mesh, *image, true);
-  if (t == ElementType::kHex && testutil::meshcheck_available()) {
-    const std::string out = dir.file("knee_hex.vtu");
-    ASSERT_TRUE(io::write_mesh(r->mesh, out).is_ok());
-    auto mc = testutil::run_meshcheck(out, {"--image", path});
-    EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
-  }
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryType, RealKnee,
