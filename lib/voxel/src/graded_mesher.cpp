@@ -99,8 +99,7 @@ Point face_midpoint(const OctreeCell& c, int f, int q) {
                     kFaceCorner[a][1] + kFaceCorner[b][1]);
 }
 
-CellState classify(const OctreeCell& c, const CellOctree& tree, const Lattice& lattice,
-                   GradedElement element) {
+CellState classify(const OctreeCell& c, const CellOctree& tree, const Lattice& lattice) {
   CellState st;
   const std::int64_t s = c.size();
   for (int f = 0; f < 6; ++f) {
@@ -121,7 +120,6 @@ CellState classify(const OctreeCell& c, const CellOctree& tree, const Lattice& l
   // Plain faces follow the same rule as coarse faces (tets: the diagonal through the
   // odd-odd corner; hybrid: the quad, which the coarse side's split face keeps as a
   // quarter quad), so only fan faces need the cone.
-  (void)element;
   for (int f = 0; f < 6; ++f) st.transition |= st.kind[f] == kFanFace;
   return st;
 }
@@ -429,7 +427,7 @@ Result<GradedMesh> emit_graded_elements(const BrickGrid& grid, const CellOctree&
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, num_leaves, 4096), [&](const auto& r) {
     for (std::int64_t c = r.begin(); c != r.end(); ++c)
       states[static_cast<std::size_t>(c)] =
-          classify(cells[static_cast<std::size_t>(c)], tree, lattice, element);
+          classify(cells[static_cast<std::size_t>(c)], tree, lattice);
   });
 
   // 3. Centres of transition cells above level 0 and of fan faces are lattice nodes too.
