@@ -52,7 +52,10 @@ struct MeshArgs {
   std::vector<std::string> separate;
   bool separate_all = false;
   bool msh_surfaces = false;
-  std::string frame;  // --frame: "", "sform" or "qform"
+  std::string frame;                   // --frame: "", "sform" or "qform"
+  std::string boundary = "staircase";  // or "marching"
+  double boundary_sigma = 0.75;
+  double snap = 0.3;
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -194,7 +197,9 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   pipeline::VoxelMeshOptions options;
   // hybrid: hexahedra with tetrahedral/pyramidal transition cells, the graded path's
   // reading of kHex (without --emax every cell is plain: a hex mesh).
-  auto element = voxel::parse_element_type(a.element == "hybrid" ? "hex" : a.element);
+  // "tet" is tet6, the marching background's default split.
+  auto element = voxel::parse_element_type(
+      a.element == "hybrid" ? "hex" : (a.element == "tet" ? "tet6" : a.element));
   if (!element) return report_error(element.status());
   options.element = *element;
   options.bricks.e_min = a.e_min;
@@ -220,6 +225,18 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     if (a.target_min_dihedral > 0) improve.optimize.target_dihedral_deg = a.target_min_dihedral;
     improve.optimize.num_threads = global.threads;
     options.improve = improve;
+  }
+  if (a.boundary == "marching") {
+    if (a.element == "hex" || a.element == "hybrid") {
+      return report_error(Status::error(
+          ErrorCode::kInvalidArgument,
+          "--boundary marching cuts tetrahedra: use --element tet (tet6), tet5 or tet6"));
+    }
+    pipeline::MarchingSettings marching;
+    marching.marching.snap = a.snap;
+    marching.sigma_voxels = a.boundary_sigma;
+    if (auto s = marching.marching.validate(); !s) return report_error(option_error("--snap", s));
+    options.marching = marching;
   }
   if (auto s = parse_solver_options(a, options); !s) return report_error(s);
   if (!a.names.empty() &&
@@ -300,6 +317,10 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                 static_cast<long long>(rep.graded.tets),
                 static_cast<long long>(rep.graded.pyramids),
                 static_cast<long long>(rep.graded.hexes));
+  } else if (rep.marching) {
+    std::printf("element %s cut by marching tetrahedra, %s coordinates (mm)\n",
+                voxel::element_type_name(options.element),
+                image::convention_name(write_options.frame));
   } else {
     std::printf("element %s, e_min %d, %s coordinates (mm)\n",
                 voxel::element_type_name(options.element), a.e_min,
@@ -313,6 +334,23 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                 static_cast<long long>(fin.bandwidth_before));
   }
   std::printf("\n");
+  if (rep.marching) {
+    const auto& m = rep.marching->report;
+    std::printf(
+        "marching: %lld background tets (%lld with 2 labels, %lld with 3, %lld with 4), "
+        "%lld label pairs, sigma %.3g voxels\n",
+        static_cast<long long>(rep.marching->background_tets),
+        static_cast<long long>(m.tets_by_labels[2]), static_cast<long long>(m.tets_by_labels[3]),
+        static_cast<long long>(m.tets_by_labels[4]),
+        static_cast<long long>(rep.marching->label_pairs), options.marching->sigma_voxels);
+    std::printf(
+        "  cut edges %lld: %lld nodes warped onto cuts (snap %.3g), %lld cuts on nodes, %lld "
+        "clamped; %lld cone tets (%lld prism fallbacks)\n",
+        static_cast<long long>(m.cut_edges), static_cast<long long>(m.warped_nodes),
+        options.marching->marching.snap, static_cast<long long>(m.snapped_cuts),
+        static_cast<long long>(m.clamped_cuts), static_cast<long long>(m.cone_tets),
+        static_cast<long long>(m.prism_fallbacks));
+  }
   if (options.shift.enabled()) {
     std::printf(
         "node shift: surface S=%.3g (%lld nodes), interfaces S=%.3g (%lld nodes), max move %.3f "
@@ -399,9 +437,9 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("-o,--output", a->output, "Output mesh (.vtu .vtk .msh .inp .mesh .v)")
       ->required();
   app->add_option("--element", a->element,
-                  "hex, tet5, tet6, or hybrid (with --emax: hexahedra plus tetrahedral and "
-                  "pyramidal transition cells)")
-      ->check(CLI::IsMember({"hex", "tet5", "tet6", "hybrid"}))
+                  "hex, tet5, tet6 (tet: the same), or hybrid (with --emax: hexahedra plus "
+                  "tetrahedral and pyramidal transition cells)")
+      ->check(CLI::IsMember({"hex", "tet5", "tet6", "tet", "hybrid"}))
       ->capture_default_str();
   app->add_option("--emin", a->e_min, "Brick edge in voxels (>= 1)")->capture_default_str();
   app->add_option("--emax", a->e_max,
@@ -419,6 +457,20 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
                   "and surface")
       ->capture_default_str();
   add_label_selection_options(app, a->selection, "mesh");
+  app->add_option("--boundary", a->boundary,
+                  "staircase (brick faces, optionally --shift) or marching (tetrahedra cut "
+                  "at sub-voxel material interfaces, on the voxel-centre lattice)")
+      ->check(CLI::IsMember({"staircase", "marching"}))
+      ->capture_default_str();
+  app->add_option("--boundary-sigma", a->boundary_sigma,
+                  "Marching: Gaussian smoothing (voxels) of the label distance fields the cuts "
+                  "are placed on; 0 puts them on voxel faces")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  app->add_option("--snap", a->snap,
+                  "Marching: nodes closer than this fraction of an edge to a cut move onto it "
+                  "(sliver control), in [0, 0.45]")
+      ->capture_default_str();
   app->add_option("--shift", a->shift,
                   "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "
                   "--improve, which untangles what S > 1/3 inverts)")

@@ -200,6 +200,27 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
                    {"pyramids", rep.graded.pyramids},
                    {"hexes", rep.graded.hexes}};
   }
+  if (rep.marching && run.options.marching) {
+    const boundary::MarchingReport& m = rep.marching->report;
+    j["boundary"] = "marching";
+    j["marching"] = {{"snap", run.options.marching->marching.snap},
+                     {"sigma_voxels", run.options.marching->sigma_voxels},
+                     {"background_tets", rep.marching->background_tets},
+                     {"label_pairs", rep.marching->label_pairs},
+                     {"tets_by_labels", std::vector<std::int64_t>(m.tets_by_labels.begin() + 1,
+                                                                  m.tets_by_labels.end())},
+                     {"cut_edges", m.cut_edges},
+                     {"warped_nodes", m.warped_nodes},
+                     {"snapped_cuts", m.snapped_cuts},
+                     {"clamped_cuts", m.clamped_cuts},
+                     {"face_points", m.face_points},
+                     {"cell_points", m.cell_points},
+                     {"cone_tets", m.cone_tets},
+                     {"prism_fallbacks", m.prism_fallbacks},
+                     {"degenerate_tets", m.degenerate_tets}};
+  } else {
+    j["boundary"] = run.options.shift.enabled() ? "shift" : "staircase";
+  }
   if (rep.improve && run.options.improve) {
     nlohmann::json imp = optimize_report_json(rep.improve->report, run.voxel_mm);
     imp["smooth_surface"] = run.options.improve->smooth_surface;

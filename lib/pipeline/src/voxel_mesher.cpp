@@ -26,6 +26,27 @@ Status VoxelMeshOptions::validate() const {
                          "shift factors above 0.3 need the optimiser (improve) to untangle");
   }
   if (improve) VOXMESH_RETURN_IF_ERROR(improve->validate());
+  if (marching) {
+    if (bricks.e_min != 1) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "marching tetrahedra works on voxels (e_min 1): its nodes are the "
+                           "voxel centres");
+    }
+    if (shift.enabled()) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "marching tetrahedra places its boundary itself: no node shifting");
+    }
+    if (improve) {
+      // Measured on the 2 mm phantom: 426 s, and the worst angle stayed where it was.
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "the optimiser does not improve marching-tetrahedra meshes yet");
+    }
+    MarchingMeshOptions m;
+    m.element = element;
+    m.marching = marching->marching;
+    m.sigma_voxels = marching->sigma_voxels;
+    VOXMESH_RETURN_IF_ERROR(m.validate());
+  }
   VOXMESH_RETURN_IF_ERROR(targets.validate());
   VOXMESH_RETURN_IF_ERROR(separate.validate());
   for (const auto& [label, name] : label_names) {
@@ -115,23 +136,38 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
                                          const VoxelMeshOptions& options,
                                          const ProgressCallback& progress) {
   VOXMESH_RETURN_IF_ERROR(options.validate());
-  BrickMeshOptions produce;
-  produce.bricks = options.bricks;
-  produce.element = options.element;
-  produce.octree = options.octree;
-  produce.shift = options.shift;
-  auto product = produce_brick_mesh(image, produce, progress);
-  if (!product) return product.status();
-
   VoxelMeshResult out;
-  out.mesh = std::move(product->mesh);
   VoxelMeshReport& rep = out.report;
-  rep.bricks = product->bricks;
-  rep.shift = product->shift;
-  rep.flatten = product->flatten;
-  rep.octree = product->octree;
-  rep.graded = product->graded;
-  rep.phase_seconds = product->phase_seconds;
+  if (options.marching) {
+    MarchingMeshOptions produce;
+    produce.element = options.element;
+    produce.octree = options.octree;
+    produce.marching = options.marching->marching;
+    produce.sigma_voxels = options.marching->sigma_voxels;
+    auto product = produce_marching_mesh(image, produce, progress);
+    if (!product) return product.status();
+    out.mesh = std::move(product->mesh);
+    rep.octree = product->octree;
+    rep.graded = product->graded;
+    rep.marching = VoxelMeshReport::Marching{product->background_tets, product->label_pairs,
+                                             product->marching};
+    rep.phase_seconds = product->phase_seconds;
+  } else {
+    BrickMeshOptions produce;
+    produce.bricks = options.bricks;
+    produce.element = options.element;
+    produce.octree = options.octree;
+    produce.shift = options.shift;
+    auto product = produce_brick_mesh(image, produce, progress);
+    if (!product) return product.status();
+    out.mesh = std::move(product->mesh);
+    rep.bricks = product->bricks;
+    rep.shift = product->shift;
+    rep.flatten = product->flatten;
+    rep.octree = product->octree;
+    rep.graded = product->graded;
+    rep.phase_seconds = product->phase_seconds;
+  }
 
   if (!options.label_names.empty()) {
     std::vector<char> present(static_cast<std::size_t>(kMaxLabel) + 1, 0);

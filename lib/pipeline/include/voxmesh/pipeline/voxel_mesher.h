@@ -20,6 +20,7 @@
 #include "voxmesh/optimize/optimize.h"
 #include "voxmesh/pipeline/brick_producer.h"
 #include "voxmesh/pipeline/finish.h"
+#include "voxmesh/pipeline/marching_producer.h"
 
 namespace voxmesh::pipeline {
 
@@ -37,6 +38,14 @@ struct ImproveSettings {
   bool smooth_surface = false;
   optimize::LabelSurfaceOptions surface;  // smooth_surface only
   Status validate() const;
+};
+
+// Marching tetrahedra instead of the brick boundary (marching_producer.h): tet5/tet6
+// background on the voxel-centre lattice (graded with `octree`), cut at sub-voxel
+// interfaces. Needs e_min 1, no node shifting and no improve.
+struct MarchingSettings {
+  boundary::MarchingOptions marching;
+  double sigma_voxels = 0.75;  // smoothing of the pair fields (voxels)
 };
 
 struct VoxelMeshOptions {
@@ -60,6 +69,7 @@ struct VoxelMeshOptions {
   // NodeShiftOptions::kMaxFactor (up to kMaxImprovedFactor): the optimiser untangles what
   // larger factors invert, and finish's repair puts back whatever it could not.
   std::optional<ImproveSettings> improve;
+  std::optional<MarchingSettings> marching;
   Status validate() const;
 };
 
@@ -80,6 +90,13 @@ struct VoxelMeshReport {
     optimize::OptimizeReport report;
   };
   std::optional<Improve> improve;
+  // With options.marching.
+  struct Marching {
+    std::int64_t background_tets = 0;
+    std::int64_t label_pairs = 0;
+    boundary::MarchingReport report;
+  };
+  std::optional<Marching> marching;
   std::vector<std::pair<std::string, double>> phase_seconds;
 };
 

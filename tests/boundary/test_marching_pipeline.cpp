@@ -1,0 +1,227 @@
+// Marching tetrahedra through the voxel pipeline: every corpus image (single voxel,
+// sheets, edge and corner contacts, anisotropic, oblique and mirrored frames, border
+// labels) gives a valid conforming mesh that keeps every connected component of every
+// label; a one-voxel layer stays closed; the sphere phantom's interfaces come out closer
+// to the true radii than staircase and node-shifted meshes.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <vector>
+
+#include "util/synthetic.h"
+#include "voxmesh/pipeline/voxel_mesher.h"
+#include "voxmesh/validate/conformity.h"
+#include "voxmesh/validate/image_agreement.h"
+#include "voxmesh/validate/phantom.h"
+
+namespace voxmesh {
+namespace {
+
+pipeline::VoxelMeshOptions marching_options(voxel::ElementType e = voxel::ElementType::kTet6) {
+  pipeline::VoxelMeshOptions o;
+  o.element = e;
+  o.marching = pipeline::MarchingSettings{};
+  return o;
+}
+
+int find(std::vector<int>& parent, int x) {
+  while (parent[x] != x) x = parent[x] = parent[parent[x]];
+  return x;
+}
+
+// Connected components of each label (voxels joined across faces): the component id of
+// every voxel (-1 for background) and their count.
+std::pair<std::vector<int>, int> image_components(const image::LabelImage& img) {
+  const auto& n = img.size();
+  std::vector<int> parent(static_cast<std::size_t>(img.num_voxels()));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (std::int64_t k = 0; k < n[2]; ++k) {
+    for (std::int64_t j = 0; j < n[1]; ++j) {
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        const Label l = img.at(i, j, k);
+        const std::int64_t next[3][3] = {{i + 1, j, k}, {i, j + 1, k}, {i, j, k + 1}};
+        for (const auto& q : next) {
+          if (l == kBackground || q[0] >= n[0] || q[1] >= n[1] || q[2] >= n[2]) continue;
+          if (img.at(q[0], q[1], q[2]) != l) continue;
+          const int a = find(parent, int(img.flat_index(i, j, k)));
+          const int b = find(parent, int(img.flat_index(q[0], q[1], q[2])));
+          parent[std::max(a, b)] = std::min(a, b);
+        }
+      }
+    }
+  }
+  std::vector<int> id(parent.size(), -1);
+  std::map<int, int> root_id;
+  for (std::int64_t v = 0; v < img.num_voxels(); ++v) {
+    if (img.labels()[v] == kBackground) continue;
+    const int r = find(parent, int(v));
+    id[v] = root_id.emplace(r, int(root_id.size())).first->second;
+  }
+  return {id, int(root_id.size())};
+}
+
+// Connected components per label of the mesh: tets joined by shared nodes.
+std::map<Label, int> mesh_components(const mesh::Mesh& m) {
+  std::map<Label, int> out;
+  std::vector<Label> labels(m.labels);
+  std::sort(labels.begin(), labels.end());
+  labels.erase(std::unique(labels.begin(), labels.end()), labels.end());
+  for (Label l : labels) {
+    std::vector<int> parent(static_cast<std::size_t>(m.num_points()));
+    std::iota(parent.begin(), parent.end(), 0);
+    std::vector<char> used(parent.size(), 0);
+    for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+      if (m.labels[c] != l) continue;
+      const Index* n = m.cell_nodes(c);
+      for (int k = 0; k < 4; ++k) {
+        used[n[k]] = 1;
+        const int a = find(parent, n[0]), b = find(parent, n[k]);
+        parent[std::max(a, b)] = std::min(a, b);
+      }
+    }
+    for (std::size_t v = 0; v < parent.size(); ++v) {
+      if (used[v] && find(parent, int(v)) == int(v)) ++out[l];
+    }
+  }
+  return out;
+}
+
+// Image components (face-connected) without a tet of their label whose centroid lies in
+// one of their voxels or next to one (26-neighbourhood): components the mesh lost.
+int lost_components(const mesh::Mesh& m, const image::LabelImage& img) {
+  const auto [id, count] = image_components(img);
+  std::vector<char> found(static_cast<std::size_t>(count), 0);
+  const auto& n = img.size();
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    const Index* v = m.cell_nodes(c);
+    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+    for (int k = 0; k < 4; ++k) centroid += Eigen::Map<const Eigen::Vector3d>(m.point(v[k])) / 4;
+    const Eigen::Vector3d x = img.geometry().physical_to_index(centroid);
+    for (int dz = -1; dz <= 1; ++dz) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::int64_t i = std::llround(x[0]) + dx, j = std::llround(x[1]) + dy,
+                             k = std::llround(x[2]) + dz;
+          if (i < 0 || j < 0 || k < 0 || i >= n[0] || j >= n[1] || k >= n[2]) continue;
+          if (img.at(i, j, k) != m.labels[c]) continue;
+          found[static_cast<std::size_t>(id[img.flat_index(i, j, k)])] = 1;
+        }
+      }
+    }
+  }
+  return int(std::count(found.begin(), found.end(), 0));
+}
+
+class MarchingCorpus : public testing::TestWithParam<std::tuple<int, voxel::ElementType>> {};
+
+TEST_P(MarchingCorpus, ValidConformingAndNothingLost) {
+  const auto corpus = testutil::corpus();
+  const auto& named = corpus[static_cast<std::size_t>(std::get<0>(GetParam()))];
+  auto r = pipeline::mesh_label_image(named.image, marching_options(std::get<1>(GetParam())));
+  ASSERT_TRUE(r) << named.name << ": " << r.status().message();
+  EXPECT_TRUE(r->report.finish.quality.all_valid()) << named.name;
+  const auto conformity = validate::check_conformity(r->mesh);
+  EXPECT_TRUE(conformity.ok()) << named.name << ": "
+                               << (conformity.ok() ? "" : conformity.problems().front());
+  ASSERT_TRUE(r->report.marching);
+  EXPECT_EQ(r->report.marching->report.degenerate_tets, 0);
+  EXPECT_EQ(lost_components(r->mesh, named.image), 0) << named.name;
+  for (const auto& [label, v] : validate::compare_label_volumes(r->mesh, named.image)) {
+    EXPECT_GT(v.mesh, 0) << named.name << " label " << label;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Images, MarchingCorpus,
+    testing::Combine(testing::Range(0, static_cast<int>(testutil::corpus().size())),
+                     testing::Values(voxel::ElementType::kTet5, voxel::ElementType::kTet6)));
+
+// A one-voxel shell between two tissues that no inner voxel crosses by an edge or a
+// corner (the layer is closed for 26-neighbourhoods): no face of the inner tissue touches
+// the outer. (Where inner and outer voxels touch by an edge or a corner, the lattice's
+// diagonal edges join them and the mesh's layer has holes there: see the README.)
+TEST(MarchingLayers, OneVoxelShellStaysClosed) {
+  image::LabelImage img = testutil::blank(32, 32, 32);
+  auto radius = [](int i, int j, int k) {
+    return std::sqrt((i - 15.5) * (i - 15.5) + (j - 15.5) * (j - 15.5) + (k - 15.5) * (k - 15.5));
+  };
+  for (int k = 0; k < 32; ++k) {
+    for (int j = 0; j < 32; ++j) {
+      for (int i = 0; i < 32; ++i) {
+        if (radius(i, j, k) >= 13) continue;
+        bool near_inner = false;
+        for (int d = 0; d < 27; ++d)
+          near_inner |= radius(i + d % 3 - 1, j + d / 3 % 3 - 1, k + d / 9 - 1) < 8;
+        img.at(i, j, k) = radius(i, j, k) < 8 ? 1 : (near_inner ? 2 : 3);
+      }
+    }
+  }
+  for (const auto e : {voxel::ElementType::kTet5, voxel::ElementType::kTet6}) {
+    auto r = pipeline::mesh_label_image(img, marching_options(e));
+    ASSERT_TRUE(r) << r.status().message();
+    const mesh::Mesh& m = r->mesh;
+    // Faces as sorted node triples with the label of the tet they bound.
+    std::vector<std::pair<std::array<Index, 3>, Label>> faces;
+    for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+      const Index* n = m.cell_nodes(c);
+      for (int o = 0; o < 4; ++o) {
+        std::array<Index, 3> f{n[(o + 1) % 4], n[(o + 2) % 4], n[(o + 3) % 4]};
+        std::sort(f.begin(), f.end());
+        faces.emplace_back(f, m.labels[c]);
+      }
+    }
+    std::sort(faces.begin(), faces.end());
+    int inner_outer = 0;
+    for (std::size_t k = 1; k < faces.size(); ++k) {
+      if (faces[k].first != faces[k - 1].first) continue;
+      const Label a = faces[k - 1].second, b = faces[k].second;
+      inner_outer += (a == 1 && b == 3) || (a == 3 && b == 1);
+    }
+    EXPECT_EQ(inner_outer, 0) << "faces shared by the inner and outer tissue";
+    EXPECT_EQ(lost_components(m, img), 0);
+    // The shell is one piece.
+    EXPECT_EQ(mesh_components(m)[2], 1);
+  }
+}
+
+// The 4 mm sphere phantom: interface nodes are closer to the true radii than with the
+// staircase and node shifting; per-label volumes near the analytic shells'.
+TEST(MarchingPhantom, InterfacesCloserThanStaircaseAndShift) {
+  validate::SpherePhantomOptions p;
+  p.voxel_mm = 4;
+  auto img = validate::make_sphere_phantom(p);
+  ASSERT_TRUE(img);
+  auto marching = pipeline::mesh_label_image(*img, marching_options());
+  ASSERT_TRUE(marching) << marching.status().message();
+  pipeline::VoxelMeshOptions stair;
+  stair.element = voxel::ElementType::kTet6;
+  auto staircase = pipeline::mesh_label_image(*img, stair);
+  stair.shift.surface_factor = stair.shift.interface_factor = 0.3;
+  auto shifted = pipeline::mesh_label_image(*img, stair);
+  ASSERT_TRUE(staircase && shifted);
+  auto error = [&](const mesh::Mesh& m) {
+    return validate::sphere_interface_error(m, Eigen::Vector3d::Zero(), p.radii, p.voxel_mm);
+  };
+  const auto em = error(marching->mesh), es = error(staircase->mesh), eh = error(shifted->mesh);
+  EXPECT_LT(em.mean, es.mean);
+  EXPECT_LT(em.mean, eh.mean);
+  EXPECT_TRUE(validate::check_conformity(marching->mesh).ok());
+  // Per-label volume against the analytic shells.
+  const double pi = std::acos(-1.0);
+  for (const auto& s : marching->report.finish.quality.per_label) {
+    const double ro = p.radii[s.label - 1], ri = s.label > 1 ? p.radii[s.label - 2] : 0;
+    const double exact = 4.0 / 3 * pi * (ro * ro * ro - ri * ri * ri);
+    // Labels 2 and 3 (2 and 6 mm) are thinner than two 4 mm voxels: the image itself
+    // holds them only in part.
+    if (s.label == 1 || s.label == 4) {
+      EXPECT_NEAR(s.volume / exact, 1.0, 0.03) << "label " << s.label;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace voxmesh

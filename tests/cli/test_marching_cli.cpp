@@ -1,0 +1,78 @@
+// voxmesh mesh --boundary marching: end to end on the 4 mm phantom (isotropic and graded
+// backgrounds, the shared referee, the JSON report) and one-line refusals of options that
+// do not combine with it.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "sphere_phantom_suite.h"
+#include "util/process.h"
+
+namespace voxmesh {
+namespace {
+
+using testutil::read_file;
+using testutil::run_voxmesh;
+using testutil::TempDir;
+
+class MarchingCli : public testutil::SpherePhantomSuite<4> {};
+
+TEST_F(MarchingCli, ValidConformingAndReported) {
+  TempDir t;
+  for (const std::vector<std::string>& extra : {std::vector<std::string>{"--element", "tet"},
+                                                {"--element", "tet5"},
+                                                {"--element", "tet6", "--emax", "4"}}) {
+    const std::string out = t.file("m.vtu"), json = t.file("m.json");
+    std::vector<std::string> args = {"mesh",     phantom_, "-o", out,      "--boundary",
+                                     "marching", "--json", json, "--check"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    auto r = run_voxmesh(args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const auto j = nlohmann::json::parse(read_file(json));
+    EXPECT_EQ(j["boundary"], "marching");
+    EXPECT_TRUE(j["quality"]["all_valid"].get<bool>());
+    EXPECT_EQ(j["conformity"]["ok"], true);
+    EXPECT_GT(j["marching"]["cut_edges"].get<long>(), 0);
+    EXPECT_EQ(j["marching"]["degenerate_tets"].get<long>(), 0);
+    EXPECT_NE(r.out.find("marching:"), std::string::npos);
+    if (testutil::meshcheck_available()) {
+      // Without --image: the boundary follows the smooth surfaces, not the voxels, so
+      // per-label volumes differ from voxel counts by design.
+      auto mc = testutil::run_meshcheck(out);
+      EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
+    }
+  }
+}
+
+TEST_F(MarchingCli, BadCombinationsAreOneLineAndWriteNothing) {
+  TempDir t;
+  struct Bad {
+    std::vector<std::string> args;
+    std::string says;
+  };
+  const std::vector<Bad> cases = {
+      {{"--element", "hex"}, "cuts tetrahedra"},
+      {{"--element", "hybrid"}, "cuts tetrahedra"},
+      {{"--element", "tet", "--emin", "2"}, "e_min 1"},
+      {{"--element", "tet", "--shift", "0.2"}, "no node shifting"},
+      {{"--element", "tet", "--snap", "0.5"}, "--snap"},
+      {{"--element", "tet", "--improve"}, "optimiser"},
+  };
+  for (const Bad& b : cases) {
+    const std::string out = t.file("out.vtu");
+    std::vector<std::string> args = {"mesh", phantom_, "-o", out, "--boundary", "marching"};
+    args.insert(args.end(), b.args.begin(), b.args.end());
+    auto r = run_voxmesh(args);
+    std::string joined;
+    for (const auto& a : b.args) joined += a + " ";
+    EXPECT_EQ(r.exit_code, 2) << joined << r.err;
+    EXPECT_NE(r.err.find(b.says), std::string::npos) << joined << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << joined << r.err;
+    EXPECT_FALSE(std::filesystem::exists(out)) << joined;
+  }
+}
+
+}  // namespace
+}  // namespace voxmesh
