@@ -82,6 +82,7 @@ Command add_info_command(CLI::App& root, const GlobalOptions& global);
 Command add_mesh_command(CLI::App& root, const GlobalOptions& global);
 Command add_phantom_command(CLI::App& root, const GlobalOptions& global);
 Command add_check_command(CLI::App& root, const GlobalOptions& global);
+Command add_quality_command(CLI::App& root, const GlobalOptions& global);
 Command add_surface_command(CLI::App& root, const GlobalOptions& global);
 Command add_improve_command(CLI::App& root, const GlobalOptions& global);
 Command add_fit_command(CLI::App& root, const GlobalOptions& global);

@@ -46,11 +46,11 @@ int main(int argc, char** argv) {
   app.add_option("--threads", global.threads, "Worker threads (0: all cores)")
       ->check(CLI::Range(0, 1024));
   std::vector<Command> commands = {
-      add_info_command(app, global),    add_mesh_command(app, global),
-      add_phantom_command(app, global), add_check_command(app, global),
-      add_surface_command(app, global), add_template_command(app, global),
-      add_improve_command(app, global), add_fit_command(app, global),
-      add_validate_command(app, global)};
+      add_info_command(app, global),     add_mesh_command(app, global),
+      add_phantom_command(app, global),  add_check_command(app, global),
+      add_quality_command(app, global),  add_surface_command(app, global),
+      add_template_command(app, global), add_improve_command(app, global),
+      add_fit_command(app, global),      add_validate_command(app, global)};
   app.footer("Run 'voxmesh SUBCOMMAND --help' for a subcommand's options and an example.\n\n" +
              exit_codes_help());
 
