@@ -179,6 +179,19 @@ TEST_P(SingleTet, EveryPatternConformingPositiveAndVolumePreserving) {
 }
 INSTANTIATE_TEST_SUITE_P(Shapes, SingleTet, testing::Values(0, 1, 2));
 
+// One random trial on a block: 2-4 materials (by trial number) on every node, adversarial
+// fractions.
+Checked random_block_trial(const mesh::Mesh& block, int trial, std::mt19937& rng,
+                           const MarchingOptions& o) {
+  std::vector<Label> labels(static_cast<std::size_t>(block.num_points()));
+  const int materials = 2 + trial % 3;
+  for (Label& l : labels) l = Label(1 + rng() % materials);
+  const auto edges = boundary::find_cut_edges(block, labels);
+  std::vector<double> f(edges.size());
+  for (double& x : f) x = adversarial_fraction(rng, o.snap);
+  return run(block, labels, f, o, edges);
+}
+
 // Neighbouring configurations: blocks of cubes with random labels (1-4) and adversarial
 // fractions; every shared face must be split the same way from both sides.
 class Neighbours : public testing::TestWithParam<bool> {};
@@ -189,13 +202,7 @@ TEST_P(Neighbours, RandomBlocksConformAndPreserveVolume) {
   std::mt19937 rng(11);
   MarchingOptions o;
   for (int trial = 0; trial < 3000; ++trial) {
-    std::vector<Label> labels(static_cast<std::size_t>(block.num_points()));
-    const int materials = 2 + trial % 3;
-    for (Label& l : labels) l = Label(1 + rng() % materials);
-    const auto edges = boundary::find_cut_edges(block, labels);
-    std::vector<double> f(edges.size());
-    for (double& x : f) x = adversarial_fraction(rng, o.snap);
-    const Checked c = run(block, labels, f, o, edges);
+    const Checked c = random_block_trial(block, trial, rng, o);
     ASSERT_EQ(c.nonpositive, 0) << "trial " << trial;
     ASSERT_EQ(c.report.degenerate_tets, 0);
     ASSERT_NEAR(c.volume, c.background_volume, 1e-10) << "trial " << trial;
@@ -218,13 +225,7 @@ TEST(MarchingBound, AdversarialFractionsKeepTheStatedBound) {
     MarchingOptions o;
     double worst = 180;
     for (int trial = 0; trial < 2000; ++trial) {
-      std::vector<Label> labels(static_cast<std::size_t>(block.num_points()));
-      const int materials = 2 + trial % 3;
-      for (Label& l : labels) l = Label(1 + rng() % materials);
-      const auto edges = boundary::find_cut_edges(block, labels);
-      std::vector<double> f(edges.size());
-      for (double& x : f) x = adversarial_fraction(rng, o.snap);
-      worst = std::min(worst, run(block, labels, f, o, edges).min_dihedral);
+      worst = std::min(worst, random_block_trial(block, trial, rng, o).min_dihedral);
     }
     EXPECT_GE(worst, boundary::kMarchingAdversarialMinDihedralDeg) << (kuhn ? "Kuhn" : "five");
   }

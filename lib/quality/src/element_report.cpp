@@ -9,6 +9,7 @@
 #include <map>
 #include <utility>
 
+#include "cell_geometry.h"
 #include "voxmesh/quality/metrics.h"
 
 namespace voxmesh::quality {
@@ -17,10 +18,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Point point_of(const mesh::Mesh& m, Index id) {
-  const double* p = m.point(id);
-  return {p[0], p[1], p[2]};
-}
+using detail::point_of;
 
 struct Partial {
   // Groups keyed by (label, type); worst candidates kept as bounded lists.
@@ -175,13 +173,7 @@ ElementReport analyse_elements(const mesh::Mesh& m, int worst) {
             w.value = h.scaled_jacobian_corner;
             keep_worst(p.worst_hexes, w, worst);
           } else {
-            for (int t = 0; t < info.num_tets; ++t) {
-              const int* k = info.tets[t];
-              const double tv = tet_volume(point_of(m, v[k[0]]), point_of(m, v[k[1]]),
-                                           point_of(m, v[k[2]]), point_of(m, v[k[3]]));
-              inverted |= tv <= 0;
-              volume += tv;
-            }
+            volume = detail::covering_tets_volume(m, info, v, &inverted);
           }
           ++g.count;
           g.inverted += inverted;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <limits>
 
+#include "cell_geometry.h"
 #include "voxmesh/quality/metrics.h"
 
 namespace voxmesh::quality {
@@ -14,10 +15,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Point point_of(const mesh::Mesh& m, Index id) {
-  const double* p = m.point(id);
-  return {p[0], p[1], p[2]};
-}
+using detail::point_of;
 
 // Per cell, before reduction. Dihedral extremes are kept as keys (see tet_keys) and
 // converted to degrees once per label.
@@ -27,19 +25,6 @@ struct CellQuality {
   double sj_corner = kInf, sj_gauss = kInf;
   bool inverted = false;
 };
-
-// Volume as the sum of the cell's covering tets; `bad` when one of them is not positive.
-double tets_volume(const mesh::Mesh& m, const mesh::CellTypeInfo& info, const Index* v, bool* bad) {
-  double vol = 0;
-  for (int t = 0; t < info.num_tets; ++t) {
-    const int* k = info.tets[t];
-    const double tv = tet_volume(point_of(m, v[k[0]]), point_of(m, v[k[1]]), point_of(m, v[k[2]]),
-                                 point_of(m, v[k[3]]));
-    *bad |= tv <= 0;
-    vol += tv;
-  }
-  return vol;
-}
 
 // What is measured follows the cell type's table entry: simplices get dihedral angles,
 // trilinear cells Jacobians at corners and Gauss points, other volume cells the volume
@@ -65,7 +50,7 @@ CellQuality evaluate(const mesh::Mesh& m, std::int64_t c) {
     q.inverted = h.volume <= 0 || h.min_corner_jacobian <= 0 || h.min_gauss_jacobian <= 0;
   } else {
     bool bad = false;
-    q.volume = tets_volume(m, info, v, &bad);
+    q.volume = detail::covering_tets_volume(m, info, v, &bad);
     q.inverted = bad;
   }
   return q;
