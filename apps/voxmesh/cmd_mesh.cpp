@@ -54,7 +54,7 @@ struct MeshArgs {
   bool msh_surfaces = false;
   std::string frame;                   // --frame: "", "sform" or "qform"
   std::string boundary = "staircase";  // or "marching"
-  double boundary_sigma = 0.75;
+  double boundary_sigma = 0.5;
   double snap = 0.3;
 };
 
@@ -343,6 +343,13 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         static_cast<long long>(m.tets_by_labels[2]), static_cast<long long>(m.tets_by_labels[3]),
         static_cast<long long>(m.tets_by_labels[4]),
         static_cast<long long>(rep.marching->label_pairs), options.marching->sigma_voxels);
+    if (rep.marching->centre_cells > 0 || rep.marching->separation_conflicts > 0) {
+      std::printf(
+          "  separating background: %lld cells split from a centre node, %lld edges left between "
+          "labels that share no voxel face\n",
+          static_cast<long long>(rep.marching->centre_cells),
+          static_cast<long long>(rep.marching->separation_conflicts));
+    }
     std::printf(
         "  cut edges %lld: %lld nodes warped onto cuts (snap %.3g), %lld cuts on nodes, %lld "
         "clamped; %lld cone tets (%lld prism fallbacks)\n",

@@ -207,6 +207,8 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
                      {"sigma_voxels", run.options.marching->sigma_voxels},
                      {"background_tets", rep.marching->background_tets},
                      {"label_pairs", rep.marching->label_pairs},
+                     {"centre_cells", rep.marching->centre_cells},
+                     {"separation_conflicts", rep.marching->separation_conflicts},
                      {"tets_by_labels", std::vector<std::int64_t>(m.tets_by_labels.begin() + 1,
                                                                   m.tets_by_labels.end())},
                      {"cut_edges", m.cut_edges},

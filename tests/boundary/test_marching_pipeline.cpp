@@ -140,28 +140,22 @@ INSTANTIATE_TEST_SUITE_P(
     testing::Combine(testing::Range(0, static_cast<int>(testutil::corpus().size())),
                      testing::Values(voxel::ElementType::kTet5, voxel::ElementType::kTet6)));
 
-// A one-voxel shell between two tissues that no inner voxel crosses by an edge or a
-// corner (the layer is closed for 26-neighbourhoods): no face of the inner tissue touches
-// the outer. (Where inner and outer voxels touch by an edge or a corner, the lattice's
-// diagonal edges join them and the mesh's layer has holes there: see the README.)
+// A one-voxel shell between two tissues (a voxelised sphere: inner and outer voxels touch
+// by edges and corners where the shell steps): on the separating tet6 background no face
+// of the inner tissue touches the outer, and the shell is one piece.
 TEST(MarchingLayers, OneVoxelShellStaysClosed) {
   image::LabelImage img = testutil::blank(32, 32, 32);
-  auto radius = [](int i, int j, int k) {
-    return std::sqrt((i - 15.5) * (i - 15.5) + (j - 15.5) * (j - 15.5) + (k - 15.5) * (k - 15.5));
-  };
   for (int k = 0; k < 32; ++k) {
     for (int j = 0; j < 32; ++j) {
       for (int i = 0; i < 32; ++i) {
-        if (radius(i, j, k) >= 13) continue;
-        bool near_inner = false;
-        for (int d = 0; d < 27; ++d)
-          near_inner |= radius(i + d % 3 - 1, j + d / 3 % 3 - 1, k + d / 9 - 1) < 8;
-        img.at(i, j, k) = radius(i, j, k) < 8 ? 1 : (near_inner ? 2 : 3);
+        const double r =
+            std::sqrt((i - 15.5) * (i - 15.5) + (j - 15.5) * (j - 15.5) + (k - 15.5) * (k - 15.5));
+        img.at(i, j, k) = r < 8 ? 1 : (r < 9 ? 2 : (r < 13 ? 3 : 0));
       }
     }
   }
-  for (const auto e : {voxel::ElementType::kTet5, voxel::ElementType::kTet6}) {
-    auto r = pipeline::mesh_label_image(img, marching_options(e));
+  {
+    auto r = pipeline::mesh_label_image(img, marching_options(voxel::ElementType::kTet6));
     ASSERT_TRUE(r) << r.status().message();
     const mesh::Mesh& m = r->mesh;
     // Faces as sorted node triples with the label of the tet they bound.
@@ -182,6 +176,8 @@ TEST(MarchingLayers, OneVoxelShellStaysClosed) {
       inner_outer += (a == 1 && b == 3) || (a == 3 && b == 1);
     }
     EXPECT_EQ(inner_outer, 0) << "faces shared by the inner and outer tissue";
+    EXPECT_GT(r->report.marching->centre_cells, 0);
+    EXPECT_EQ(r->report.marching->separation_conflicts, 0);
     EXPECT_EQ(lost_components(m, img), 0);
     // The shell is one piece.
     EXPECT_EQ(mesh_components(m)[2], 1);

@@ -150,6 +150,7 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
     rep.octree = product->octree;
     rep.graded = product->graded;
     rep.marching = VoxelMeshReport::Marching{product->background_tets, product->label_pairs,
+                                             product->centre_cells, product->separation_conflicts,
                                              product->marching};
     rep.phase_seconds = product->phase_seconds;
   } else {

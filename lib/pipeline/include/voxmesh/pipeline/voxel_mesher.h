@@ -45,7 +45,7 @@ struct ImproveSettings {
 // interfaces. Needs e_min 1, no node shifting and no improve.
 struct MarchingSettings {
   boundary::MarchingOptions marching;
-  double sigma_voxels = 0.75;  // smoothing of the pair fields (voxels)
+  double sigma_voxels = 0.5;  // smoothing of the pair fields (voxels, marching_producer.h)
 };
 
 struct VoxelMeshOptions {
@@ -94,6 +94,7 @@ struct VoxelMeshReport {
   struct Marching {
     std::int64_t background_tets = 0;
     std::int64_t label_pairs = 0;
+    std::int64_t centre_cells = 0, separation_conflicts = 0;  // see MarchingProduct
     boundary::MarchingReport report;
   };
   std::optional<Marching> marching;
