@@ -360,7 +360,8 @@ TEST(CliConventions, UnknownSubcommandIsNamedWithTheKnownOnes) {
     EXPECT_EQ(count_lines(r.err), 1) << r.err;
     const std::string word = args[0][0] == '-' ? args[args[0] == "-q" ? 1 : 2] : args[0];
     EXPECT_NE(r.err.find("unknown subcommand '" + word + "'"), std::string::npos) << r.err;
-    EXPECT_NE(r.err.find("info, mesh, phantom, check, quality, surface"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("info, mesh, phantom, check, quality, surface"), std::string::npos)
+        << r.err;
   }
 }
 
