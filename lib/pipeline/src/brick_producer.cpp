@@ -4,11 +4,33 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
+#include "voxel_coordinates.h"
 #include "voxmesh/core/system.h"
 #include "voxmesh/core/timer.h"
 #include "voxmesh/voxel/lattice.h"
 
 namespace voxmesh::pipeline {
+
+namespace detail {
+
+void to_physical(const image::ImageGeometry& g, std::vector<double>& pts) {
+  const Eigen::Matrix3d m = g.index_to_physical_matrix();
+  const Eigen::Vector3d o = g.origin();
+  const std::int64_t n = static_cast<std::int64_t>(pts.size() / 3);
+  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, 1 << 14), [&](const auto& r) {
+    for (std::int64_t i = r.begin(); i != r.end(); ++i) {
+      double* p = pts.data() + 3 * i;
+      const Eigen::Vector3d x = o + m * Eigen::Vector3d(p[0] - 0.5, p[1] - 0.5, p[2] - 0.5);
+      p[0] = x[0];
+      p[1] = x[1];
+      p[2] = x[2];
+    }
+  });
+}
+
+}  // namespace detail
+
+using detail::to_physical;
 
 Status BrickMeshOptions::validate() const {
   VOXMESH_RETURN_IF_ERROR(bricks.validate());
@@ -64,22 +86,6 @@ std::int64_t estimate_bytes(const image::LabelImage& image, const BrickMeshOptio
   bytes += nodes * 24 * (options.shift.enabled() ? 2 : 1);  // positions (+ unshifted copy)
   bytes += cells * (nodes_per_cell * 4 + 2);                // connectivity + labels
   return bytes;
-}
-
-// Voxel-corner coordinates (continuous index + 1/2) to physical LPS mm, in place.
-void to_physical(const image::ImageGeometry& g, std::vector<double>& pts) {
-  const Eigen::Matrix3d m = g.index_to_physical_matrix();
-  const Eigen::Vector3d o = g.origin();
-  const std::int64_t n = static_cast<std::int64_t>(pts.size() / 3);
-  tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, 1 << 14), [&](const auto& r) {
-    for (std::int64_t i = r.begin(); i != r.end(); ++i) {
-      double* p = pts.data() + 3 * i;
-      const Eigen::Vector3d x = o + m * Eigen::Vector3d(p[0] - 0.5, p[1] - 0.5, p[2] - 0.5);
-      p[0] = x[0];
-      p[1] = x[1];
-      p[2] = x[2];
-    }
-  });
 }
 
 // Bricks -> octree -> graded elements -> (shift, recentre) -> physical coordinates.

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "voxel_coordinates.h"
 #include "voxmesh/core/timer.h"
 #include "voxmesh/mesh/operations.h"
 #include "voxmesh/optimize/label_surfaces.h"
@@ -349,8 +350,10 @@ Result<Background> separating_background(const image::LabelImage& image) {
 // The lattice background of the voxel path's splits (tet5, or graded): the cell image of
 // dual_cells meshed as bricks or as a graded octree with the mixed cells kept fine.
 Result<Background> lattice_background(const image::LabelImage& image,
-                                      const MarchingMeshOptions& options, Label mixed,
-                                      MarchingProduct& out) {
+                                      const MarchingMeshOptions& options, MarchingProduct& out) {
+  auto unused = unused_label(image);
+  if (!unused) return unused.status();
+  const Label mixed = *unused;
   const image::LabelImage cells = dual_cells(image, mixed);
   auto grid = voxel::BrickGrid::create(cells, voxel::BrickOptions{});
   if (!grid) return grid.status();
@@ -418,14 +421,11 @@ Result<MarchingProduct> produce_marching_mesh(const image::LabelImage& image,
   if (mesh_labels.empty()) {
     return Status::error(ErrorCode::kEmptyLabels, "the image has no non-background voxel to mesh");
   }
-  auto mixed = unused_label(image);
-  if (!mixed) return mixed.status();
 
   report_progress(progress, "background", 0.0);
   MarchingProduct out;
   const bool separating = !options.octree.graded() && options.element == voxel::ElementType::kTet6;
-  auto built =
-      separating ? separating_background(image) : lattice_background(image, options, *mixed, out);
+  auto built = separating ? separating_background(image) : lattice_background(image, options, out);
   if (!built) return built.status();
   mesh::Mesh background = std::move(built->tets);
   const std::vector<Label> node_labels = std::move(built->node_labels);
@@ -505,13 +505,7 @@ Result<MarchingProduct> produce_marching_mesh(const image::LabelImage& image,
   for (std::int64_t i = 0; i < points; ++i)
     new_of_old[static_cast<std::size_t>(order[i])] = Index(i);
   VOXMESH_RETURN_IF_ERROR(mesh::permute_nodes(m, new_of_old));
-  const Eigen::Matrix3d mat = g.index_to_physical_matrix();
-  tbb::parallel_for(std::int64_t{0}, points, [&](std::int64_t i) {
-    double* p = m.points.data() + 3 * i;
-    const Eigen::Vector3d x =
-        g.origin() + mat * Eigen::Vector3d(p[0] - 0.5, p[1] - 0.5, p[2] - 0.5);
-    p[0] = x[0], p[1] = x[1], p[2] = x[2];
-  });
+  detail::to_physical(g, m.points);
   if (g.is_mirrored()) {
     for (std::int64_t c = 0; c < m.num_cells(); ++c)
       std::swap(m.cell_nodes(c)[1], m.cell_nodes(c)[2]);
