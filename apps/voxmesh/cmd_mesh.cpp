@@ -56,6 +56,10 @@ struct MeshArgs {
   std::string boundary = "staircase";  // or "marching"
   double boundary_sigma = 0.5;
   double snap = 0.3;
+  int smooth_iterations = 0;  // guarded boundary smoothing, lambda/mu pairs
+  double smooth_lambda = 0.5;
+  double smooth_pass_band = 0.1;
+  double smooth_min_dihedral = 10.0;
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -238,6 +242,18 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     if (auto s = marching.marching.validate(); !s) return report_error(option_error("--snap", s));
     options.marching = marching;
   }
+  options.smoothing.iterations = a.smooth_iterations;
+  options.smoothing.lambda = a.smooth_lambda;
+  options.smoothing.pass_band = a.smooth_pass_band;
+  options.smoothing.min_dihedral_deg = a.smooth_min_dihedral;
+  if (auto s = options.smoothing.validate(); !s) {
+    return report_error(option_error("--smooth-iterations", s));
+  }
+  if (a.smooth_iterations > 0 && (a.element == "hex" || a.element == "hybrid")) {
+    return report_error(Status::error(ErrorCode::kInvalidArgument,
+                                      "--smooth-iterations: boundary smoothing works on "
+                                      "tetrahedral meshes: use --element tet, tet5 or tet6"));
+  }
   if (auto s = parse_solver_options(a, options); !s) return report_error(s);
   if (!a.names.empty() &&
       (io::file_extension(a.output) == ".mesh" || io::file_extension(a.output) == ".v")) {
@@ -358,6 +374,23 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         static_cast<long long>(m.clamped_cuts), static_cast<long long>(m.cone_tets),
         static_cast<long long>(m.prism_fallbacks));
   }
+  if (rep.smoothing) {
+    const auto& sm = *rep.smoothing;
+    std::printf(
+        "boundary smoothing: %d lambda/mu iterations (%.3g / %.3g), %lld surface and %lld curve "
+        "nodes moving (%lld in border planes), %lld fixed; moves %lld whole, %lld shortened, %lld "
+        "refused by the guard (%.3g deg)\n",
+        sm.iterations, sm.lambda, sm.mu, static_cast<long long>(sm.surface_nodes),
+        static_cast<long long>(sm.curve_nodes), static_cast<long long>(sm.border_nodes),
+        static_cast<long long>(sm.fixed_nodes), static_cast<long long>(sm.moves),
+        static_cast<long long>(sm.shortened_moves), static_cast<long long>(sm.refused_moves),
+        options.smoothing.min_dihedral_deg);
+    std::printf(
+        "  moved mean %.4g mm, max %.4g mm; min dihedral around moving nodes %.3g -> %.3g deg; "
+        "largest label volume change %.3g %%\n",
+        sm.mean_displacement_mm, sm.max_displacement_mm, sm.min_dihedral_before_deg,
+        sm.min_dihedral_after_deg, 100.0 * sm.max_volume_change);
+  }
   if (options.shift.enabled()) {
     std::printf(
         "node shift: surface S=%.3g (%lld nodes), interfaces S=%.3g (%lld nodes), max move %.3f "
@@ -477,6 +510,21 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--snap", a->snap,
                   "Marching: nodes closer than this fraction of an edge to a cut move onto it "
                   "(sliver control), in [0, 0.45]")
+      ->capture_default_str();
+  app->add_option("--smooth-iterations", a->smooth_iterations,
+                  "Guarded boundary smoothing: Taubin lambda/mu iterations on surface and "
+                  "interface nodes (curves where three materials meet along themselves); tet "
+                  "meshes; 0: off")
+      ->capture_default_str();
+  app->add_option("--smooth-lambda", a->smooth_lambda,
+                  "Smoothing: the shrinking step lambda in (0, 1]")
+      ->capture_default_str();
+  app->add_option("--smooth-pass-band", a->smooth_pass_band,
+                  "Smoothing: Taubin's pass band k_PB in (0, 1); mu = 1 / (k_PB - 1 / lambda)")
+      ->capture_default_str();
+  app->add_option("--smooth-min-dihedral", a->smooth_min_dihedral,
+                  "Smoothing guard: no move leaves a tet below min(this, its angle before), "
+                  "degrees in [0, 60)")
       ->capture_default_str();
   app->add_option("--shift", a->shift,
                   "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "

@@ -223,6 +223,34 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
   } else {
     j["boundary"] = run.options.shift.enabled() ? "shift" : "staircase";
   }
+  if (rep.smoothing) {
+    const boundary::BoundarySmoothingReport& sm = *rep.smoothing;
+    nlohmann::json volumes = nlohmann::json::array();
+    for (const auto& v : sm.volumes) {
+      volumes.push_back(
+          {{"label", v.label}, {"before_mm3", v.before_mm3}, {"after_mm3", v.after_mm3}});
+    }
+    j["smoothing"] = {{"iterations", sm.iterations},
+                      {"lambda", sm.lambda},
+                      {"mu", sm.mu},
+                      {"min_dihedral_bound_deg", run.options.smoothing.min_dihedral_deg},
+                      {"surface_nodes", sm.surface_nodes},
+                      {"curve_nodes", sm.curve_nodes},
+                      {"border_nodes", sm.border_nodes},
+                      {"fixed_nodes", sm.fixed_nodes},
+                      {"moves", sm.moves},
+                      {"shortened_moves", sm.shortened_moves},
+                      {"refused_moves", sm.refused_moves},
+                      {"mean_displacement_mm", sm.mean_displacement_mm},
+                      {"max_displacement_mm", sm.max_displacement_mm},
+                      {"min_dihedral_before_deg", sm.min_dihedral_before_deg},
+                      {"min_dihedral_after_deg", sm.min_dihedral_after_deg},
+                      {"max_volume_change", sm.max_volume_change},
+                      {"volumes", volumes},
+                      {"seconds", sm.seconds}};
+  } else {
+    j["smoothing"] = nullptr;
+  }
   if (rep.improve && run.options.improve) {
     nlohmann::json imp = optimize_report_json(rep.improve->report, run.voxel_mm);
     imp["smooth_surface"] = run.options.improve->smooth_surface;

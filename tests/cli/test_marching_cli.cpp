@@ -46,6 +46,43 @@ TEST_F(MarchingCli, ValidConformingAndReported) {
   }
 }
 
+// Guarded boundary smoothing after marching: valid, refereed, reported in JSON and in the
+// summary; volumes kept.
+TEST_F(MarchingCli, SmoothedBoundaryIsValidAndReported) {
+  TempDir t;
+  const std::string out = t.file("s.vtu"), json = t.file("s.json");
+  auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", "tet", "--boundary", "marching",
+                        "--smooth-iterations", "4", "--json", json, "--check"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("boundary smoothing: 4 lambda/mu iterations"), std::string::npos) << r.out;
+  const auto j = nlohmann::json::parse(read_file(json));
+  EXPECT_TRUE(j["quality"]["all_valid"].get<bool>());
+  EXPECT_EQ(j["conformity"]["ok"], true);
+  const auto& sm = j["smoothing"];
+  ASSERT_TRUE(sm.is_object());
+  EXPECT_EQ(sm["iterations"], 4);
+  EXPECT_GT(sm["surface_nodes"].get<long>(), 0);
+  EXPECT_GT(sm["moves"].get<long>(), 0);
+  EXPECT_LT(sm["max_volume_change"].get<double>(), 0.01);
+  EXPECT_GE(sm["min_dihedral_after_deg"].get<double>(),
+            std::min(10.0, sm["min_dihedral_before_deg"].get<double>()));
+  if (testutil::meshcheck_available()) {
+    auto mc = testutil::run_meshcheck(out);
+    EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
+  }
+  // Staircase tets smooth too; hexahedra are refused in one line.
+  const std::string tets = t.file("t.vtu"), hexes = t.file("h.vtu");
+  auto staircase = run_voxmesh(
+      {"mesh", phantom_, "-o", tets, "--element", "tet5", "--smooth-iterations", "2", "--check"});
+  EXPECT_EQ(staircase.exit_code, 0) << staircase.err;
+  EXPECT_NE(staircase.out.find("boundary smoothing:"), std::string::npos);
+  auto hex = run_voxmesh({"mesh", phantom_, "-o", hexes, "--smooth-iterations", "2"});
+  EXPECT_EQ(hex.exit_code, 2);
+  EXPECT_NE(hex.err.find("tetrahedral"), std::string::npos) << hex.err;
+  EXPECT_EQ(std::count(hex.err.begin(), hex.err.end(), '\n'), 1) << hex.err;
+  EXPECT_FALSE(std::filesystem::exists(hexes));
+}
+
 TEST_F(MarchingCli, BadCombinationsAreOneLineAndWriteNothing) {
   TempDir t;
   struct Bad {
@@ -59,6 +96,9 @@ TEST_F(MarchingCli, BadCombinationsAreOneLineAndWriteNothing) {
       {{"--element", "tet", "--shift", "0.2"}, "no node shifting"},
       {{"--element", "tet", "--snap", "0.5"}, "--snap"},
       {{"--element", "tet", "--improve"}, "optimiser"},
+      {{"--element", "tet", "--smooth-iterations", "-1"}, "--smooth-iterations"},
+      {{"--element", "tet", "--smooth-iterations", "2", "--smooth-lambda", "0"}, "lambda"},
+      {{"--element", "tet", "--smooth-iterations", "2", "--smooth-min-dihedral", "70"}, "bound"},
   };
   for (const Bad& b : cases) {
     const std::string out = t.file("out.vtu");

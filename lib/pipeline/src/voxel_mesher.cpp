@@ -47,6 +47,12 @@ Status VoxelMeshOptions::validate() const {
     m.sigma_voxels = marching->sigma_voxels;
     VOXMESH_RETURN_IF_ERROR(m.validate());
   }
+  VOXMESH_RETURN_IF_ERROR(smoothing.validate());
+  if (smoothing.iterations > 0 && element == voxel::ElementType::kHex) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "boundary smoothing works on tetrahedral meshes (its guard measures "
+                         "tets): use a tet element");
+  }
   VOXMESH_RETURN_IF_ERROR(targets.validate());
   VOXMESH_RETURN_IF_ERROR(separate.validate());
   for (const auto& [label, name] : label_names) {
@@ -59,18 +65,28 @@ namespace {
 
 // Nodes on the planes of the image's extent (voxel corners at index -1/2 and n - 1/2):
 // node shifting keeps them in those planes (the border cuts through tissue), so the
-// smooth surface, which knows nothing of the cut, must not pull them.
-std::vector<char> on_image_border(const mesh::Mesh& mesh, const image::ImageGeometry& g) {
-  std::vector<char> border(static_cast<std::size_t>(mesh.num_points()), 0);
+// smooth surface, which knows nothing of the cut, must not pull them, and boundary
+// smoothing moves them only within the planes.
+boundary::BorderPlanes image_border_planes(const mesh::Mesh& mesh, const image::ImageGeometry& g) {
+  boundary::BorderPlanes planes;
+  planes.node_planes.assign(static_cast<std::size_t>(mesh.num_points()), 0);
   for (std::int64_t i = 0; i < mesh.num_points(); ++i) {
     const double* p = mesh.points.data() + 3 * i;
     const Eigen::Vector3d x = g.physical_to_index(Eigen::Vector3d(p[0], p[1], p[2]));
     for (int a = 0; a < 3; ++a) {
       const double lo = -0.5, hi = static_cast<double>(g.size()[a]) - 0.5;
-      if (std::abs(x[a] - lo) < 1e-6 || std::abs(x[a] - hi) < 1e-6) border[i] = 1;
+      if (std::abs(x[a] - lo) < 1e-6) planes.node_planes[i] |= std::uint8_t(1u << (2 * a));
+      if (std::abs(x[a] - hi) < 1e-6) planes.node_planes[i] |= std::uint8_t(1u << (2 * a + 1));
     }
   }
-  return border;
+  // The planes index_a = const have the gradient of index_a as normal: row a of the
+  // physical-to-index matrix.
+  const Eigen::Matrix3d to_index = g.index_to_physical_matrix().inverse();
+  for (int a = 0; a < 3; ++a) {
+    const Eigen::Vector3d nrm = to_index.row(a).transpose().normalized();
+    planes.axis_normal[a] = {nrm[0], nrm[1], nrm[2]};
+  }
+  return planes;
 }
 
 Status improve_mesh(mesh::Mesh& mesh, const image::LabelImage& image,
@@ -109,9 +125,10 @@ Status improve_mesh(mesh::Mesh& mesh, const image::LabelImage& image,
     auto held = optimize::surface_constraints(*classes, fields);
     if (!held) return held.status();
     constraints = std::move(*held);
-    const std::vector<char> border = on_image_border(mesh, image.geometry());
+    const std::vector<std::uint8_t> border =
+        image_border_planes(mesh, image.geometry()).node_planes;
     for (std::size_t i = 0; i < border.size(); ++i) {
-      if (border[i] && constraints.role[i] != optimize::NodeRole::kFree) {
+      if (border[i] != 0 && constraints.role[i] != optimize::NodeRole::kFree) {
         constraints.role[i] = optimize::NodeRole::kFixed;
         constraints.surface[i] = {-1, -1};
       }
@@ -176,6 +193,14 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
     for (const auto& [label, name] : options.label_names) {
       if (present[label]) out.mesh.label_names.emplace(label, name);
     }
+  }
+  if (options.smoothing.iterations > 0) {
+    report_progress(progress, "smooth", 0.55);
+    auto smoothed = boundary::smooth_boundary(out.mesh, options.smoothing,
+                                              image_border_planes(out.mesh, image.geometry()));
+    if (!smoothed) return smoothed.status();
+    rep.smoothing = std::move(*smoothed);
+    rep.phase_seconds.emplace_back("smooth", rep.smoothing->seconds);
   }
   if (options.improve) {
     report_progress(progress, "improve", 0.6);

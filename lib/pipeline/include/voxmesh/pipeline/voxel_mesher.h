@@ -2,7 +2,8 @@
 // sets and separation of parts (solver_sets.h, mesh/separate.h), then the finishing stage
 // (finish.h) with node shifting's repair strategy, so renumbering and checks see the
 // final mesh. Optionally the mesh optimiser (optimize.h) runs on the produced mesh before
-// the finishing stage (VoxelMeshOptions::improve).
+// the finishing stage (VoxelMeshOptions::improve), after the optional guarded boundary
+// smoothing (VoxelMeshOptions::smoothing).
 #pragma once
 
 #include <cstdint>
@@ -11,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "voxmesh/boundary/boundary_smoothing.h"
 #include "voxmesh/core/progress.h"
 #include "voxmesh/core/status.h"
 #include "voxmesh/image/label_image.h"
@@ -70,6 +72,10 @@ struct VoxelMeshOptions {
   // larger factors invert, and finish's repair puts back whatever it could not.
   std::optional<ImproveSettings> improve;
   std::optional<MarchingSettings> marching;
+  // Guarded boundary smoothing (boundary/boundary_smoothing.h) of the produced mesh, when
+  // iterations > 0, before the optimiser: tetrahedral meshes only (tet5, tet6, graded
+  // tets, marching), nodes on the image's border planes kept in them.
+  boundary::BoundarySmoothingOptions smoothing;
   Status validate() const;
 };
 
@@ -98,6 +104,7 @@ struct VoxelMeshReport {
     boundary::MarchingReport report;
   };
   std::optional<Marching> marching;
+  std::optional<boundary::BoundarySmoothingReport> smoothing;  // with smoothing.iterations > 0
   std::vector<std::pair<std::string, double>> phase_seconds;
 };
 

@@ -1,0 +1,256 @@
+// Guarded boundary smoothing: the guard holds tet by tet (positive, never below
+// min(bound, its own angle before)), connectivity is kept, label volumes stay, a sphere's
+// interfaces come closer to the true radii, nodes on image border planes stay in them
+// (oblique frame), flat interfaces and the curves in them stay flat, hexahedra stay
+// fixed, the result is the same for every thread count, and bad options are refused.
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "util/synthetic.h"
+#include "voxmesh/boundary/boundary_smoothing.h"
+#include "voxmesh/pipeline/voxel_mesher.h"
+#include "voxmesh/quality/metrics.h"
+#include "voxmesh/validate/conformity.h"
+#include "voxmesh/validate/image_agreement.h"
+#include "voxmesh/validate/phantom.h"
+
+namespace voxmesh {
+namespace {
+
+quality::Point point_of(const mesh::Mesh& m, Index p) {
+  return {m.points[3 * p], m.points[3 * p + 1], m.points[3 * p + 2]};
+}
+
+double min_dihedral(const mesh::Mesh& m, std::int64_t c) {
+  const Index* t = m.cell_nodes(c);
+  return quality::tet_dihedral_range(point_of(m, t[0]), point_of(m, t[1]), point_of(m, t[2]),
+                                     point_of(m, t[3]))
+      .min_deg;
+}
+
+double signed_volume(const mesh::Mesh& m, std::int64_t c) {
+  const Index* t = m.cell_nodes(c);
+  return quality::tet_volume(point_of(m, t[0]), point_of(m, t[1]), point_of(m, t[2]),
+                             point_of(m, t[3]));
+}
+
+// A small nested-sphere phantom (radii 10 12 15 mm at 1 mm) meshed by marching tets.
+struct SmallPhantom {
+  validate::SpherePhantomOptions options;
+  image::LabelImage image;
+};
+SmallPhantom small_phantom() {
+  SmallPhantom s;
+  s.options.radii = {10, 12, 15};
+  s.options.voxel_mm = 1;
+  s.options.extent_mm = 34;
+  s.image = *validate::make_sphere_phantom(s.options);
+  return s;
+}
+
+pipeline::VoxelMeshOptions marching(int iterations) {
+  pipeline::VoxelMeshOptions o;
+  o.element = voxel::ElementType::kTet6;
+  o.marching = pipeline::MarchingSettings{};
+  o.smoothing.iterations = iterations;
+  return o;
+}
+
+TEST(BoundarySmoothing, GuardHoldsOnEveryTetAndVolumesStay) {
+  const SmallPhantom s = small_phantom();
+  auto before = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(before) << before.status().message();
+  mesh::Mesh m = before->mesh;
+  boundary::BoundarySmoothingOptions o;
+  o.iterations = 10;
+  auto r = boundary::smooth_boundary(m, o);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_GT(r->surface_nodes, 1000);
+  EXPECT_GT(r->moves, r->refused_moves);
+  EXPECT_GT(r->max_displacement_mm, 0.0);
+  // Only positions change.
+  EXPECT_EQ(m.connectivity, before->mesh.connectivity);
+  EXPECT_EQ(m.labels, before->mesh.labels);
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    ASSERT_GT(signed_volume(m, c), 0.0) << "tet " << c;
+    const double floor = std::min(o.min_dihedral_deg, min_dihedral(before->mesh, c));
+    ASSERT_GE(min_dihedral(m, c), floor - 1e-9) << "tet " << c;
+  }
+  EXPECT_GE(r->min_dihedral_after_deg, std::min(o.min_dihedral_deg, r->min_dihedral_before_deg));
+  EXPECT_TRUE(validate::check_conformity(m).ok());
+  // Volume: measured 0.02 % on the 2 mm head phantom; the thin shells here are 2 and 3
+  // voxels.
+  EXPECT_LT(r->max_volume_change, 0.005);
+  ASSERT_EQ(r->volumes.size(), 3u);
+  for (const auto& v : r->volumes) EXPECT_NEAR(v.after_mm3 / v.before_mm3, 1.0, 0.005);
+  // The interfaces come closer to the true spheres.
+  auto error = [&](const mesh::Mesh& mm) {
+    return validate::sphere_interface_error(mm, Eigen::Vector3d::Zero(), s.options.radii, 1.0);
+  };
+  EXPECT_LT(error(m).mean, error(before->mesh).mean);
+}
+
+TEST(BoundarySmoothing, SameResultForEveryThreadCount) {
+  const SmallPhantom s = small_phantom();
+  auto base = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(base);
+  boundary::BoundarySmoothingOptions o;
+  o.iterations = 3;
+  mesh::Mesh one = base->mesh, many = base->mesh;
+  {
+    tbb::global_control single(tbb::global_control::max_allowed_parallelism, 1);
+    ASSERT_TRUE(boundary::smooth_boundary(one, o));
+  }
+  ASSERT_TRUE(boundary::smooth_boundary(many, o));
+  EXPECT_EQ(one.points, many.points);
+}
+
+// A ball cut by the image's low x plane, in an oblique frame: nodes on the border plane
+// stay on it (the border is a cut, not a surface), and others move.
+TEST(BoundarySmoothing, BorderNodesStayInTheirPlanes) {
+  auto img = testutil::blank(14, 14, 14, Eigen::Vector3d(1.0, 1.2, 0.9),
+                             testutil::oblique_rotation(), Eigen::Vector3d(3, -2, 5));
+  for (int k = 0; k < 14; ++k) {
+    for (int j = 0; j < 14; ++j) {
+      for (int i = 0; i < 14; ++i) {
+        const double r2 = i * i + (j - 6.5) * (j - 6.5) + (k - 6.5) * (k - 6.5);
+        if (r2 < 36) img.at(i, j, k) = r2 < 12 ? 1 : 2;
+      }
+    }
+  }
+  auto smoothed = pipeline::mesh_label_image(img, marching(8));
+  ASSERT_TRUE(smoothed) << smoothed.status().message();
+  ASSERT_TRUE(smoothed->report.smoothing);
+  EXPECT_GT(smoothed->report.smoothing->border_nodes, 10);
+  auto plain = pipeline::mesh_label_image(img, marching(0));
+  ASSERT_TRUE(plain);
+  const mesh::Mesh& a = plain->mesh;
+  const mesh::Mesh& b = smoothed->mesh;
+  ASSERT_EQ(a.connectivity, b.connectivity);
+  std::int64_t on_plane = 0, moved = 0;
+  for (std::int64_t p = 0; p < a.num_points(); ++p) {
+    const Eigen::Vector3d xa =
+        img.geometry().physical_to_index(Eigen::Map<const Eigen::Vector3d>(a.point(p)));
+    const Eigen::Vector3d xb =
+        img.geometry().physical_to_index(Eigen::Map<const Eigen::Vector3d>(b.point(p)));
+    if ((xa - xb).norm() > 1e-9) ++moved;
+    if (std::abs(xa[0] + 0.5) < 1e-6) {
+      ++on_plane;
+      EXPECT_NEAR(xb[0], -0.5, 1e-6) << "node " << p;
+    }
+  }
+  EXPECT_GT(on_plane, 10);
+  EXPECT_GT(moved, 10);
+  EXPECT_TRUE(validate::check_conformity(b).ok());
+}
+
+// Two half balls (labels 1 and 2) meeting in the voxel-face plane x = 5.5 of a tet5
+// staircase mesh: the 1|2 interface and the curve where it meets the outside (a
+// staircase in that plane) stay in the plane: the curve is smoothed along itself, not
+// pulled into the outer surface.
+TEST(BoundarySmoothing, FlatInterfaceAndItsCurveStayFlat) {
+  auto img = testutil::blank(12, 12, 12);
+  for (int k = 0; k < 12; ++k) {
+    for (int j = 0; j < 12; ++j) {
+      for (int i = 0; i < 12; ++i) {
+        const double r2 = (i - 5.5) * (i - 5.5) + (j - 5.5) * (j - 5.5) + (k - 5.5) * (k - 5.5);
+        if (r2 < 25) img.at(i, j, k) = i < 6 ? 1 : 2;
+      }
+    }
+  }
+  pipeline::VoxelMeshOptions o;
+  o.element = voxel::ElementType::kTet5;
+  o.smoothing.iterations = 10;
+  auto r = pipeline::mesh_label_image(img, o);
+  ASSERT_TRUE(r) << r.status().message();
+  ASSERT_TRUE(r->report.smoothing);
+  EXPECT_GT(r->report.smoothing->curve_nodes, 10);
+  EXPECT_GT(r->report.smoothing->moves, 0);
+  const mesh::Mesh& m = r->mesh;
+  // The nodes of tets of both labels: the interface and its curve.
+  std::vector<int> seen(static_cast<std::size_t>(m.num_points()), 0);
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    for (int k = 0; k < 4; ++k) seen[m.cell_nodes(c)[k]] |= m.labels[c] == 1 ? 1 : 2;
+  }
+  std::int64_t interface_nodes = 0;
+  for (std::int64_t p = 0; p < m.num_points(); ++p) {
+    if (seen[p] != 3) continue;
+    ++interface_nodes;
+    const Eigen::Vector3d x =
+        img.geometry().physical_to_index(Eigen::Map<const Eigen::Vector3d>(m.point(p)));
+    EXPECT_NEAR(x[0], 5.5, 1e-9) << "node " << p;
+  }
+  EXPECT_GT(interface_nodes, 50);
+  EXPECT_TRUE(validate::check_conformity(m).ok());
+}
+
+TEST(BoundarySmoothing, HexahedraStayFixed) {
+  const SmallPhantom s = small_phantom();
+  pipeline::VoxelMeshOptions o;  // hex
+  auto r = pipeline::mesh_label_image(s.image, o);
+  ASSERT_TRUE(r);
+  mesh::Mesh m = r->mesh;
+  boundary::BoundarySmoothingOptions so;
+  so.iterations = 2;
+  auto rep = boundary::smooth_boundary(m, so);
+  ASSERT_TRUE(rep);
+  EXPECT_EQ(rep->surface_nodes + rep->curve_nodes, 0);
+  EXPECT_GT(rep->fixed_nodes, 0);
+  EXPECT_EQ(m.points, r->mesh.points);
+}
+
+TEST(BoundarySmoothing, ZeroIterationsMoveNothing) {
+  const SmallPhantom s = small_phantom();
+  auto r = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(r);
+  mesh::Mesh m = r->mesh;
+  auto rep = boundary::smooth_boundary(m, {});
+  ASSERT_TRUE(rep);
+  EXPECT_EQ(m.points, r->mesh.points);
+  EXPECT_EQ(rep->max_volume_change, 0.0);
+}
+
+TEST(BoundarySmoothing, BadOptionsAndInputsAreRefused) {
+  auto bad = [](auto edit) {
+    boundary::BoundarySmoothingOptions o;
+    edit(o);
+    return o.validate().code();
+  };
+  using O = boundary::BoundarySmoothingOptions;
+  EXPECT_EQ(bad([](O& o) { o.iterations = -1; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.iterations = 1001; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.lambda = 0; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.lambda = 1.5; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.pass_band = 0; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.pass_band = 1; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.min_dihedral_deg = -1; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.min_dihedral_deg = 60; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.min_dihedral_deg = std::nan(""); }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.max_halvings = 21; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O&) {}), ErrorCode::kOk);
+  EXPECT_LT(O{}.mu(), -O{}.lambda);  // Taubin: |mu| > lambda inflates back
+
+  const SmallPhantom s = small_phantom();
+  auto r = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(r);
+  boundary::BoundarySmoothingOptions o;
+  o.iterations = 1;
+  boundary::BorderPlanes planes;
+  planes.node_planes.assign(3, 0);  // not #points
+  EXPECT_EQ(boundary::smooth_boundary(r->mesh, o, planes).status().code(),
+            ErrorCode::kInvalidArgument);
+  // The pipeline refuses smoothing of hexahedral meshes with a message.
+  pipeline::VoxelMeshOptions hex;
+  hex.smoothing.iterations = 2;
+  auto refused = pipeline::mesh_label_image(s.image, hex);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.status().code(), ErrorCode::kInvalidArgument);
+  EXPECT_NE(refused.status().message().find("tetrahedral"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace voxmesh
