@@ -60,6 +60,8 @@ struct MeshArgs {
   double smooth_lambda = 0.5;
   double smooth_pass_band = 0.1;
   double smooth_min_dihedral = 10.0;
+  double repair_below = 0;  // sliver repair bound (degrees), 0: off
+  int repair_passes = 5;
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -254,6 +256,18 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                                       "--smooth-iterations: boundary smoothing works on "
                                       "tetrahedral meshes: use --element tet, tet5 or tet6"));
   }
+  if (a.repair_below != 0) {
+    boundary::SliverRepairOptions repair;
+    repair.below_deg = a.repair_below;
+    repair.max_passes = a.repair_passes;
+    if (auto s = repair.validate(); !s) return report_error(option_error("--repair-below", s));
+    if (a.element == "hex" || a.element == "hybrid") {
+      return report_error(Status::error(ErrorCode::kInvalidArgument,
+                                        "--repair-below: sliver repair works on tetrahedral "
+                                        "meshes: use --element tet, tet5 or tet6"));
+    }
+    options.sliver_repair = repair;
+  }
   if (auto s = parse_solver_options(a, options); !s) return report_error(s);
   if (!a.names.empty() &&
       (io::file_extension(a.output) == ".mesh" || io::file_extension(a.output) == ".v")) {
@@ -391,6 +405,16 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         sm.mean_displacement_mm, sm.max_displacement_mm, sm.min_dihedral_before_deg,
         sm.min_dihedral_after_deg, 100.0 * sm.max_volume_change);
   }
+  if (rep.sliver_repair) {
+    const auto& sr = *rep.sliver_repair;
+    std::printf(
+        "sliver repair: tets below %.3g deg %lld -> %lld, min dihedral %.3g -> %.3g deg; %lld "
+        "interior, %lld surface and %lld curve nodes relocated in %d passes\n",
+        sr.below_deg, static_cast<long long>(sr.bad_before), static_cast<long long>(sr.bad_after),
+        sr.min_dihedral_before_deg, sr.min_dihedral_after_deg,
+        static_cast<long long>(sr.interior_moves), static_cast<long long>(sr.surface_moves),
+        static_cast<long long>(sr.curve_moves), sr.passes);
+  }
   if (options.shift.enabled()) {
     std::printf(
         "node shift: surface S=%.3g (%lld nodes), interfaces S=%.3g (%lld nodes), max move %.3f "
@@ -525,6 +549,13 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--smooth-min-dihedral", a->smooth_min_dihedral,
                   "Smoothing guard: no move leaves a tet below min(this, its angle before), "
                   "degrees in [0, 60)")
+      ->capture_default_str();
+  app->add_option("--repair-below", a->repair_below,
+                  "Sliver repair: relocate the nodes of tets whose smallest dihedral angle is "
+                  "below this (degrees, in (0, 60); interior nodes freely, boundary nodes "
+                  "within their surface); tet meshes; 0: off")
+      ->capture_default_str();
+  app->add_option("--repair-passes", a->repair_passes, "Sliver repair: passes, in [1, 100]")
       ->capture_default_str();
   app->add_option("--shift", a->shift,
                   "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "

@@ -251,6 +251,21 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
   } else {
     j["smoothing"] = nullptr;
   }
+  if (rep.sliver_repair) {
+    const boundary::SliverRepairReport& sr = *rep.sliver_repair;
+    j["sliver_repair"] = {{"below_deg", sr.below_deg},
+                          {"bad_before", sr.bad_before},
+                          {"bad_after", sr.bad_after},
+                          {"min_dihedral_before_deg", sr.min_dihedral_before_deg},
+                          {"min_dihedral_after_deg", sr.min_dihedral_after_deg},
+                          {"interior_moves", sr.interior_moves},
+                          {"surface_moves", sr.surface_moves},
+                          {"curve_moves", sr.curve_moves},
+                          {"passes", sr.passes},
+                          {"seconds", sr.seconds}};
+  } else {
+    j["sliver_repair"] = nullptr;
+  }
   if (rep.improve && run.options.improve) {
     nlohmann::json imp = optimize_report_json(rep.improve->report, run.voxel_mm);
     imp["smooth_surface"] = run.options.improve->smooth_surface;

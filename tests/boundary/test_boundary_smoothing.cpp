@@ -1,8 +1,10 @@
-// Guarded boundary smoothing: the guard holds tet by tet (positive, never below
-// min(bound, its own angle before)), connectivity is kept, label volumes stay, a sphere's
-// interfaces come closer to the true radii, nodes on image border planes stay in them
+// Guarded boundary smoothing and sliver repair. Smoothing: the guard holds tet by tet (positive,
+// never below min(bound, its own angle before)), connectivity is kept, label volumes stay, a
+// sphere's interfaces come closer to the true radii, nodes on image border planes stay in them
 // (oblique frame), flat interfaces and the curves in them stay flat, hexahedra stay
 // fixed, the result is the same for every thread count, and bad options are refused.
+// Sliver repair: no tet at or above the bound falls below it, the worst angle rises, a
+// flattened interior tet is repaired, boundaries keep their volume and place.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -12,6 +14,7 @@
 
 #include "util/synthetic.h"
 #include "voxmesh/boundary/boundary_smoothing.h"
+#include "voxmesh/boundary/sliver_repair.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
 #include "voxmesh/quality/metrics.h"
 #include "voxmesh/validate/conformity.h"
@@ -250,6 +253,115 @@ TEST(BoundarySmoothing, BadOptionsAndInputsAreRefused) {
   ASSERT_FALSE(refused);
   EXPECT_EQ(refused.status().code(), ErrorCode::kInvalidArgument);
   EXPECT_NE(refused.status().message().find("tetrahedral"), std::string::npos);
+}
+
+// Sliver repair on the small phantom's marching mesh: per tet, nothing at or above the
+// bound falls below it; fewer tets below it; the worst angle rises; boundaries stay
+// (volumes, distance from the true spheres).
+TEST(SliverRepair, NeverWorseAndBoundariesStay) {
+  const SmallPhantom s = small_phantom();
+  auto before = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(before);
+  boundary::SliverRepairOptions o;
+  o.below_deg = 20;  // the small phantom has few tets below 10 degrees
+  mesh::Mesh m = before->mesh;
+  auto r = boundary::repair_slivers(m, o);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_GT(r->bad_before, 20);
+  EXPECT_LT(r->bad_after, r->bad_before);
+  EXPECT_GT(r->interior_moves + r->surface_moves, 0);
+  EXPECT_GE(r->min_dihedral_after_deg, r->min_dihedral_before_deg);
+  EXPECT_EQ(m.connectivity, before->mesh.connectivity);
+  std::int64_t bad = 0;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    ASSERT_GT(signed_volume(m, c), 0.0) << "tet " << c;
+    const double now = min_dihedral(m, c);
+    if (min_dihedral(before->mesh, c) >= o.below_deg) {
+      ASSERT_GE(now, o.below_deg - 1e-9) << "tet " << c;
+    }
+    if (now < o.below_deg) ++bad;
+  }
+  EXPECT_EQ(bad, r->bad_after);
+  EXPECT_TRUE(validate::check_conformity(m).ok());
+  const auto vb = validate::compare_label_volumes(before->mesh, s.image);
+  const auto va = validate::compare_label_volumes(m, s.image);
+  for (const auto& [label, v] : vb) {
+    EXPECT_NEAR(va.at(label).mesh / v.mesh, 1.0, 1e-3) << "label " << label;
+  }
+  auto error = [&](const mesh::Mesh& mm) {
+    return validate::sphere_interface_error(mm, Eigen::Vector3d::Zero(), s.options.radii, 1.0);
+  };
+  EXPECT_NEAR(error(m).mean, error(before->mesh).mean, 0.01);
+}
+
+// A staircase tet6 block of 2x2x2 voxels whose centre node (interior) is pushed almost
+// onto a face of its tets: the repair moves it back and no tet stays below 10 degrees.
+TEST(SliverRepair, FlattenedInteriorTetIsRepaired) {
+  auto img = testutil::blank(2, 2, 2);
+  for (auto& l : img.labels()) l = 1;
+  pipeline::VoxelMeshOptions o;
+  o.element = voxel::ElementType::kTet6;
+  auto r = pipeline::mesh_label_image(img, o);
+  ASSERT_TRUE(r);
+  mesh::Mesh m = r->mesh;
+  // The centre node: the one at the image centre (index 0.5, 0.5, 0.5).
+  Index centre = -1;
+  for (std::int64_t p = 0; p < m.num_points(); ++p) {
+    const Eigen::Vector3d x =
+        img.geometry().physical_to_index(Eigen::Map<const Eigen::Vector3d>(m.point(p)));
+    if ((x - Eigen::Vector3d(0.5, 0.5, 0.5)).norm() < 1e-9) centre = static_cast<Index>(p);
+  }
+  ASSERT_GE(centre, 0);
+  // Push it towards a corner until the worst tet is below 5 degrees but still positive.
+  const std::array<double, 3> start = {m.points[3 * centre], m.points[3 * centre + 1],
+                                       m.points[3 * centre + 2]};
+  auto place = [&](double f) {
+    for (int d = 0; d < 3; ++d) m.points[3 * centre + d] = start[d] + f * (d == 0 ? 0.5 : 0.45);
+  };
+  auto all_positive = [&] {
+    for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+      if (signed_volume(m, c) <= 0) return false;
+    }
+    return true;
+  };
+  double lo = 0, hi = 2;  // positive at lo, not at hi
+  place(hi);
+  ASSERT_FALSE(all_positive());
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    place(mid);
+    (all_positive() ? lo : hi) = mid;
+  }
+  place(lo - 1e-3);
+  double worst = 90;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) worst = std::min(worst, min_dihedral(m, c));
+  ASSERT_TRUE(all_positive());
+  ASSERT_LT(worst, 5.0);
+  auto rep = boundary::repair_slivers(m, {});
+  ASSERT_TRUE(rep);
+  EXPECT_GT(rep->bad_before, 0);
+  EXPECT_EQ(rep->bad_after, 0);
+  EXPECT_GE(rep->min_dihedral_after_deg, 10.0);
+  EXPECT_GT(rep->interior_moves, 0);
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) EXPECT_GT(signed_volume(m, c), 0.0);
+}
+
+TEST(SliverRepair, BadOptionsAreRefused) {
+  boundary::SliverRepairOptions o;
+  o.below_deg = 0;
+  EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
+  o.below_deg = 60;
+  EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
+  o.below_deg = 10;
+  o.max_passes = 0;
+  EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
+  o.max_passes = 5;
+  EXPECT_TRUE(o.validate());
+  pipeline::VoxelMeshOptions hex;
+  hex.sliver_repair = boundary::SliverRepairOptions{};
+  auto refused = pipeline::mesh_label_image(testutil::blank(2, 2, 2), hex);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.status().code(), ErrorCode::kInvalidArgument);
 }
 
 }  // namespace

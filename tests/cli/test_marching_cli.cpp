@@ -46,13 +46,14 @@ TEST_F(MarchingCli, ValidConformingAndReported) {
   }
 }
 
-// Guarded boundary smoothing after marching: valid, refereed, reported in JSON and in the
-// summary; volumes kept.
+// Guarded boundary smoothing and sliver repair after marching: valid, refereed, reported
+// in JSON and in the summary; volumes kept, no more tets below the bound.
 TEST_F(MarchingCli, SmoothedBoundaryIsValidAndReported) {
   TempDir t;
   const std::string out = t.file("s.vtu"), json = t.file("s.json");
-  auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", "tet", "--boundary", "marching",
-                        "--smooth-iterations", "4", "--json", json, "--check"});
+  auto r =
+      run_voxmesh({"mesh", phantom_, "-o", out, "--element", "tet", "--boundary", "marching",
+                   "--smooth-iterations", "4", "--repair-below", "10", "--json", json, "--check"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("boundary smoothing: 4 lambda/mu iterations"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(read_file(json));
@@ -66,6 +67,12 @@ TEST_F(MarchingCli, SmoothedBoundaryIsValidAndReported) {
   EXPECT_LT(sm["max_volume_change"].get<double>(), 0.01);
   EXPECT_GE(sm["min_dihedral_after_deg"].get<double>(),
             std::min(10.0, sm["min_dihedral_before_deg"].get<double>()));
+  const auto& sr = j["sliver_repair"];
+  ASSERT_TRUE(sr.is_object());
+  EXPECT_LE(sr["bad_after"].get<long>(), sr["bad_before"].get<long>());
+  EXPECT_GE(sr["min_dihedral_after_deg"].get<double>(),
+            sr["min_dihedral_before_deg"].get<double>());
+  EXPECT_NE(r.out.find("sliver repair: tets below 10 deg"), std::string::npos) << r.out;
   if (testutil::meshcheck_available()) {
     auto mc = testutil::run_meshcheck(out);
     EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;

@@ -5,10 +5,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <map>
-#include <sstream>
 #include <string>
 
+#include "boundary_graph.h"
 #include "voxmesh/mesh/cell_type.h"
 #include "voxmesh/mesh/topology.h"
 #include "voxmesh/quality/metrics.h"
@@ -40,159 +39,10 @@ Status BoundarySmoothingOptions::validate() const {
 
 namespace {
 
-using Vec3 = std::array<double, 3>;
-
-enum class Role : std::uint8_t { kInterior, kSurface, kCurve, kFixed };
-
-// Distinct pair ids seen at a node; more than kMaxPairs makes it fixed whatever they are.
-constexpr int kMaxPairs = 4;
-struct PairsAtNode {
-  std::int32_t id[kMaxPairs];
-  std::int8_t count = 0;  // kMaxPairs + 1: overflow
-  void add(std::int32_t pair) {
-    for (int i = 0; i < std::min<int>(count, kMaxPairs); ++i) {
-      if (id[i] == pair) return;
-    }
-    if (count < kMaxPairs) {
-      id[count++] = pair;
-    } else {
-      count = kMaxPairs + 1;
-    }
-  }
-};
-
-struct EdgeOfPair {
-  Index a, b;  // a < b
-  std::int32_t pair;
-  bool operator<(const EdgeOfPair& o) const {
-    return a != o.a ? a < o.a : b != o.b ? b < o.b : pair < o.pair;
-  }
-  bool operator==(const EdgeOfPair& o) const { return a == o.a && b == o.b && pair == o.pair; }
-};
-
-// The smoothing graph: per node its role and the neighbours its umbrella averages.
-struct SmoothingGraph {
-  std::vector<Role> role;
-  std::vector<std::int64_t> start;  // CSR over the neighbours
-  std::vector<Index> neighbours;
-  // The boundary and interface triangles, each wound so that its normal points from the
-  // smaller label of its pair to the larger (the outside counting as label 0): summed
-  // around a surface node they give its normal.
-  std::vector<std::array<Index, 3>> triangles;
-  std::vector<std::int32_t> pair;  // #points: a surface node's pair id, else -1
-  std::int32_t num_pairs = 0;
-};
-
-SmoothingGraph build_graph(const mesh::Mesh& mesh, const mesh::NodeCells& incidence) {
-  const std::int64_t n = mesh.num_points();
-  const mesh::FaceTable table =
-      mesh::build_faces(mesh, incidence, mesh::FaceSelection::kBoundaryAndInterface);
-  std::map<std::array<Label, 2>, std::int32_t> pair_ids;
-  std::vector<std::array<Label, 2>> pairs;
-  std::vector<PairsAtNode> node_pairs(static_cast<std::size_t>(n));
-  std::vector<EdgeOfPair> edges;
-  edges.reserve(table.faces.size() * 3);
-  std::vector<std::array<Index, 3>> triangles;
-  triangles.reserve(table.faces.size());
-  for (const mesh::Face& face : table.faces) {
-    const Label a = mesh.labels[face.cell[0]];
-    const Label b = face.boundary() ? Label{0} : mesh.labels[face.cell[1]];
-    const std::array<Label, 2> pair =
-        a < b ? std::array<Label, 2>{a, b} : std::array<Label, 2>{b, a};
-    auto [it, inserted] = pair_ids.emplace(pair, static_cast<std::int32_t>(pairs.size()));
-    if (inserted) pairs.push_back(pair);
-    const std::int32_t id = it->second;
-    // face_nodes winds outward from cell[0]: from a towards b when a is the smaller.
-    const auto nodes = mesh::face_nodes(mesh, face, a < b ? 0 : 1);
-    const int k = nodes[3] < 0 ? 3 : 4;
-    if (k == 3) triangles.push_back({nodes[0], nodes[1], nodes[2]});
-    for (int i = 0; i < k; ++i) {
-      node_pairs[nodes[i]].add(id);
-      const Index u = nodes[i], v = nodes[(i + 1) % k];
-      edges.push_back({std::min(u, v), std::max(u, v), id});
-    }
-  }
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-
-  SmoothingGraph g;
-  g.role.assign(static_cast<std::size_t>(n), Role::kInterior);
-  g.pair.assign(static_cast<std::size_t>(n), -1);
-  g.num_pairs = static_cast<std::int32_t>(pairs.size());
-  // Nodes of cells other than tets stay fixed (the guard measures tets only).
-  std::vector<char> non_tet(static_cast<std::size_t>(n), 0);
-  for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
-    if (mesh.cell_type(c) == mesh::CellType::kTetrahedron) continue;
-    const Index* nodes = mesh.cell_nodes(c);
-    for (int i = 0; i < mesh.cell_size(c); ++i) non_tet[nodes[i]] = 1;
-  }
-  for (std::int64_t p = 0; p < n; ++p) {
-    const PairsAtNode& np = node_pairs[p];
-    if (np.count == 0) continue;
-    g.role[p] = Role::kFixed;
-    if (non_tet[p]) continue;
-    if (np.count == 1) {
-      g.role[p] = Role::kSurface;
-      g.pair[p] = np.id[0];
-    } else if (np.count == 3) {
-      Label materials[6];
-      int distinct = 0;
-      for (int i = 0; i < 3; ++i) {
-        for (const Label l : pairs[np.id[i]]) {
-          if (std::find(materials, materials + distinct, l) == materials + distinct) {
-            materials[distinct++] = l;
-          }
-        }
-      }
-      if (distinct == 3) g.role[p] = Role::kCurve;  // else a corner of four materials
-    }
-  }
-
-  // Neighbours: a surface node's are its boundary-face edges (all of its one pair); a
-  // curve node's are along edges of three or more pairs, and there must be two.
-  std::vector<std::vector<Index>> adjacent(static_cast<std::size_t>(n));
-  for (std::size_t i = 0; i < edges.size();) {
-    std::size_t j = i;
-    while (j < edges.size() && edges[j].a == edges[i].a && edges[j].b == edges[i].b) ++j;
-    const bool curve_edge = j - i >= 3;
-    for (const Index p : {edges[i].a, edges[i].b}) {
-      const Index q = p == edges[i].a ? edges[i].b : edges[i].a;
-      if (g.role[p] == Role::kSurface || (g.role[p] == Role::kCurve && curve_edge)) {
-        adjacent[p].push_back(q);
-      }
-    }
-    i = j;
-  }
-  g.start.assign(static_cast<std::size_t>(n) + 1, 0);
-  for (std::int64_t p = 0; p < n; ++p) {
-    if (g.role[p] == Role::kCurve && adjacent[p].size() != 2) g.role[p] = Role::kFixed;
-    if (g.role[p] != Role::kSurface && g.role[p] != Role::kCurve) adjacent[p].clear();
-    g.start[p + 1] = g.start[p] + static_cast<std::int64_t>(adjacent[p].size());
-  }
-  g.neighbours.reserve(static_cast<std::size_t>(g.start[n]));
-  for (auto& list : adjacent) g.neighbours.insert(g.neighbours.end(), list.begin(), list.end());
-  g.triangles = std::move(triangles);
-  return g;
-}
-
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-// The key (quality/metrics.h) of a dihedral angle: decreasing in the angle.
-double key_of_angle(double deg) {
-  const double c = std::cos(deg * 3.14159265358979323846 / 180.0);
-  return c >= 0 ? c * c : -c * c;
-}
-
-// The smallest-dihedral key and 6x volume of tet c with node `moved` at `at`.
-quality::TetKeys keys_with(const mesh::Mesh& mesh, std::int64_t c, Index moved, const double* at) {
-  const Index* t = mesh.cell_nodes(c);
-  const double* p[4];
-  for (int i = 0; i < 4; ++i) p[i] = t[i] == moved ? at : mesh.point(t[i]);
-  return quality::tet_keys(p[0], p[1], p[2], p[3]);
-}
+using detail::dot;
+using detail::Freedom;
+using detail::NodeRole;
+using detail::Vec3;
 
 std::vector<LabelVolume> label_volumes(const mesh::Mesh& mesh) {
   std::vector<double> volume(static_cast<std::size_t>(kMaxLabel) + 1, 0.0);
@@ -237,52 +87,22 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
   rep.volumes = label_volumes(mesh);
   if (options.iterations > 0) {
     const mesh::NodeCells incidence = mesh::node_cells(mesh);
-    SmoothingGraph g = build_graph(mesh, incidence);
-
-    // Border planes: the direction a node may move in (kPlane: remove the normal, kLine:
-    // keep only the component along the edge of two planes).
-    enum class Freedom : std::uint8_t { kFree, kPlane, kLine };
-    std::vector<Freedom> freedom(static_cast<std::size_t>(n), Freedom::kFree);
-    std::vector<Vec3> direction(static_cast<std::size_t>(n), Vec3{0, 0, 0});
-    for (std::int64_t p = 0; p < n && !planes.node_planes.empty(); ++p) {
-      const std::uint8_t bits = planes.node_planes[p];
-      if (bits == 0 || (g.role[p] != Role::kSurface && g.role[p] != Role::kCurve)) continue;
-      int axes[3], count = 0;
-      for (int a = 0; a < 3; ++a) {
-        if (bits & (3u << (2 * a))) axes[count++] = a;
-      }
-      if (g.role[p] == Role::kCurve || count == 3) {
-        g.role[p] = Role::kFixed;
-      } else if (count == 1) {
-        freedom[p] = Freedom::kPlane;
-        direction[p] = planes.axis_normal[axes[0]];
-        ++rep.border_nodes;
-      } else {
-        Vec3 t = cross(planes.axis_normal[axes[0]], planes.axis_normal[axes[1]]);
-        const double len = std::sqrt(dot(t, t));
-        if (len < 1e-12) {
-          g.role[p] = Role::kFixed;
-          continue;
-        }
-        for (double& v : t) v /= len;
-        freedom[p] = Freedom::kLine;
-        direction[p] = t;
-        ++rep.border_nodes;
-      }
-    }
+    detail::BoundaryGraph g = detail::build_boundary_graph(mesh, incidence, planes);
+    const std::vector<Freedom>& freedom = g.freedom;
+    rep.border_nodes = g.border_nodes;
 
     std::vector<Index> movers;
     for (std::int64_t p = 0; p < n; ++p) {
-      if (g.role[p] == Role::kSurface) ++rep.surface_nodes;
-      if (g.role[p] == Role::kCurve) ++rep.curve_nodes;
-      if (g.role[p] == Role::kFixed) ++rep.fixed_nodes;
-      if (g.role[p] == Role::kSurface || g.role[p] == Role::kCurve) {
+      if (g.role[p] == NodeRole::kSurface) ++rep.surface_nodes;
+      if (g.role[p] == NodeRole::kCurve) ++rep.curve_nodes;
+      if (g.role[p] == NodeRole::kFixed) ++rep.fixed_nodes;
+      if (g.role[p] == NodeRole::kSurface || g.role[p] == NodeRole::kCurve) {
         movers.push_back(static_cast<Index>(p));
       }
     }
 
     // The guard's floor per tet around a mover: the key of min(bound, its start angle).
-    const double bound_key = key_of_angle(options.min_dihedral_deg);
+    const double bound_key = detail::key_of_angle(options.min_dihedral_deg);
     std::vector<double> floor_key;
     std::vector<std::int64_t> watched;  // the tets around movers, ascending
     {
@@ -297,7 +117,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
     floor_key.assign(static_cast<std::size_t>(mesh.num_cells()), 1.0);
     double worst_before = -2;  // the largest key: the smallest angle
     for (const std::int64_t c : watched) {
-      const quality::TetKeys k = keys_with(mesh, c, -1, nullptr);
+      const quality::TetKeys k = detail::keys_with(mesh, c, -1, nullptr);
       worst_before = std::max(worst_before, k.max_key);
       floor_key[c] = std::max(bound_key, k.max_key);
     }
@@ -346,8 +166,8 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
         std::fill(normal.begin(), normal.end(), Vec3{0, 0, 0});
         for (const auto& tri : g.triangles) {
           const double *a = mesh.point(tri[0]), *b = mesh.point(tri[1]), *c = mesh.point(tri[2]);
-          const Vec3 nt = cross({b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-                                {c[0] - a[0], c[1] - a[1], c[2] - a[2]});
+          const Vec3 nt = detail::cross({b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+                                        {c[0] - a[0], c[1] - a[1], c[2] - a[2]});
           for (const Index v : tri) {
             const std::int32_t m = mover_index[v];
             if (m < 0) continue;
@@ -369,7 +189,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
           }
           Vec3 s;
           for (int d = 0; d < 3; ++d) s[d] = factor * (mean[d] / static_cast<double>(deg) - x[d]);
-          if (g.role[p] == Role::kSurface) {
+          if (g.role[p] == NodeRole::kSurface) {
             const double len2 = dot(normal[i], normal[i]);
             const double along = len2 > 0 ? dot(s, normal[i]) / len2 : 0.0;
             for (int d = 0; d < 3; ++d) s[d] = along * normal[i][d];
@@ -381,14 +201,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
             const double along = len2 > 0 ? dot(s, t) / len2 : 0.0;
             for (int d = 0; d < 3; ++d) s[d] -= along * t[d];
           }
-          if (freedom[p] == Freedom::kPlane) {
-            const double along = dot(s, direction[p]);
-            for (int d = 0; d < 3; ++d) s[d] -= along * direction[p][d];
-          } else if (freedom[p] == Freedom::kLine) {
-            const double along = dot(s, direction[p]);
-            for (int d = 0; d < 3; ++d) s[d] = along * direction[p][d];
-          }
-          step[i] = s;
+          step[i] = detail::constrain_to_border(g, p, s);
         });
         // Volume: the area-weighted mean of the normal steps over each surface is removed
         // from its nodes' steps, so that no surface moves as a whole (to first order no
@@ -429,7 +242,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
                                     x[2] + scale * step[i][2]};
               bool ok = true;
               for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
-                const quality::TetKeys k = keys_with(mesh, *c, p, at);
+                const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
                 ok = k.volume6 > 0 && k.max_key <= floor_key[*c];
               }
               if (ok) {
@@ -460,7 +273,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
     if (!movers.empty()) rep.mean_displacement_mm = sum / static_cast<double>(movers.size());
     double worst_after = -2;
     for (const std::int64_t c : watched) {
-      worst_after = std::max(worst_after, keys_with(mesh, c, -1, nullptr).max_key);
+      worst_after = std::max(worst_after, detail::keys_with(mesh, c, -1, nullptr).max_key);
     }
     rep.min_dihedral_after_deg = watched.empty() ? 0 : quality::dihedral_deg_from_key(worst_after);
   }

@@ -53,6 +53,13 @@ Status VoxelMeshOptions::validate() const {
                          "boundary smoothing works on tetrahedral meshes (its guard measures "
                          "tets): use a tet element");
   }
+  if (sliver_repair) {
+    VOXMESH_RETURN_IF_ERROR(sliver_repair->validate());
+    if (element == voxel::ElementType::kHex) {
+      return Status::error(ErrorCode::kInvalidArgument,
+                           "sliver repair works on tetrahedral meshes: use a tet element");
+    }
+  }
   VOXMESH_RETURN_IF_ERROR(targets.validate());
   VOXMESH_RETURN_IF_ERROR(separate.validate());
   for (const auto& [label, name] : label_names) {
@@ -201,6 +208,14 @@ Result<VoxelMeshResult> mesh_label_image(const image::LabelImage& image,
     if (!smoothed) return smoothed.status();
     rep.smoothing = std::move(*smoothed);
     rep.phase_seconds.emplace_back("smooth", rep.smoothing->seconds);
+  }
+  if (options.sliver_repair) {
+    report_progress(progress, "repair slivers", 0.58);
+    auto repaired = boundary::repair_slivers(out.mesh, *options.sliver_repair,
+                                             image_border_planes(out.mesh, image.geometry()));
+    if (!repaired) return repaired.status();
+    rep.sliver_repair = std::move(*repaired);
+    rep.phase_seconds.emplace_back("slivers", rep.sliver_repair->seconds);
   }
   if (options.improve) {
     report_progress(progress, "improve", 0.6);

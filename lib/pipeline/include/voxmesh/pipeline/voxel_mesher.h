@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "voxmesh/boundary/boundary_smoothing.h"
+#include "voxmesh/boundary/sliver_repair.h"
 #include "voxmesh/core/progress.h"
 #include "voxmesh/core/status.h"
 #include "voxmesh/image/label_image.h"
@@ -76,6 +77,9 @@ struct VoxelMeshOptions {
   // iterations > 0, before the optimiser: tetrahedral meshes only (tet5, tet6, graded
   // tets, marching), nodes on the image's border planes kept in them.
   boundary::BoundarySmoothingOptions smoothing;
+  // Sliver repair (boundary/sliver_repair.h) after the smoothing, when set: tetrahedral
+  // meshes only.
+  std::optional<boundary::SliverRepairOptions> sliver_repair;
   Status validate() const;
 };
 
@@ -105,6 +109,7 @@ struct VoxelMeshReport {
   };
   std::optional<Marching> marching;
   std::optional<boundary::BoundarySmoothingReport> smoothing;  // with smoothing.iterations > 0
+  std::optional<boundary::SliverRepairReport> sliver_repair;   // with options.sliver_repair
   std::vector<std::pair<std::string, double>> phase_seconds;
 };
 

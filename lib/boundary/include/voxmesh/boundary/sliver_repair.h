@@ -1,0 +1,60 @@
+// Sliver repair by node relocation (`voxmesh mesh --repair-below DEG`): the nodes of every
+// tet whose smallest dihedral angle is below a bound are moved, one at a time, to where
+// the worst tet around them is better, without changing connectivity or the geometry of
+// boundaries and interfaces. The quality module's repair step for cut and smoothed tet
+// meshes (marching tetrahedra leaves cone tets and tets around warped nodes below 10
+// degrees).
+//
+// What may move (roles as in boundary_smoothing.h): interior nodes freely; surface nodes
+// only within their tangent plane (the normal from their surface's triangles), at most a
+// third of their mean surface edge, so a boundary moves by O(step^2 / radius); curve nodes
+// only along their curve's tangent; nodes on image border planes stay in them; fixed
+// nodes and the nodes of cells other than tets never move.
+//
+// Candidates per node: the smart-Laplacian move towards the centroid of its neighbours
+// (surface and curve nodes: of their surface or curve neighbours, then constrained), at
+// 1, 1/2 and 1/4, and for each bad tet around it a move away from the opposite face
+// along its normal (the way out of a sliver or a cap), at 0.3, 0.15 and 0.05 of that tet's
+// mean edge, and down the gradient of its smallest angle's key (central differences), at
+// 0.2, 0.1, 0.05 and 0.02 of it; each constrained as above.
+//
+// Acceptance (why it never makes the mesh worse): a candidate is valid when every tet
+// around the node stays positive, no tet at or above the bound falls below it, and no tet
+// falls below the current worst around the node; the valid candidate with the fewest bad
+// tets around the node, then the best worst angle, is taken when it has fewer bad tets
+// than now, or as many and a strictly better worst angle. So the number of bad tets never
+// rises and the worst angle around a moved node never falls. Passes repeat until none
+// moves a node.
+// Sequential and deterministic (the nodes of bad tets are few).
+#pragma once
+
+#include <cstdint>
+
+#include "voxmesh/boundary/boundary_smoothing.h"
+#include "voxmesh/core/status.h"
+#include "voxmesh/mesh/mesh.h"
+
+namespace voxmesh::boundary {
+
+struct SliverRepairOptions {
+  double below_deg = 10.0;  // tets with a smaller dihedral angle are repaired, in (0, 60)
+  int max_passes = 5;       // in [1, 100]
+  Status validate() const;
+};
+
+struct SliverRepairReport {
+  double below_deg = 0;
+  std::int64_t bad_before = 0, bad_after = 0;                           // tets below the bound
+  double min_dihedral_before_deg = 0, min_dihedral_after_deg = 0;       // over all tets
+  std::int64_t interior_moves = 0, surface_moves = 0, curve_moves = 0;  // relocations taken
+  int passes = 0;
+  double seconds = 0;
+};
+
+// Moves mesh.points in place. `mesh`: positively oriented tets (other cells' nodes stay).
+// Errors: kInvalidArgument for bad options, a mesh that is not 3-D or node masks whose
+// size is not #points or 0.
+Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOptions& options,
+                                          const BorderPlanes& planes = {});
+
+}  // namespace voxmesh::boundary
