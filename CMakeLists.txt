@@ -10,6 +10,12 @@ endif()
 
 option(VOXMESH_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(VOXMESH_BUILD_BENCH "Build the Google Benchmark targets" ON)
+# bench/cgal_mesh3.cpp, a CGAL Mesh_3 comparison program (voxmesh_cgal_mesh3); needs
+# libcgal-dev (CGAL 5.5, header-only) and VOXMESH_BUILD_BENCH. OFF, so CI never compiles CGAL.
+option(VOXMESH_BUILD_CGAL_BENCH "Build the CGAL Mesh_3 comparison program in bench/" OFF)
+if(VOXMESH_BUILD_CGAL_BENCH AND NOT VOXMESH_BUILD_BENCH)
+  message(FATAL_ERROR "VOXMESH_BUILD_CGAL_BENCH=ON needs VOXMESH_BUILD_BENCH=ON (it lives in bench/)")
+endif()
 option(VOXMESH_WERROR "Treat warnings as errors" OFF)
 option(VOXMESH_SANITIZE "Build with AddressSanitizer + UBSan" OFF)
 # Unity builds of the test executables and the CLI: their sources share heavy headers
