@@ -60,7 +60,8 @@ struct MeshArgs {
   double smooth_lambda = 0.5;
   double smooth_pass_band = 0.1;
   double smooth_min_dihedral = 10.0;
-  double repair_below = 0;  // sliver repair bound (degrees), 0: off
+  // Sliver repair bound (degrees), 0: off; unset: 10 with --boundary marching, else off.
+  std::optional<double> repair_below;
   int repair_passes = 5;
 };
 
@@ -256,9 +257,10 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                                       "--smooth-iterations: boundary smoothing works on "
                                       "tetrahedral meshes: use --element tet, tet5 or tet6"));
   }
-  if (a.repair_below != 0) {
+  const double repair_below = a.repair_below.value_or(a.boundary == "marching" ? 10.0 : 0.0);
+  if (repair_below != 0) {
     boundary::SliverRepairOptions repair;
-    repair.below_deg = a.repair_below;
+    repair.below_deg = repair_below;
     repair.max_passes = a.repair_passes;
     if (auto s = repair.validate(); !s) return report_error(option_error("--repair-below", s));
     if (a.element == "hex" || a.element == "hybrid") {
@@ -553,8 +555,8 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
   app->add_option("--repair-below", a->repair_below,
                   "Sliver repair: relocate the nodes of tets whose smallest dihedral angle is "
                   "below this (degrees, in (0, 60); interior nodes freely, boundary nodes "
-                  "within their surface); tet meshes; 0: off")
-      ->capture_default_str();
+                  "within their surface); tet meshes; 0: off. Default: 10 with --boundary "
+                  "marching, else off");
   app->add_option("--repair-passes", a->repair_passes, "Sliver repair: passes, in [1, 100]")
       ->capture_default_str();
   app->add_option("--shift", a->shift,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "boundary_graph.h"
@@ -124,27 +125,40 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
     rep.min_dihedral_before_deg =
         watched.empty() ? 0 : quality::dihedral_deg_from_key(worst_before);
 
-    // Colours: movers of one colour share no tet, so the guard of each reads no position
-    // another of its colour writes, and a colour is moved in parallel with the same
-    // result for every thread count. Greedy, in id order.
-    std::vector<std::int32_t> colour(static_cast<std::size_t>(n), -1);
-    std::vector<std::vector<Index>> by_colour;
+    // Schedule: movers in id order (slice order for voxel meshes, so neighbours are
+    // near in memory) cut into chunks of consecutive ids; the even chunks are moved in
+    // parallel, then the odd ones, each chunk sequentially. Valid when no tet holds
+    // movers of two chunks of the same parity, i.e. no tet spans a whole chunk: checked,
+    // with fewer (longer) chunks until it holds (two chunks always do). So the guard of a
+    // node reads no position another thread writes, and the result is the same for every
+    // thread count. (Greedy colouring needs ~30-60 colours here and a sweep of the whole
+    // surface per colour: measured 2x slower on the 2 mm sphere phantom, the guard being
+    // bound by memory access.)
+    std::vector<std::vector<Index>> chunks;
     {
-      std::vector<char> taken_colour;
-      for (const Index p : movers) {
-        taken_colour.assign(by_colour.size() + 1, 0);
-        for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-          const Index* t = mesh.cell_nodes(*c);
+      std::vector<std::int32_t> chunk_of(static_cast<std::size_t>(n), -1);
+      std::int64_t count = std::max<std::int64_t>(
+          2, std::min<std::int64_t>(256, static_cast<std::int64_t>(movers.size()) / 2000));
+      for (;; count = std::max<std::int64_t>(2, count / 2)) {
+        const std::int64_t m = static_cast<std::int64_t>(movers.size());
+        for (std::int64_t i = 0; i < m; ++i)
+          chunk_of[movers[i]] = static_cast<std::int32_t>(i * count / m);
+        bool valid = true;
+        for (std::size_t w = 0; w < watched.size() && valid && count > 2; ++w) {
+          const Index* t = mesh.cell_nodes(watched[w]);
+          std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = -1;
           for (int k = 0; k < 4; ++k) {
-            if (colour[t[k]] >= 0) taken_colour[colour[t[k]]] = 1;
+            const std::int32_t ck = chunk_of[t[k]];
+            if (ck < 0) continue;
+            lo = std::min(lo, ck);
+            hi = std::max(hi, ck);
           }
+          valid = hi < 0 || hi - lo < 2;
         }
-        const auto free_colour = static_cast<std::int32_t>(
-            std::find(taken_colour.begin(), taken_colour.end(), 0) - taken_colour.begin());
-        if (free_colour == static_cast<std::int32_t>(by_colour.size())) by_colour.emplace_back();
-        colour[p] = free_colour;
-        by_colour[free_colour].push_back(p);
+        if (valid) break;
       }
+      chunks.resize(static_cast<std::size_t>(count));
+      for (const Index p : movers) chunks[chunk_of[p]].push_back(p);
     }
     std::vector<std::int32_t> mover_index(static_cast<std::size_t>(n), -1);
     for (std::size_t i = 0; i < movers.size(); ++i) {
@@ -228,28 +242,30 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
             for (int d = 0; d < 3; ++d) step[i][d] -= mean_shift * normal[i][d] / len;
           }
         }
-        // Applied colour by colour under the guard, each against the current positions.
-        for (const std::vector<Index>& group : by_colour) {
-          tbb::parallel_for(std::size_t{0}, group.size(), [&](std::size_t gi) {
-            const Index p = group[gi];
-            const std::int32_t i = mover_index[p];
-            double* x = mesh.points.data() + 3 * static_cast<std::int64_t>(p);
-            double scale = shrinking ? 1.0 : static_cast<double>(lambda_taken[i]);
-            outcome[i] = 2;
-            if (shrinking) lambda_taken[i] = 0.0f;
-            for (int h = 0; h <= options.max_halvings && scale > 0; ++h, scale *= 0.5) {
-              const double at[3] = {x[0] + scale * step[i][0], x[1] + scale * step[i][1],
-                                    x[2] + scale * step[i][2]};
-              bool ok = true;
-              for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
-                const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
-                ok = k.volume6 > 0 && k.max_key <= floor_key[*c];
-              }
-              if (ok) {
-                for (int d = 0; d < 3; ++d) x[d] = at[d];
-                outcome[i] = h == 0 ? 0 : 1;
-                if (shrinking) lambda_taken[i] = static_cast<float>(scale);
-                break;
+        // Applied chunk by chunk (even, then odd) under the guard, each node against the
+        // current positions.
+        for (const std::size_t parity : {std::size_t{0}, std::size_t{1}}) {
+          tbb::parallel_for(std::size_t{0}, (chunks.size() + 1 - parity) / 2, [&](std::size_t ci) {
+            for (const Index p : chunks[2 * ci + parity]) {
+              const std::int32_t i = mover_index[p];
+              double* x = mesh.points.data() + 3 * static_cast<std::int64_t>(p);
+              double scale = shrinking ? 1.0 : static_cast<double>(lambda_taken[i]);
+              outcome[i] = 2;
+              if (shrinking) lambda_taken[i] = 0.0f;
+              for (int h = 0; h <= options.max_halvings && scale > 0; ++h, scale *= 0.5) {
+                const double at[3] = {x[0] + scale * step[i][0], x[1] + scale * step[i][1],
+                                      x[2] + scale * step[i][2]};
+                bool ok = true;
+                for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
+                  const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
+                  ok = k.volume6 > 0 && k.max_key <= floor_key[*c];
+                }
+                if (ok) {
+                  for (int d = 0; d < 3; ++d) x[d] = at[d];
+                  outcome[i] = h == 0 ? 0 : 1;
+                  if (shrinking) lambda_taken[i] = static_cast<float>(scale);
+                  break;
+                }
               }
             }
           });

@@ -24,15 +24,19 @@
 // One iteration is a lambda step (shrinking, lambda > 0) then a mu step (inflating,
 // mu = 1 / (pass_band - 1 / lambda) < -lambda), which keeps the low frequencies of the
 // surface and so its volume (Taubin's pass-band k_PB). The displacements of a step are
-// computed from the positions at its start (Jacobi), then applied node by node in id
-// order, each against the current positions of its neighbours.
+// computed from the positions at its start (Jacobi), keeping only their component along
+// the surface normal (curves: across the curve), less the area-weighted mean normal step
+// of the node's surface (no surface moves as a whole, so label volumes stay). They are
+// then applied in chunks of consecutive node ids, even chunks in parallel, then odd ones,
+// each node against the current positions of its neighbours; no tet spans a chunk, so
+// the result is the same for every thread count. A node's inflating step never exceeds
+// the fraction of its shrinking step the guard let it take.
 //
 // The guard (why no move can spoil the mesh): a move is taken only when every tet around
 // the node keeps a positive volume and a smallest dihedral angle of at least
 // min(min_dihedral_deg, the tet's own angle before smoothing). A refused move is halved
 // up to max_halvings times, then skipped. So no element is inverted, none is pushed below
-// the bound, and a tet already below it never gets worse. Deterministic: the same output
-// for every thread count.
+// the bound, and a tet already below it never gets worse.
 #pragma once
 
 #include <array>
