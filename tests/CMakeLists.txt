@@ -73,8 +73,9 @@ voxmesh_test(optimize DEPS voxmesh::optimize voxmesh::pipeline voxmesh::validate
 voxmesh_test(order DEPS voxmesh::order)
 voxmesh_test(fem DEPS voxmesh::fem voxmesh::pipeline voxmesh::validate TBB::tbb)
 voxmesh_test(validate DEPS voxmesh::validate voxmesh::pipeline)
-# The graded sphere-study methods solve FE problems at 4 mm (8 s in Release): Release job.
-voxmesh_test(pipeline LONG_TESTS "SphereStudy.GradedMethods" DEPS voxmesh::pipeline voxmesh::validate)
+# The graded and marching sphere-study methods solve FE problems at 4 mm (8 and 12 s in
+# Release): Release job.
+voxmesh_test(pipeline LONG_TESTS "SphereStudy.GradedMethods:SphereStudy.MarchingMethods" DEPS voxmesh::pipeline voxmesh::validate)
 # Templates and fitting are ITK- and Ceres-heavy to compile (registration.cpp alone took
 # 155 s under ASan) and their suites Ceres-heavy to run: the Release job only. With the
 # CLI suite (below) that keeps the sanitiser job to the meshing core, IO, FEM and the

@@ -51,6 +51,22 @@ TEST(SphereStudy, GradedMethods) {
   EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
 }
 
+// Marching meshes (smoothed or not): the FE solution of the l = 1 problem is far closer
+// to the analytic one than the staircase tet6 mesh's at the same voxel.
+TEST(SphereStudy, MarchingMethods) {
+  SphereStudyOptions o;
+  o.voxel_mm = 4;
+  o.dipoles = false;
+  o.methods = {"tet6", "marching", "marching-smooth"};
+  auto study = run_sphere_study(o);
+  ASSERT_TRUE(study) << study.status().message();
+  ASSERT_EQ(study->methods.size(), 3u);
+  for (const auto& m : study->methods) ASSERT_TRUE(m.uniform_field) << m.method;
+  // Measured: tet6 0.289, marching 0.077, marching-smooth 0.065.
+  EXPECT_LT(study->methods[1].uniform_field->rel_l2, 0.5 * study->methods[0].uniform_field->rel_l2);
+  EXPECT_LT(study->methods[2].uniform_field->rel_l2, 0.5 * study->methods[0].uniform_field->rel_l2);
+}
+
 TEST(SphereStudy, OptionsAreChecked) {
   SphereStudyOptions o;
   o.methods = {"hex", "octree"};

@@ -24,6 +24,15 @@ bool strip_suffix(std::string& name, const std::string& suffix) {
 
 Result<VoxelMeshOptions> method_options(const std::string& method, double shift_factor) {
   VoxelMeshOptions o;
+  if (method == "marching" || method == "marching-smooth") {
+    // `voxmesh mesh --element tet --boundary marching [--smooth-iterations 10]`, with its
+    // default sliver repair.
+    o.element = voxel::ElementType::kTet6;
+    o.marching = MarchingSettings{};
+    o.sliver_repair = boundary::SliverRepairOptions{};
+    if (method == "marching-smooth") o.smoothing.iterations = 10;
+    return o;
+  }
   std::string element = method;
   const bool smooth = strip_suffix(element, "-smooth");
   const bool shift = smooth || strip_suffix(element, "-shift");
@@ -55,11 +64,19 @@ Result<VoxelMeshOptions> method_options(const std::string& method, double shift_
 }  // namespace
 
 const std::vector<std::string>& sphere_study_methods() {
-  static const std::vector<std::string> methods = {
-      "hex",           "hex-shift",          "hex-smooth",
-      "tet5",          "tet5-shift",         "tet6",
-      "tet6-shift",    "tet6-graded",        "tet6-graded-shift",
-      "hybrid-graded", "hybrid-graded-shift"};
+  static const std::vector<std::string> methods = {"hex",
+                                                   "hex-shift",
+                                                   "hex-smooth",
+                                                   "tet5",
+                                                   "tet5-shift",
+                                                   "tet6",
+                                                   "tet6-shift",
+                                                   "tet6-graded",
+                                                   "tet6-graded-shift",
+                                                   "hybrid-graded",
+                                                   "hybrid-graded-shift",
+                                                   "marching",
+                                                   "marching-smooth"};
   return methods;
 }
 

@@ -19,9 +19,12 @@ namespace voxmesh::pipeline {
 // shifted hexahedra whose surface and interface nodes the optimiser then slides onto the
 // smooth label surfaces (`mesh --shift 0.3 --improve --smooth-surface`), 5- and 6-tet
 // splits, staircase and shifted; graded meshes (e_max = 8 e_min, voxel/octree.h) of
-// tetrahedra and of hexahedra with tet/pyramid transitions, staircase and shifted.
+// tetrahedra and of hexahedra with tet/pyramid transitions, staircase and shifted;
+// marching tetrahedra on the separating tet6 background with sliver repair, and the same
+// with 10 iterations of guarded boundary smoothing.
 //   hex, hex-shift, hex-smooth, tet5, tet5-shift, tet6, tet6-shift,
-//   tet6-graded, tet6-graded-shift, hybrid-graded, hybrid-graded-shift
+//   tet6-graded, tet6-graded-shift, hybrid-graded, hybrid-graded-shift,
+//   marching, marching-smooth
 const std::vector<std::string>& sphere_study_methods();
 // The isotropic methods but hex-smooth, whose optimiser takes minutes already at 4 mm
 // (224 s for the two meshes of the 4 mm phantom): what an empty method list runs.
