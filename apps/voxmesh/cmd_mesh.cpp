@@ -54,7 +54,9 @@ struct MeshArgs {
   bool msh_surfaces = false;
   std::string frame;                   // --frame: "", "sform" or "qform"
   std::string boundary = "staircase";  // or "marching"
-  double boundary_sigma = 0.5;
+  // Unset: 0.5 voxels, or 0 with --smooth-iterations (the Taubin filter smooths, keeping
+  // volumes, where the Gaussian thins one-voxel layers; measured in README).
+  std::optional<double> boundary_sigma;
   double snap = 0.3;
   int smooth_iterations = 0;  // guarded boundary smoothing, lambda/mu pairs
   double smooth_lambda = 0.5;
@@ -241,7 +243,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     }
     pipeline::MarchingSettings marching;
     marching.marching.snap = a.snap;
-    marching.sigma_voxels = a.boundary_sigma;
+    marching.sigma_voxels = a.boundary_sigma.value_or(a.smooth_iterations > 0 ? 0.0 : 0.5);
     if (auto s = marching.marching.validate(); !s) return report_error(option_error("--snap", s));
     options.marching = marching;
   }
@@ -530,9 +532,9 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
       ->capture_default_str();
   app->add_option("--boundary-sigma", a->boundary_sigma,
                   "Marching: Gaussian smoothing (voxels) of the label distance fields the cuts "
-                  "are placed on; 0 puts them on voxel faces")
-      ->check(CLI::Range(0.0, 10.0))
-      ->capture_default_str();
+                  "are placed on; 0 puts them on voxel faces. Default: 0.5, or 0 with "
+                  "--smooth-iterations")
+      ->check(CLI::Range(0.0, 10.0));
   app->add_option("--snap", a->snap,
                   "Marching: nodes closer than this fraction of an edge to a cut move onto it "
                   "(sliver control), in [0, 0.45]")

@@ -62,7 +62,7 @@ TEST(SphereStudy, MarchingMethods) {
   ASSERT_TRUE(study) << study.status().message();
   ASSERT_EQ(study->methods.size(), 3u);
   for (const auto& m : study->methods) ASSERT_TRUE(m.uniform_field) << m.method;
-  // Measured: tet6 0.289, marching 0.077, marching-smooth 0.065.
+  // Measured: tet6 0.289, marching 0.077, marching-smooth (sigma 0, 20 iterations) 0.065.
   EXPECT_LT(study->methods[1].uniform_field->rel_l2, 0.5 * study->methods[0].uniform_field->rel_l2);
   EXPECT_LT(study->methods[2].uniform_field->rel_l2, 0.5 * study->methods[0].uniform_field->rel_l2);
 }

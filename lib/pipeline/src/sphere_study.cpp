@@ -25,12 +25,15 @@ bool strip_suffix(std::string& name, const std::string& suffix) {
 Result<VoxelMeshOptions> method_options(const std::string& method, double shift_factor) {
   VoxelMeshOptions o;
   if (method == "marching" || method == "marching-smooth") {
-    // `voxmesh mesh --element tet --boundary marching [--smooth-iterations 10]`, with its
-    // default sliver repair.
+    // `voxmesh mesh --element tet --boundary marching [--smooth-iterations 20]`, with its
+    // default sliver repair (and, smoothed, its default field sigma 0).
     o.element = voxel::ElementType::kTet6;
     o.marching = MarchingSettings{};
     o.sliver_repair = boundary::SliverRepairOptions{};
-    if (method == "marching-smooth") o.smoothing.iterations = 10;
+    if (method == "marching-smooth") {
+      o.smoothing.iterations = 20;
+      o.marching->sigma_voxels = 0;
+    }
     return o;
   }
   std::string element = method;

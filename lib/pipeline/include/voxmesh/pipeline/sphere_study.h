@@ -21,7 +21,7 @@ namespace voxmesh::pipeline {
 // splits, staircase and shifted; graded meshes (e_max = 8 e_min, voxel/octree.h) of
 // tetrahedra and of hexahedra with tet/pyramid transitions, staircase and shifted;
 // marching tetrahedra on the separating tet6 background with sliver repair, and the same
-// with 10 iterations of guarded boundary smoothing.
+// with cuts on the voxel faces (sigma 0) and 20 iterations of guarded boundary smoothing.
 //   hex, hex-shift, hex-smooth, tet5, tet5-shift, tet6, tet6-shift,
 //   tet6-graded, tet6-graded-shift, hybrid-graded, hybrid-graded-shift,
 //   marching, marching-smooth
