@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <string>
 
 #include "voxmesh/mesh/cell_type.h"
 
@@ -160,6 +161,20 @@ BoundaryGraph build_boundary_graph(const mesh::Mesh& mesh, const mesh::NodeCells
     }
   }
   return g;
+}
+
+Status check_input(const mesh::Mesh& mesh, const BorderPlanes& planes, const char* what) {
+  if (mesh.dimension() != 3) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         std::string(what) + " needs a volume mesh (3-D cells)");
+  }
+  const std::int64_t n = mesh.num_points();
+  if (!planes.node_planes.empty() && static_cast<std::int64_t>(planes.node_planes.size()) != n) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         std::string(what) + ": " + std::to_string(planes.node_planes.size()) +
+                             " border-plane masks for " + std::to_string(n) + " points");
+  }
+  return Status::ok();
 }
 
 Vec3 constrain_to_border(const BoundaryGraph& g, Index p, Vec3 s) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "voxmesh/boundary/boundary_smoothing.h"
+#include "voxmesh/core/status.h"
 #include "voxmesh/core/types.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/mesh/topology.h"
@@ -44,7 +45,11 @@ struct BoundaryGraph {
   std::int64_t border_nodes = 0;  // surface nodes held in a border plane or on a box edge
 };
 
-// `planes`: empty node masks, or #points (the caller checks the size).
+// kInvalidArgument naming `what` for a mesh that is not 3-D or node masks whose size is
+// neither #points nor 0.
+Status check_input(const mesh::Mesh& mesh, const BorderPlanes& planes, const char* what);
+
+// `planes`: empty node masks, or #points (check_input).
 BoundaryGraph build_boundary_graph(const mesh::Mesh& mesh, const mesh::NodeCells& incidence,
                                    const BorderPlanes& planes);
 

@@ -70,16 +70,8 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
                                                 const BoundarySmoothingOptions& options,
                                                 const BorderPlanes& planes) {
   VOXMESH_RETURN_IF_ERROR(options.validate());
-  if (mesh.dimension() != 3) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         "boundary smoothing needs a volume mesh (3-D cells)");
-  }
+  VOXMESH_RETURN_IF_ERROR(detail::check_input(mesh, planes, "boundary smoothing"));
   const std::int64_t n = mesh.num_points();
-  if (!planes.node_planes.empty() && static_cast<std::int64_t>(planes.node_planes.size()) != n) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         "border planes: " + std::to_string(planes.node_planes.size()) +
-                             " node masks for " + std::to_string(n) + " points");
-  }
   const auto t0 = std::chrono::steady_clock::now();
   BoundarySmoothingReport rep;
   rep.iterations = options.iterations;

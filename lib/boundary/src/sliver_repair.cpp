@@ -72,16 +72,8 @@ Vec3 project(Vec3 s, const Vec3& u, bool keep_along) {
 Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOptions& options,
                                           const BorderPlanes& planes) {
   VOXMESH_RETURN_IF_ERROR(options.validate());
-  if (mesh.dimension() != 3) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         "sliver repair needs a volume mesh (3-D cells)");
-  }
+  VOXMESH_RETURN_IF_ERROR(detail::check_input(mesh, planes, "sliver repair"));
   const std::int64_t n = mesh.num_points();
-  if (!planes.node_planes.empty() && static_cast<std::int64_t>(planes.node_planes.size()) != n) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         "border planes: " + std::to_string(planes.node_planes.size()) +
-                             " node masks for " + std::to_string(n) + " points");
-  }
   const auto t0 = std::chrono::steady_clock::now();
   SliverRepairReport rep;
   rep.below_deg = options.below_deg;
