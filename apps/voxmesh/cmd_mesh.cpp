@@ -6,6 +6,7 @@
 
 #include "cli_common.h"
 #include "cli_label_selection.h"
+#include "element_report_cli.h"
 #include "report_json.h"
 #include "voxmesh/core/system.h"
 #include "voxmesh/core/timer.h"
@@ -17,6 +18,7 @@
 #include "voxmesh/mesh/operations.h"
 #include "voxmesh/mesh/surface.h"
 #include "voxmesh/pipeline/voxel_mesher.h"
+#include "voxmesh/quality/element_report.h"
 #include "voxmesh/validate/conformity.h"
 
 namespace voxmesh::cli {
@@ -65,6 +67,8 @@ struct MeshArgs {
   // Sliver repair bound (degrees), 0: off; unset: 10 with --boundary marching, else off.
   std::optional<double> repair_below;
   int repair_passes = 5;
+  bool quality_report = false;  // the per-element report of `voxmesh quality`
+  int worst = 10;
 };
 
 // A library refusal of an option's value, reported under the flag that set it.
@@ -323,6 +327,11 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         options.separate.enabled() ? check_each_label(mesh) : validate::check_conformity(mesh);
     timer.lap("check");
   }
+  std::optional<quality::ElementReport> element_report;
+  if (a.quality_report) {
+    element_report = quality::analyse_elements(mesh, a.worst);
+    timer.lap("report");
+  }
   std::int64_t surface_faces = 0;
   if (a.msh_surfaces && io::file_extension(a.output) == ".msh") {
     auto added = mesh::append_surface_cells(mesh, 1000);
@@ -452,6 +461,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     print_optimize_report(rep.improve->report, image->geometry().spacing().mean());
   }
   print_quality_table(fin.quality);
+  if (element_report) print_element_report(*element_report);
   std::printf(
       "all elements valid: %s (positive volume%s)\n", fin.quality.all_valid() ? "yes" : "NO",
       options.element == voxel::ElementType::kHex ? ", Jacobian > 0 at corners and Gauss points"
@@ -489,6 +499,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
                        {"nodes_kept_joined", rep.separate.nodes_kept_joined}};
     }
     if (surface_faces > 0) j["msh_surface_faces"] = surface_faces;
+    j["element_report"] = element_report ? element_report_json(*element_report) : nullptr;
     if (auto s = write_json(j, a.json); !s) return report_error(s);
   }
   if (a.check && !conformity.ok()) return kExitQuality;
@@ -560,6 +571,12 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
                   "within their surface); tet meshes; 0: off. Default: 10 with --boundary "
                   "marching, else off");
   app->add_option("--repair-passes", a->repair_passes, "Sliver repair: passes, in [1, 100]")
+      ->capture_default_str();
+  app->add_flag("--quality-report", a->quality_report,
+                "Also print (and with --json write) the per-element report of `voxmesh quality`: "
+                "radius and aspect ratios per label, histograms, the worst elements");
+  app->add_option("--worst", a->worst, "--quality-report: how many of the worst elements to list")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   app->add_option("--shift", a->shift,
                   "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "

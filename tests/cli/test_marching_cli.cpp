@@ -51,9 +51,9 @@ TEST_F(MarchingCli, ValidConformingAndReported) {
 TEST_F(MarchingCli, SmoothedBoundaryIsValidAndReported) {
   TempDir t;
   const std::string out = t.file("s.vtu"), json = t.file("s.json");
-  auto r =
-      run_voxmesh({"mesh", phantom_, "-o", out, "--element", "tet", "--boundary", "marching",
-                   "--smooth-iterations", "4", "--repair-below", "10", "--json", json, "--check"});
+  auto r = run_voxmesh({"mesh", phantom_, "-o", out, "--element", "tet", "--boundary", "marching",
+                        "--smooth-iterations", "4", "--repair-below", "10", "--json", json,
+                        "--check", "--quality-report", "--worst", "3"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("boundary smoothing: 4 lambda/mu iterations"), std::string::npos) << r.out;
   const auto j = nlohmann::json::parse(read_file(json));
@@ -73,6 +73,12 @@ TEST_F(MarchingCli, SmoothedBoundaryIsValidAndReported) {
   EXPECT_GE(sr["min_dihedral_after_deg"].get<double>(),
             sr["min_dihedral_before_deg"].get<double>());
   EXPECT_NE(r.out.find("sliver repair: tets below 10 deg"), std::string::npos) << r.out;
+  // --quality-report: the per-element report of `voxmesh quality`, also in the JSON.
+  EXPECT_NE(r.out.find("min rr"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("worst tetra"), std::string::npos) << r.out;
+  ASSERT_TRUE(j["element_report"].is_object());
+  EXPECT_EQ(j["element_report"]["worst_tets"].size(), 3u);
+  EXPECT_GT(j["element_report"]["totals"][0]["min_radius_ratio"].get<double>(), 0.0);
   if (testutil::meshcheck_available()) {
     auto mc = testutil::run_meshcheck(out);
     EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
