@@ -256,6 +256,7 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
     j["sliver_repair"] = {{"below_deg", sr.below_deg},
                           {"bad_before", sr.bad_before},
                           {"bad_after", sr.bad_after},
+                          {"bad_fixed", sr.bad_fixed},
                           {"min_dihedral_before_deg", sr.min_dihedral_before_deg},
                           {"min_dihedral_after_deg", sr.min_dihedral_after_deg},
                           {"interior_moves", sr.interior_moves},

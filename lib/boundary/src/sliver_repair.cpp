@@ -277,6 +277,10 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
       scan = scan_tets(mesh, bound_key);
       if (moved == 0) break;
     }
+    for (const std::int64_t c : scan.bad) {
+      const Index* t = mesh.cell_nodes(c);
+      if (!movable(t[0]) && !movable(t[1]) && !movable(t[2]) && !movable(t[3])) ++rep.bad_fixed;
+    }
   }
   rep.bad_after = static_cast<std::int64_t>(scan.bad.size());
   rep.min_dihedral_after_deg =

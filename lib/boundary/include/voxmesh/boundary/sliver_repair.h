@@ -44,7 +44,8 @@ struct SliverRepairOptions {
 
 struct SliverRepairReport {
   double below_deg = 0;
-  std::int64_t bad_before = 0, bad_after = 0;                           // tets below the bound
+  std::int64_t bad_before = 0, bad_after = 0;  // tets below the bound
+  std::int64_t bad_fixed = 0;                  // of bad_after: tets none of whose nodes may move
   double min_dihedral_before_deg = 0, min_dihedral_after_deg = 0;       // over all tets
   std::int64_t interior_moves = 0, surface_moves = 0, curve_moves = 0;  // relocations taken
   int passes = 0;
