@@ -64,6 +64,7 @@ struct MeshArgs {
   double smooth_lambda = 0.5;
   double smooth_pass_band = 0.1;
   double smooth_min_dihedral = 10.0;
+  double smooth_max_dihedral = 170.0;
   // Sliver repair bound (degrees), 0: off; unset: 10 with --boundary marching, else off.
   std::optional<double> repair_below;
   int repair_passes = 5;
@@ -255,6 +256,7 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
   options.smoothing.lambda = a.smooth_lambda;
   options.smoothing.pass_band = a.smooth_pass_band;
   options.smoothing.min_dihedral_deg = a.smooth_min_dihedral;
+  options.smoothing.max_dihedral_deg = a.smooth_max_dihedral;
   if (auto s = options.smoothing.validate(); !s) {
     return report_error(option_error("--smooth-iterations", s));
   }
@@ -406,12 +408,12 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     std::printf(
         "boundary smoothing: %d lambda/mu iterations (%.3g / %.3g), %lld surface and %lld curve "
         "nodes moving (%lld in border planes), %lld fixed; moves %lld whole, %lld shortened, %lld "
-        "refused by the guard (%.3g deg)\n",
+        "refused by the guard (%.3g / %.3g deg)\n",
         sm.iterations, sm.lambda, sm.mu, static_cast<long long>(sm.surface_nodes),
         static_cast<long long>(sm.curve_nodes), static_cast<long long>(sm.border_nodes),
         static_cast<long long>(sm.fixed_nodes), static_cast<long long>(sm.moves),
         static_cast<long long>(sm.shortened_moves), static_cast<long long>(sm.refused_moves),
-        options.smoothing.min_dihedral_deg);
+        options.smoothing.min_dihedral_deg, options.smoothing.max_dihedral_deg);
     std::printf(
         "  moved mean %.4g mm, max %.4g mm; min dihedral around moving nodes %.3g -> %.3g deg; "
         "largest label volume change %.3g %%\n",
@@ -578,6 +580,10 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
                 "radius and aspect ratios per label, histograms, the worst elements");
   app->add_option("--worst", a->worst, "--quality-report: how many of the worst elements to list")
       ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  app->add_option("--smooth-max-dihedral", a->smooth_max_dihedral,
+                  "Smoothing guard: no move leaves a tet above max(this, its largest dihedral "
+                  "angle before), degrees in (90, 180]")
       ->capture_default_str();
   app->add_option("--shift", a->shift,
                   "Node shift factor S in [0, 0.3] at surface and interfaces (up to 0.49 with "

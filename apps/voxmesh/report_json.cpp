@@ -234,6 +234,7 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
                       {"lambda", sm.lambda},
                       {"mu", sm.mu},
                       {"min_dihedral_bound_deg", run.options.smoothing.min_dihedral_deg},
+                      {"max_dihedral_bound_deg", run.options.smoothing.max_dihedral_deg},
                       {"surface_nodes", sm.surface_nodes},
                       {"curve_nodes", sm.curve_nodes},
                       {"border_nodes", sm.border_nodes},

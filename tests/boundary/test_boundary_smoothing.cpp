@@ -35,6 +35,13 @@ double min_dihedral(const mesh::Mesh& m, std::int64_t c) {
       .min_deg;
 }
 
+double max_dihedral(const mesh::Mesh& m, std::int64_t c) {
+  const Index* t = m.cell_nodes(c);
+  return quality::tet_dihedral_range(point_of(m, t[0]), point_of(m, t[1]), point_of(m, t[2]),
+                                     point_of(m, t[3]))
+      .max_deg;
+}
+
 double signed_volume(const mesh::Mesh& m, std::int64_t c) {
   const Index* t = m.cell_nodes(c);
   return quality::tet_volume(point_of(m, t[0]), point_of(m, t[1]), point_of(m, t[2]),
@@ -82,6 +89,8 @@ TEST(BoundarySmoothing, GuardHoldsOnEveryTetAndVolumesStay) {
     ASSERT_GT(signed_volume(m, c), 0.0) << "tet " << c;
     const double floor = std::min(o.min_dihedral_deg, min_dihedral(before->mesh, c));
     ASSERT_GE(min_dihedral(m, c), floor - 1e-9) << "tet " << c;
+    const double ceiling = std::max(o.max_dihedral_deg, max_dihedral(before->mesh, c));
+    ASSERT_LE(max_dihedral(m, c), ceiling + 1e-9) << "tet " << c;
   }
   EXPECT_GE(r->min_dihedral_after_deg, std::min(o.min_dihedral_deg, r->min_dihedral_before_deg));
   EXPECT_TRUE(validate::check_conformity(m).ok());
@@ -234,6 +243,8 @@ TEST(BoundarySmoothing, BadOptionsAndInputsAreRefused) {
   EXPECT_EQ(bad([](O& o) { o.min_dihedral_deg = 60; }), ErrorCode::kInvalidArgument);
   EXPECT_EQ(bad([](O& o) { o.min_dihedral_deg = std::nan(""); }), ErrorCode::kInvalidArgument);
   EXPECT_EQ(bad([](O& o) { o.max_halvings = 21; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.max_dihedral_deg = 90; }), ErrorCode::kInvalidArgument);
+  EXPECT_EQ(bad([](O& o) { o.max_dihedral_deg = 181; }), ErrorCode::kInvalidArgument);
   EXPECT_EQ(bad([](O&) {}), ErrorCode::kOk);
   EXPECT_LT(O{}.mu(), -O{}.lambda);  // Taubin: |mu| > lambda inflates back
 
@@ -279,6 +290,9 @@ TEST(SliverRepair, NeverWorseAndBoundariesStay) {
     if (min_dihedral(before->mesh, c) >= o.below_deg) {
       ASSERT_GE(now, o.below_deg - 1e-9) << "tet " << c;
     }
+    ASSERT_LE(max_dihedral(m, c),
+              std::max(o.max_dihedral_deg, max_dihedral(before->mesh, c)) + 1e-9)
+        << "tet " << c;
     if (now < o.below_deg) ++bad;
   }
   EXPECT_EQ(bad, r->bad_after);

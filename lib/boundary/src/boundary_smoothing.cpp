@@ -32,6 +32,10 @@ Status BoundarySmoothingOptions::validate() const {
     return bad("smoothing dihedral bound must be in [0, 60) degrees, got " +
                std::to_string(min_dihedral_deg));
   }
+  if (!(max_dihedral_deg > 90 && max_dihedral_deg <= 180)) {
+    return bad("smoothing largest-angle bound must be in (90, 180] degrees, got " +
+               std::to_string(max_dihedral_deg));
+  }
   if (max_halvings < 0 || max_halvings > 20) {
     return bad("smoothing halvings must be in [0, 20], got " + std::to_string(max_halvings));
   }
@@ -97,6 +101,9 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
     // The guard's floor per tet around a mover: the key of min(bound, its start angle).
     const double bound_key = detail::key_of_angle(options.min_dihedral_deg);
     std::vector<double> floor_key;
+    // And of the largest angle: the key of max(cap, its start angle), a lower bound.
+    const double cap_key = detail::key_of_angle(options.max_dihedral_deg);
+    std::vector<double> ceiling_key(static_cast<std::size_t>(mesh.num_cells()), -1.0);
     std::vector<std::int64_t> watched;  // the tets around movers, ascending
     {
       std::vector<char> mark(static_cast<std::size_t>(mesh.num_cells()), 0);
@@ -113,6 +120,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
       const quality::TetKeys k = detail::keys_with(mesh, c, -1, nullptr);
       worst_before = std::max(worst_before, k.max_key);
       floor_key[c] = std::max(bound_key, k.max_key);
+      ceiling_key[c] = std::min(cap_key, k.min_key);
     }
     rep.min_dihedral_before_deg =
         watched.empty() ? 0 : quality::dihedral_deg_from_key(worst_before);
@@ -250,7 +258,7 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
                 bool ok = true;
                 for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
                   const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
-                  ok = k.volume6 > 0 && k.max_key <= floor_key[*c];
+                  ok = k.volume6 > 0 && k.max_key <= floor_key[*c] && k.min_key >= ceiling_key[*c];
                 }
                 if (ok) {
                   for (int d = 0; d < 3; ++d) x[d] = at[d];

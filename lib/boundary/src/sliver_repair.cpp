@@ -22,6 +22,11 @@ Status SliverRepairOptions::validate() const {
         ErrorCode::kInvalidArgument,
         "sliver repair bound must be in (0, 60) degrees, got " + std::to_string(below_deg));
   }
+  if (!(max_dihedral_deg > 90 && max_dihedral_deg <= 180)) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "sliver repair largest-angle bound must be in (90, 180] degrees, got " +
+                             std::to_string(max_dihedral_deg));
+  }
   if (max_passes < 1 || max_passes > 100) {
     return Status::error(
         ErrorCode::kInvalidArgument,
@@ -78,6 +83,7 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
   SliverRepairReport rep;
   rep.below_deg = options.below_deg;
   const double bound_key = detail::key_of_angle(options.below_deg);
+  const double cap_key = detail::key_of_angle(options.max_dihedral_deg);
   TetScan scan = scan_tets(mesh, bound_key);
   rep.bad_before = static_cast<std::int64_t>(scan.bad.size());
   rep.min_dihedral_before_deg =
@@ -119,7 +125,7 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
 
       std::int64_t moved = 0;
       std::vector<Vec3> candidates;
-      std::vector<double> key_before;
+      std::vector<double> key_before, largest_before;  // smallest / largest angle keys
       for (std::size_t wi = 0; wi < work.size(); ++wi) {
         const Index p = work[wi];
         double* x = mesh.points.data() + 3 * static_cast<std::int64_t>(p);
@@ -161,9 +167,12 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
         int bad0 = 0;
         double worst0 = -2;
         key_before.clear();
+        largest_before.clear();
         for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-          const double k = detail::keys_with(mesh, *c, -1, nullptr).max_key;
+          const quality::TetKeys keys = detail::keys_with(mesh, *c, -1, nullptr);
+          const double k = keys.max_key;
           key_before.push_back(k);
+          largest_before.push_back(keys.min_key);
           worst0 = std::max(worst0, k);
           if (k > bound_key) ++bad0;
         }
@@ -255,7 +264,8 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
             const double before = key_before[c - incidence.begin(p)];
             const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
             ok = k.volume6 > 0 && k.max_key <= std::max(bound_key, worst0) &&
-                 (before > bound_key || k.max_key <= bound_key);
+                 (before > bound_key || k.max_key <= bound_key) &&
+                 k.min_key >= std::min(cap_key, largest_before[c - incidence.begin(p)]);
             worst = std::max(worst, k.max_key);
             if (k.max_key > bound_key) ++bad;
           }

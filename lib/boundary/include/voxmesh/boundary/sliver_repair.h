@@ -19,8 +19,9 @@
 // 0.2, 0.1, 0.05 and 0.02 of it; each constrained as above.
 //
 // Acceptance (why it never makes the mesh worse): a candidate is valid when every tet
-// around the node stays positive, no tet at or above the bound falls below it, and no tet
-// falls below the current worst around the node; the valid candidate with the fewest bad
+// around the node stays positive, no tet at or above the bound falls below it, no tet
+// falls below the current worst around the node, and no tet's largest angle grows beyond
+// max(max_dihedral_deg, its own); the valid candidate with the fewest bad
 // tets around the node, then the best worst angle, is taken when it has fewer bad tets
 // than now, or as many and a strictly better worst angle. So the number of bad tets never
 // rises and the worst angle around a moved node never falls. Passes repeat until none
@@ -39,6 +40,8 @@ namespace voxmesh::boundary {
 struct SliverRepairOptions {
   double below_deg = 10.0;  // tets with a smaller dihedral angle are repaired, in (0, 60)
   int max_passes = 5;       // in [1, 100]
+  // No move lets a tet's largest dihedral angle exceed max(this, its own), in (90, 180].
+  double max_dihedral_deg = 170.0;
   Status validate() const;
 };
 
