@@ -56,7 +56,8 @@ struct BoundarySmoothingOptions {
   double pass_band = 0.1;          // Taubin's k_PB, in (0, 1): mu = 1 / (pass_band - 1 / lambda)
   double min_dihedral_deg = 10.0;  // the guard's bound (degrees), in [0, 60)
   // The guard's bound on the largest dihedral angle (degrees), in (90, 180]: measured on
-  // the heads, a min-angle guard alone let it grow from 174.8 to 178.7 degrees.
+  // the heads, with a min-angle guard alone the largest angle reached 170.1-178.7 degrees
+  // after smoothing (167.0-174.8 after the sliver repair alone).
   double max_dihedral_deg = 170.0;
   int max_halvings = 3;  // a refused move is tried at 1/2, 1/4, ... of it, [0, 20]
   double mu() const { return 1.0 / (pass_band - 1.0 / lambda); }
