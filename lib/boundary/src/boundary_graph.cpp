@@ -177,6 +177,21 @@ Status check_input(const mesh::Mesh& mesh, const BorderPlanes& planes, const cha
   return Status::ok();
 }
 
+void surface_normals(const mesh::Mesh& mesh, const BoundaryGraph& g,
+                     const std::vector<std::int32_t>& slot, std::vector<Vec3>& normal) {
+  std::fill(normal.begin(), normal.end(), Vec3{0, 0, 0});
+  for (const auto& tri : g.triangles) {
+    const double *a = mesh.point(tri[0]), *b = mesh.point(tri[1]), *c = mesh.point(tri[2]);
+    const Vec3 nt =
+        cross({b[0] - a[0], b[1] - a[1], b[2] - a[2]}, {c[0] - a[0], c[1] - a[1], c[2] - a[2]});
+    for (const Index v : tri) {
+      const std::int32_t m = slot[v];
+      if (m < 0) continue;
+      for (int d = 0; d < 3; ++d) normal[m][d] += nt[d];
+    }
+  }
+}
+
 Vec3 constrain_to_border(const BoundaryGraph& g, Index p, Vec3 s) {
   const Vec3& d = g.direction[p];
   if (g.freedom[p] == Freedom::kPlane) {

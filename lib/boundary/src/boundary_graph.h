@@ -53,6 +53,12 @@ Status check_input(const mesh::Mesh& mesh, const BorderPlanes& planes, const cha
 BoundaryGraph build_boundary_graph(const mesh::Mesh& mesh, const mesh::NodeCells& incidence,
                                    const BorderPlanes& planes);
 
+// Area-weighted surface normals (twice the triangle areas, from g.triangles at the
+// current positions), summed into normal[slot[v]] for every triangle node v with
+// slot[v] >= 0; `normal` is set to zero first.
+void surface_normals(const mesh::Mesh& mesh, const BoundaryGraph& g,
+                     const std::vector<std::int32_t>& slot, std::vector<Vec3>& normal);
+
 // The step s with the node's border constraint applied.
 Vec3 constrain_to_border(const BoundaryGraph& g, Index p, Vec3 s);
 

@@ -176,18 +176,8 @@ Result<BoundarySmoothingReport> smooth_boundary(mesh::Mesh& mesh,
     for (int it = 0; it < options.iterations; ++it) {
       for (const double factor : {options.lambda, rep.mu}) {
         const bool shrinking = factor > 0;
-        // Surface normals at the start of the step (area-weighted triangle normals).
-        std::fill(normal.begin(), normal.end(), Vec3{0, 0, 0});
-        for (const auto& tri : g.triangles) {
-          const double *a = mesh.point(tri[0]), *b = mesh.point(tri[1]), *c = mesh.point(tri[2]);
-          const Vec3 nt = detail::cross({b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-                                        {c[0] - a[0], c[1] - a[1], c[2] - a[2]});
-          for (const Index v : tri) {
-            const std::int32_t m = mover_index[v];
-            if (m < 0) continue;
-            for (int d = 0; d < 3; ++d) normal[m][d] += nt[d];
-          }
-        }
+        // Surface normals at the start of the step.
+        detail::surface_normals(mesh, g, mover_index, normal);
         // Jacobi: every displacement from the positions at the start of the step. Only the
         // umbrella's component across the surface (along a curve's normal plane) is kept:
         // the tangential part would only slide nodes along the surface, towards the

@@ -111,17 +111,11 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
       }
       std::sort(work.begin(), work.end());
       work.erase(std::unique(work.begin(), work.end()), work.end());
-      // Surface normals of the surface nodes among them, from the current positions.
-      normal.assign(work.size(), Vec3{0, 0, 0});
+      // Surface normals of the nodes among them, from the current positions (used for
+      // the surface nodes).
+      normal.resize(work.size());
       for (std::size_t i = 0; i < work.size(); ++i) slot[work[i]] = static_cast<std::int32_t>(i);
-      for (const auto& tri : g.triangles) {
-        const Vec3 nt = detail::cross(sub(mesh.point(tri[1]), mesh.point(tri[0])),
-                                      sub(mesh.point(tri[2]), mesh.point(tri[0])));
-        for (const Index v : tri) {
-          if (slot[v] < 0 || g.role[v] != NodeRole::kSurface) continue;
-          for (int d = 0; d < 3; ++d) normal[slot[v]][d] += nt[d];
-        }
-      }
+      detail::surface_normals(mesh, g, slot, normal);
 
       std::int64_t moved = 0;
       std::vector<Vec3> candidates;
