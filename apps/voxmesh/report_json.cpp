@@ -263,6 +263,8 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
                           {"interior_moves", sr.interior_moves},
                           {"surface_moves", sr.surface_moves},
                           {"curve_moves", sr.curve_moves},
+                          {"flips_2_3", sr.flips_2_3},
+                          {"edge_removals", sr.edge_removals},
                           {"passes", sr.passes},
                           {"seconds", sr.seconds}};
   } else {

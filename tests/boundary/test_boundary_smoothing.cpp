@@ -4,12 +4,14 @@
 // (oblique frame), flat interfaces and the curves in them stay flat, hexahedra stay
 // fixed, the result is the same for every thread count, and bad options are refused.
 // Sliver repair: no tet at or above the bound falls below it, the worst angle rises, a
-// flattened interior tet is repaired, boundaries keep their volume and place.
+// flattened interior tet is repaired, boundaries keep their volume and place; flips keep
+// every interface triangle and cure what relocation cannot (a wedge ring).
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <vector>
 
 #include "util/synthetic.h"
@@ -275,6 +277,7 @@ TEST(SliverRepair, NeverWorseAndBoundariesStay) {
   ASSERT_TRUE(before);
   boundary::SliverRepairOptions o;
   o.below_deg = 20;  // the small phantom has few tets below 10 degrees
+  o.flips = false;   // relocation only: the same cells (flips: the tests below)
   mesh::Mesh m = before->mesh;
   auto r = boundary::repair_slivers(m, o);
   ASSERT_TRUE(r) << r.status().message();
@@ -358,6 +361,105 @@ TEST(SliverRepair, FlattenedInteriorTetIsRepaired) {
   EXPECT_GE(rep->min_dihedral_after_deg, 10.0);
   EXPECT_GT(rep->interior_moves, 0);
   for (std::int64_t c = 0; c < m.num_cells(); ++c) EXPECT_GT(signed_volume(m, c), 0.0);
+}
+
+// The boundary and interface triangles of a tet mesh: sorted node ids and the labels on
+// either side (0 outside), smaller first.
+std::vector<std::array<Index, 5>> interface_triangles(const mesh::Mesh& m) {
+  std::map<std::array<Index, 3>, std::vector<Label>> sides;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    const Index* t = m.cell_nodes(c);
+    for (int i = 0; i < 4; ++i) {
+      std::array<Index, 3> f{t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]};
+      std::sort(f.begin(), f.end());
+      sides[f].push_back(m.labels[c]);
+    }
+  }
+  std::vector<std::array<Index, 5>> out;
+  for (auto& [f, labels] : sides) {
+    EXPECT_LE(labels.size(), 2u) << "a face in three tets";
+    if (labels.size() == 1) labels.push_back(0);
+    if (labels[0] == labels[1]) continue;
+    std::sort(labels.begin(), labels.end());
+    out.push_back({f[0], f[1], f[2], static_cast<Index>(labels[0]), static_cast<Index>(labels[1])});
+  }
+  return out;
+}
+
+// With flips (the default), the phantom's repair re-splits tets inside labels: more tets
+// come above the bound than by relocation alone, every boundary and interface triangle stays
+// (same nodes, same labels on either side), the mesh stays conforming and positive.
+TEST(SliverRepair, FlipsKeepEveryInterfaceAndDoBetter) {
+  const SmallPhantom s = small_phantom();
+  auto before = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(before);
+  boundary::SliverRepairOptions o;
+  o.below_deg = 20;
+  mesh::Mesh relocated = before->mesh;
+  o.flips = false;
+  auto alone = boundary::repair_slivers(relocated, o);
+  ASSERT_TRUE(alone);
+  mesh::Mesh m = before->mesh;
+  o.flips = true;
+  auto r = boundary::repair_slivers(m, o);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_GT(r->flips_2_3 + r->edge_removals, 0);
+  EXPECT_LT(r->bad_after, alone->bad_after);
+  EXPECT_GE(r->min_dihedral_after_deg, r->min_dihedral_before_deg);
+  std::int64_t bad = 0;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    ASSERT_GT(signed_volume(m, c), 0.0) << "tet " << c;
+    if (min_dihedral(m, c) < o.below_deg) ++bad;
+  }
+  EXPECT_EQ(bad, r->bad_after);
+  EXPECT_EQ(interface_triangles(m), interface_triangles(before->mesh));
+  EXPECT_TRUE(validate::check_conformity(m).ok());
+  EXPECT_TRUE(m.check_invariants().ok());
+  const auto vb = validate::compare_label_volumes(before->mesh, s.image);
+  const auto va = validate::compare_label_volumes(m, s.image);
+  for (const auto& [label, v] : vb) {
+    EXPECT_NEAR(va.at(label).mesh / v.mesh, 1.0, 1e-3) << "label " << label;
+  }
+}
+
+// Four tets around the edge between two poles (8 degrees): one ring node 0.1 from the axis
+// makes two tets wedges. With every node held, removing the edge, the ring split along the
+// diagonal through that node, cures them (54.7 degrees); the hull stays.
+TEST(SliverRepair, EdgeRemovalCuresAWedgeRing) {
+  mesh::Mesh m;
+  m.points = {0, 0, 1, 0, 0, -1, 1, 0, 0, 0, 0.1, 0, -1, 0, 0, 0, -1, 0};
+  m.set_uniform(mesh::CellType::kTetrahedron);
+  for (int i = 0; i < 4; ++i) {
+    std::array<Index, 4> t{0, 1, static_cast<Index>(2 + i), static_cast<Index>(2 + (i + 1) % 4)};
+    if (quality::tet_volume(point_of(m, t[0]), point_of(m, t[1]), point_of(m, t[2]),
+                            point_of(m, t[3])) < 0) {
+      std::swap(t[2], t[3]);
+    }
+    m.add_cell(mesh::CellType::kTetrahedron, t.data(), 1);
+  }
+  const mesh::Mesh before = m;
+  double worst = 90;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) worst = std::min(worst, min_dihedral(m, c));
+  ASSERT_LT(worst, 10.0);
+  // Every node held as on three image border planes (a box corner), so none moves: a
+  // tangential move of a pole would also cure it.
+  boundary::BorderPlanes corners;
+  corners.node_planes.assign(6, 0b010101);
+  corners.axis_normal = {{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}}};
+  auto r = boundary::repair_slivers(m, {}, corners);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_EQ(r->edge_removals, 1);
+  EXPECT_EQ(r->surface_moves + r->interior_moves + r->curve_moves, 0);
+  EXPECT_EQ(m.num_cells(), 4);
+  EXPECT_EQ(r->bad_after, 0);
+  EXPECT_GE(r->min_dihedral_after_deg, 10.0);
+  EXPECT_EQ(interface_triangles(m), interface_triangles(before));
+  double volume = 0;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    ASSERT_GT(signed_volume(m, c), 0.0);
+    volume += signed_volume(m, c);
+  }
+  EXPECT_NEAR(volume, 1.1 * 2.0 / 3.0, 0.01);  // ring area 1.1, height 2
 }
 
 TEST(SliverRepair, BadOptionsAreRefused) {

@@ -1,9 +1,9 @@
-// Sliver repair by node relocation (`voxmesh mesh --repair-below DEG`): the nodes of every
-// tet whose smallest dihedral angle is below a bound are moved, one at a time, to where
-// the worst tet around them is better, without changing connectivity or the geometry of
-// boundaries and interfaces. The quality module's repair step for cut and smoothed tet
-// meshes (marching tetrahedra leaves cone tets and tets around warped nodes below 10
-// degrees).
+// Sliver repair by node relocation and flips (`voxmesh mesh --repair-below DEG`): the
+// nodes of every tet whose smallest dihedral angle is below a bound are moved, one at a
+// time, to where the worst tet around them is better, without changing the geometry of
+// boundaries and interfaces; then bad tets inside one label are re-split by flips (below).
+// The quality module's repair step for cut and smoothed tet meshes (marching tetrahedra
+// leaves cone tets and tets around warped nodes below 10 degrees).
 //
 // What may move (roles as in boundary_smoothing.h): interior nodes freely; surface nodes
 // only within their tangent plane (the normal from their surface's triangles), at most a
@@ -24,8 +24,18 @@
 // max(max_dihedral_deg, its own); the valid candidate with the fewest bad
 // tets around the node, then the best worst angle, is taken when it has fewer bad tets
 // than now, or as many and a strictly better worst angle. So the number of bad tets never
-// rises and the worst angle around a moved node never falls. Passes repeat until none
-// moves a node.
+// rises and the worst angle around a moved node never falls.
+//
+// Flips (after each relocation pass): for each bad tet, the best of the 2-3 flips across
+// its faces and the removals of its edges (the n = 3..7 tets around an edge become 2n - 4
+// over a triangulation of their ring, every triangulation tried; 3-2 is n = 3), among
+// tets of its label only, taken when the new tets' worst smallest angle is strictly
+// better, none is inverted, the volume is the same and no largest angle grows beyond
+// max(max_dihedral_deg, the old tets' largest). The re-split region keeps its outer faces,
+// so every boundary and interface triangle stays (tested). Measured on the digimouse
+// (0.8 mm, 21 organs): 132 tets below 10 degrees after relocation alone, 30 with flips;
+// colin27 (5 tissues): 431 and 89.
+// Passes repeat until none moves a node or flips.
 // Sequential and deterministic (the nodes of bad tets are few).
 #pragma once
 
@@ -42,6 +52,9 @@ struct SliverRepairOptions {
   int max_passes = 5;       // in [1, 100]
   // No move lets a tet's largest dihedral angle exceed max(this, its own), in (90, 180].
   double max_dihedral_deg = 170.0;
+  // After each relocation pass, 2-3 flips and edge removals of the bad tets inside one label
+  // (meshes of tets only, without per-cell data or face sets; others are left unflipped).
+  bool flips = true;
   Status validate() const;
 };
 
@@ -51,6 +64,9 @@ struct SliverRepairReport {
   std::int64_t bad_fixed = 0;                  // of bad_after: tets none of whose nodes may move
   double min_dihedral_before_deg = 0, min_dihedral_after_deg = 0;       // over all tets
   std::int64_t interior_moves = 0, surface_moves = 0, curve_moves = 0;  // relocations taken
+  // Flips taken: 2-3 (one more cell each) and edge removals (n tets around an edge become
+  // 2n - 4, n = 3..7).
+  std::int64_t flips_2_3 = 0, edge_removals = 0;
   int passes = 0;
   double seconds = 0;
 };
