@@ -1,9 +1,9 @@
 include(GoogleTest)
 
-# Synthetic label images shared by all suites.
-add_library(voxmesh_testutil STATIC util/synthetic.cpp util/process.cpp)
+# Synthetic label images and component counts shared by all suites.
+add_library(voxmesh_testutil STATIC util/synthetic.cpp util/process.cpp util/components.cpp)
 target_include_directories(voxmesh_testutil PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(voxmesh_testutil PUBLIC voxmesh::image)
+target_link_libraries(voxmesh_testutil PUBLIC voxmesh::image voxmesh::mesh)
 target_compile_definitions(voxmesh_testutil PUBLIC
   VOXMESH_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data/real"
   VOXMESH_MESHCHECK="${CMAKE_SOURCE_DIR}/../shared/tools/meshcheck"

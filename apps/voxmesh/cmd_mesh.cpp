@@ -424,14 +424,14 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     const auto& sr = *rep.sliver_repair;
     std::printf(
         "sliver repair: tets below %.3g deg %lld -> %lld, min dihedral %.3g -> %.3g deg; %lld "
-        "interior, %lld surface and %lld curve nodes relocated, %lld 2-3 flips and %lld edge "
-        "removals in %d "
+        "interior, %lld surface and %lld curve nodes relocated, %lld 2-3 flips, %lld edge "
+        "removals and %lld edge collapses in %d "
         "passes; %lld left with no node free to move\n",
         sr.below_deg, static_cast<long long>(sr.bad_before), static_cast<long long>(sr.bad_after),
         sr.min_dihedral_before_deg, sr.min_dihedral_after_deg,
         static_cast<long long>(sr.interior_moves), static_cast<long long>(sr.surface_moves),
         static_cast<long long>(sr.curve_moves), static_cast<long long>(sr.flips_2_3),
-        static_cast<long long>(sr.edge_removals), sr.passes, static_cast<long long>(sr.bad_fixed));
+        static_cast<long long>(sr.edge_removals), static_cast<long long>(sr.collapses), sr.passes, static_cast<long long>(sr.bad_fixed));
   }
   if (options.shift.enabled()) {
     std::printf(

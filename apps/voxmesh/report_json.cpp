@@ -265,6 +265,7 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
                           {"curve_moves", sr.curve_moves},
                           {"flips_2_3", sr.flips_2_3},
                           {"edge_removals", sr.edge_removals},
+                          {"collapses", sr.collapses},
                           {"passes", sr.passes},
                           {"seconds", sr.seconds}};
   } else {

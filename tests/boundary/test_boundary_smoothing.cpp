@@ -5,7 +5,8 @@
 // fixed, the result is the same for every thread count, and bad options are refused.
 // Sliver repair: no tet at or above the bound falls below it, the worst angle rises, a
 // flattened interior tet is repaired, boundaries keep their volume and place; flips keep
-// every interface triangle and cure what relocation cannot (a wedge ring).
+// every interface triangle and cure what relocation cannot (a wedge ring); collapses keep
+// every label's pieces and every interface's Euler characteristic.
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -395,6 +396,7 @@ TEST(SliverRepair, FlipsKeepEveryInterfaceAndDoBetter) {
   ASSERT_TRUE(before);
   boundary::SliverRepairOptions o;
   o.below_deg = 20;
+  o.collapses = false;  // they merge interface nodes (their own test below)
   mesh::Mesh relocated = before->mesh;
   o.flips = false;
   auto alone = boundary::repair_slivers(relocated, o);
@@ -460,6 +462,124 @@ TEST(SliverRepair, EdgeRemovalCuresAWedgeRing) {
     volume += signed_volume(m, c);
   }
   EXPECT_NEAR(volume, 1.1 * 2.0 / 3.0, 0.01);  // ring area 1.1, height 2
+}
+
+// Three overlapping balls of labels 1-3 in background 0: surfaces, curves where three
+// materials meet and points where four do.
+image::LabelImage three_balls() {
+  image::LabelImage img = testutil::blank(26, 26, 26);
+  const double centres[3][3] = {{10, 11, 12}, {15.5, 11, 12.5}, {12.5, 15.5, 12}};
+  for (int k = 0; k < 26; ++k) {
+    for (int j = 0; j < 26; ++j) {
+      for (int i = 0; i < 26; ++i) {
+        for (int b = 0; b < 3; ++b) {
+          const double dx = i - centres[b][0], dy = j - centres[b][1], dz = k - centres[b][2];
+          if (dx * dx + dy * dy + dz * dz < 6.2 * 6.2) {
+            img.at(i, j, k) = static_cast<Label>(b + 1);
+            break;
+          }
+        }
+      }
+    }
+  }
+  return img;
+}
+
+// Topology of a tet mesh's labels: per label the number of face-connected pieces, per
+// label pair (0 outside) the Euler characteristic V - E + F of its interface surface.
+struct LabelTopology {
+  std::map<Label, int> pieces;
+  std::map<std::pair<Label, Label>, std::int64_t> euler;
+  bool operator==(const LabelTopology& o) const { return pieces == o.pieces && euler == o.euler; }
+};
+
+LabelTopology label_topology(const mesh::Mesh& m) {
+  std::map<std::array<Index, 3>, std::vector<std::int64_t>> holders;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    const Index* t = m.cell_nodes(c);
+    for (int i = 0; i < 4; ++i) {
+      std::array<Index, 3> f{t[(i + 1) % 4], t[(i + 2) % 4], t[(i + 3) % 4]};
+      std::sort(f.begin(), f.end());
+      holders[f].push_back(c);
+    }
+  }
+  std::vector<std::int64_t> parent(static_cast<std::size_t>(m.num_cells()));
+  for (std::size_t c = 0; c < parent.size(); ++c) parent[c] = static_cast<std::int64_t>(c);
+  auto root = [&](std::int64_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::map<std::pair<Label, Label>, std::vector<std::array<Index, 3>>> surfaces;
+  for (const auto& [f, cells] : holders) {
+    const Label a = m.labels[cells[0]];
+    const Label b = cells.size() > 1 ? m.labels[cells[1]] : Label{0};
+    if (cells.size() > 1 && a == b) parent[root(cells[0])] = root(cells[1]);
+    if (a != b) surfaces[{std::min(a, b), std::max(a, b)}].push_back(f);
+  }
+  LabelTopology out;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    if (root(c) == c) ++out.pieces[m.labels[c]];
+  }
+  for (const auto& [pair, triangles] : surfaces) {
+    std::vector<Index> nodes;
+    std::vector<std::array<Index, 2>> edges;
+    for (const auto& f : triangles) {
+      nodes.insert(nodes.end(), f.begin(), f.end());
+      edges.push_back({f[0], f[1]});
+      edges.push_back({f[0], f[2]});
+      edges.push_back({f[1], f[2]});
+    }
+    std::sort(nodes.begin(), nodes.end());
+    std::sort(edges.begin(), edges.end());
+    const auto v = std::unique(nodes.begin(), nodes.end()) - nodes.begin();
+    const auto e = std::unique(edges.begin(), edges.end()) - edges.begin();
+    out.euler[pair] = v - e + static_cast<std::int64_t>(triangles.size());
+  }
+  return out;
+}
+
+// Edge collapses on a three-material marching mesh (bound 20 degrees, so many tets are
+// bad): fewer tets stay bad than with relocation and flips alone, and what collapses must
+// keep is kept: every label's pieces, every interface surface's Euler characteristic,
+// conformity, positive tets, no unused node, label volumes within 1 %.
+TEST(SliverRepair, CollapsesKeepLabelAndInterfaceTopology) {
+  const image::LabelImage img = three_balls();
+  pipeline::VoxelMeshOptions mo = marching(0);
+  auto before = pipeline::mesh_label_image(img, mo);
+  ASSERT_TRUE(before) << before.status().message();
+  boundary::SliverRepairOptions o;
+  o.below_deg = 20;
+  mesh::Mesh without = before->mesh;
+  o.collapses = false;
+  auto alone = boundary::repair_slivers(without, o);
+  ASSERT_TRUE(alone);
+  mesh::Mesh m = before->mesh;
+  o.collapses = true;
+  auto r = boundary::repair_slivers(m, o);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_GT(r->collapses, 0);
+  EXPECT_LT(r->bad_after, alone->bad_after);
+  EXPECT_LT(m.num_points(), before->mesh.num_points());
+  std::vector<char> used(static_cast<std::size_t>(m.num_points()), 0);
+  for (const Index v : m.connectivity) used[v] = 1;
+  EXPECT_EQ(std::count(used.begin(), used.end(), 0), 0) << "unused nodes";
+  std::int64_t bad = 0;
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) {
+    ASSERT_GT(signed_volume(m, c), 0.0) << "tet " << c;
+    if (min_dihedral(m, c) < o.below_deg) ++bad;
+  }
+  EXPECT_EQ(bad, r->bad_after);
+  const LabelTopology tb = label_topology(before->mesh), ta = label_topology(m);
+  EXPECT_EQ(ta.pieces, tb.pieces);
+  EXPECT_EQ(ta.euler, tb.euler);
+  EXPECT_GE(tb.euler.size(), 6u);  // 1|0 2|0 3|0 1|2 1|3 2|3
+  EXPECT_TRUE(validate::check_conformity(m).ok());
+  EXPECT_TRUE(m.check_invariants().ok());
+  const auto vb = validate::compare_label_volumes(before->mesh, img);
+  const auto va = validate::compare_label_volumes(m, img);
+  for (const auto& [label, v] : vb) {
+    EXPECT_NEAR(va.at(label).mesh / v.mesh, 1.0, 0.01) << "label " << label;
+  }
 }
 
 TEST(SliverRepair, BadOptionsAreRefused) {

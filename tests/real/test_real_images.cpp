@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "util/components.h"
 #include "util/process.h"
 #include "util/synthetic.h"
 #include "voxmesh/io/image_io.h"
@@ -143,6 +144,35 @@ TEST(RealHead, RefereeOnShiftedTets) {
   ASSERT_TRUE(io::write_mesh(r->mesh, out).is_ok());
   auto mc = testutil::run_meshcheck(out);
   EXPECT_EQ(mc.exit_code, 0) << mc.out << mc.err;
+}
+
+// Marching tetrahedra with the default sliver repair (relocation, flips, collapses) on
+// the 21-organ mouse (its smallest organ 696 voxels): every connected component of every
+// organ is in the mesh, the mesh conforms, every tet is positive, and the repair leaves
+// fewer than 1 % of the tets below 10 degrees that marching made (measured: 9,741 -> 5).
+TEST(RealMarching, MouseKeepsEveryOrganWithSliverRepair) {
+  const std::string path = testutil::shared_real("other/digimouse_0.8mm_labels.nii.gz");
+  if (path.empty()) GTEST_SKIP() << "shared data absent";
+  auto image = io::read_label_image(path);
+  ASSERT_TRUE(image);
+  pipeline::VoxelMeshOptions o;
+  o.element = ElementType::kTet6;
+  o.marching = pipeline::MarchingSettings{};
+  o.sliver_repair = boundary::SliverRepairOptions{};
+  auto r = pipeline::mesh_label_image(*image, o);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_TRUE(r->report.finish.quality.all_valid());
+  const auto conformity = validate::check_conformity(r->mesh);
+  for (const auto& p : conformity.problems()) ADD_FAILURE() << p;
+  EXPECT_EQ(testutil::lost_components(r->mesh, *image), 0);
+  EXPECT_EQ(validate::compare_label_volumes(r->mesh, *image).size(), 21u);
+  ASSERT_TRUE(r->report.sliver_repair);
+  const auto& sr = *r->report.sliver_repair;
+  EXPECT_GT(sr.bad_before, 1000);
+  EXPECT_LT(sr.bad_after * 100, sr.bad_before);
+  EXPECT_GT(sr.flips_2_3 + sr.edge_removals, 0);
+  EXPECT_GT(sr.collapses, 0);
+  EXPECT_GT(sr.min_dihedral_after_deg, sr.min_dihedral_before_deg);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include "boundary_graph.h"
@@ -219,12 +220,14 @@ struct FlipPass {
 
 // One pass of flips over the bad tets, each old tet flipped at most once per pass. New
 // tets go into the old tets' slots and, when more, at the end; freed slots are listed in
-// `removed` (removed from the mesh by the caller). Needs uniform tets.
+// `removed` (removed from the mesh by the caller). Flipped cells are marked in `touched`
+// (#cells at the start of the pass) and their nodes in `locked` (#points): their
+// incidence is stale until rebuilt. Needs uniform tets.
 FlipPass flip_bad_tets(mesh::Mesh& mesh, const mesh::NodeCells& incidence,
                        const std::vector<std::int64_t>& bad, double cap_key,
-                       std::vector<std::int64_t>& removed) {
+                       std::vector<std::int64_t>& removed, std::vector<char>& touched,
+                       std::vector<char>& locked) {
   FlipPass out;
-  std::vector<char> touched(static_cast<std::size_t>(mesh.num_cells()), 0);
   std::vector<std::int64_t> around, pair(2);
   std::vector<std::array<Index, 4>> tets;
   for (const std::int64_t c : bad) {
@@ -288,6 +291,7 @@ FlipPass flip_bad_tets(mesh::Mesh& mesh, const mesh::NodeCells& incidence,
     for (std::size_t k = 0; k < old_n; ++k) {
       const std::int64_t o = best.old_cells[k];
       touched[o] = 1;
+      for (int v = 0; v < 4; ++v) locked[mesh.cell_nodes(o)[v]] = 1;
       if (k < new_n) {
         std::copy(best.tets[k].begin(), best.tets[k].end(), mesh.cell_nodes(o));
       } else {
@@ -325,6 +329,235 @@ void remove_tets(mesh::Mesh& mesh, std::vector<std::int64_t>& removed) {
   removed.clear();
 }
 
+// Edge collapse (for the needles flips cannot reach: a short edge, mostly between two
+// nodes of one curve where three materials meet): node b merges into its neighbour a, the
+// tets holding both vanish, the others take a for b. Taken only when
+//   - b's material pairs (label pairs of the interface and boundary faces around it, the
+//     outside counting as label 0) are among a's, and b's border planes among a's, so b
+//     merges along its own surface, curve or corner;
+//   - the interfaces keep their combinatorics: the boundary and interface triangles of the
+//     region around a and b, with b renamed a and the triangles through both dropped, are
+//     exactly those after the collapse, with the same labels on either side (so no layer
+//     is squeezed out and no component lost);
+//   - no tet repeats (the link condition) and no face is in three tets;
+//   - every new tet is positive, the worst smallest angle of the region strictly better,
+//     and no largest angle grows beyond max(cap, the region's largest).
+struct FaceSides {
+  std::array<Index, 3> nodes;  // sorted
+  Label inside, outside;       // labels on either side (outside: 0 for the exterior)
+};
+
+bool operator<(const FaceSides& x, const FaceSides& y) {
+  return std::tie(x.nodes, x.inside, x.outside) < std::tie(y.nodes, y.inside, y.outside);
+}
+
+std::array<Index, 3> sorted_face(const std::array<Index, 4>& t, int opposite) {
+  std::array<Index, 3> f{t[(opposite + 1) % 4], t[(opposite + 2) % 4], t[(opposite + 3) % 4]};
+  std::sort(f.begin(), f.end());
+  return f;
+}
+
+// The interface and boundary triangles of the region `tets` (labels `labels`): faces held
+// by two region tets of different labels, and faces held once, whose other side is
+// `outer(face)` (a label, 0 outside, or -1 when it cannot be told). Pairs sorted. False on
+// a face held three times or an unknown side.
+template <class Outer>
+bool region_interfaces(const std::vector<std::array<Index, 4>>& tets,
+                       const std::vector<Label>& labels, const Outer& outer,
+                       std::vector<FaceSides>& out) {
+  std::vector<std::pair<std::array<Index, 3>, Label>> faces;
+  for (std::size_t i = 0; i < tets.size(); ++i) {
+    for (int k = 0; k < 4; ++k) faces.emplace_back(sorted_face(tets[i], k), labels[i]);
+  }
+  std::sort(faces.begin(), faces.end());
+  out.clear();
+  for (std::size_t i = 0; i < faces.size();) {
+    std::size_t j = i;
+    while (j < faces.size() && faces[j].first == faces[i].first) ++j;
+    if (j - i > 2) return false;
+    Label x = faces[i].second, y;
+    if (j - i == 2) {
+      y = faces[i + 1].second;
+    } else {
+      const long side = outer(faces[i].first);
+      if (side < 0) return false;
+      y = static_cast<Label>(side);
+    }
+    if (x != y) out.push_back({faces[i].first, std::min(x, y), std::max(x, y)});
+    i = j;
+  }
+  std::sort(out.begin(), out.end());
+  return true;
+}
+
+struct CollapseCandidate {
+  double worst_key = 0;
+  Index from = -1, into = -1;
+};
+
+// One pass of collapses of the edges of bad tets, after the flips of the same pass (their
+// `touched` cells and `locked` nodes are left alone). Collapsed tets are listed in
+// `removed`; merged nodes keep their (now unused) points. The nodes of collapsed regions
+// are marked in `frozen` (#points) and locked, their cells touched.
+std::int64_t collapse_bad_edges(mesh::Mesh& mesh, const mesh::NodeCells& incidence,
+                                const std::vector<std::int64_t>& bad, const BorderPlanes& planes,
+                                double cap_key, std::vector<std::int64_t>& removed,
+                                std::vector<char>& touched, std::vector<char>& locked,
+                                std::vector<char>& frozen) {
+  std::int64_t collapses = 0;
+  std::vector<std::int64_t> region, around;
+  std::vector<std::array<Index, 4>> old_tets, new_tets;
+  std::vector<Label> old_labels, new_labels;
+  std::vector<FaceSides> before, after;
+  auto tet_of = [&](std::int64_t c) {
+    const Index* t = mesh.cell_nodes(c);
+    return std::array<Index, 4>{t[0], t[1], t[2], t[3]};
+  };
+  // The label on the far side of a face of the region that holds neither a nor b: the
+  // other tet holding it, 0 when none, -1 when that tet was changed in this pass.
+  auto outside_of = [&](const std::array<Index, 3>& f, Index a, Index b) -> long {
+    if (f[0] == a || f[1] == a || f[2] == a || f[0] == b || f[1] == b || f[2] == b) return 0;
+    cells_with(mesh, incidence, f[0], f[1], f[2], around);
+    for (const std::int64_t o : around) {
+      if (std::find(region.begin(), region.end(), o) != region.end()) continue;
+      return touched[o] ? -1 : static_cast<long>(mesh.labels[o]);
+    }
+    return 0;
+  };
+  // The material pairs around node v in the region's interfaces (before).
+  auto pairs_at = [&](Index v, std::vector<std::array<Label, 2>>& out) {
+    out.clear();
+    for (const FaceSides& f : before) {
+      if (f.nodes[0] == v || f.nodes[1] == v || f.nodes[2] == v)
+        out.push_back({f.inside, f.outside});
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  };
+  std::vector<std::array<Label, 2>> pairs_a, pairs_b;
+  for (const std::int64_t c : bad) {
+    if (touched[c]) continue;
+    const std::array<Index, 4> t = tet_of(c);
+    CollapseCandidate best;
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        if (i == j) continue;
+        const Index a = t[i], b = t[j];  // b merges into a
+        if (locked[a] || locked[b]) continue;
+        if (!planes.node_planes.empty() && (planes.node_planes[b] & ~planes.node_planes[a]) != 0) {
+          continue;
+        }
+        region.assign(incidence.begin(a), incidence.end(a));
+        region.insert(region.end(), incidence.begin(b), incidence.end(b));
+        std::sort(region.begin(), region.end());
+        region.erase(std::unique(region.begin(), region.end()), region.end());
+        bool ok = true;
+        old_tets.clear();
+        old_labels.clear();
+        new_tets.clear();
+        new_labels.clear();
+        double old_worst = -2, old_largest = 2;
+        for (const std::int64_t o : region) {
+          ok = ok && !touched[o];
+          const std::array<Index, 4> ot = tet_of(o);
+          old_tets.push_back(ot);
+          old_labels.push_back(mesh.labels[o]);
+          const quality::TetKeys k = keys_of(mesh, ot);
+          old_worst = std::max(old_worst, k.max_key);
+          old_largest = std::min(old_largest, k.min_key);
+          if (std::find(ot.begin(), ot.end(), a) != ot.end() &&
+              std::find(ot.begin(), ot.end(), b) != ot.end()) {
+            continue;  // collapses
+          }
+          std::array<Index, 4> nt = ot;
+          std::replace(nt.begin(), nt.end(), b, a);
+          new_tets.push_back(nt);
+          new_labels.push_back(mesh.labels[o]);
+        }
+        if (!ok) continue;
+        // Quality and orientation first (cheap), then the combinatorics.
+        double worst = -2;
+        for (const auto& nt : new_tets) {
+          const quality::TetKeys k = keys_of(mesh, nt);
+          if (!(k.volume6 > 0) || k.min_key < std::min(cap_key, old_largest)) {
+            ok = false;
+            break;
+          }
+          worst = std::max(worst, k.max_key);
+        }
+        if (!ok || !(worst < old_worst - 1e-12) || (best.from >= 0 && worst >= best.worst_key)) {
+          continue;
+        }
+        std::vector<std::array<Index, 4>> sorted_tets = new_tets;
+        for (auto& st : sorted_tets) std::sort(st.begin(), st.end());
+        std::sort(sorted_tets.begin(), sorted_tets.end());
+        if (std::adjacent_find(sorted_tets.begin(), sorted_tets.end()) != sorted_tets.end())
+          continue;
+        auto outer_before = [&](const std::array<Index, 3>& f) { return outside_of(f, a, b); };
+        if (!region_interfaces(old_tets, old_labels, outer_before, before)) continue;
+        pairs_at(a, pairs_a);
+        pairs_at(b, pairs_b);
+        if (!std::includes(pairs_a.begin(), pairs_a.end(), pairs_b.begin(), pairs_b.end()))
+          continue;
+        // Before, renamed: b -> a, triangles through both dropped.
+        std::vector<FaceSides> renamed;
+        for (FaceSides f : before) {
+          const bool has_a = std::find(f.nodes.begin(), f.nodes.end(), a) != f.nodes.end();
+          const bool has_b = std::find(f.nodes.begin(), f.nodes.end(), b) != f.nodes.end();
+          if (has_a && has_b) continue;
+          std::replace(f.nodes.begin(), f.nodes.end(), b, a);
+          std::sort(f.nodes.begin(), f.nodes.end());
+          renamed.push_back(f);
+        }
+        std::sort(renamed.begin(), renamed.end());
+        auto outer_after = [&](const std::array<Index, 3>& f) { return outside_of(f, a, a); };
+        if (!region_interfaces(new_tets, new_labels, outer_after, after)) continue;
+        if (after.size() != renamed.size() ||
+            !std::equal(
+                after.begin(), after.end(), renamed.begin(), [](const auto& x, const auto& y) {
+                  return x.nodes == y.nodes && x.inside == y.inside && x.outside == y.outside;
+                })) {
+          continue;
+        }
+        best = {worst, b, a};
+      }
+    }
+    if (best.from < 0) continue;
+    const Index a = best.into, b = best.from;
+    region.assign(incidence.begin(a), incidence.end(a));
+    region.insert(region.end(), incidence.begin(b), incidence.end(b));
+    std::sort(region.begin(), region.end());
+    region.erase(std::unique(region.begin(), region.end()), region.end());
+    for (const std::int64_t o : region) {
+      touched[o] = 1;
+      Index* nodes = mesh.cell_nodes(o);
+      for (int k = 0; k < 4; ++k) locked[nodes[k]] = frozen[nodes[k]] = 1;
+      if (std::find(nodes, nodes + 4, a) != nodes + 4 &&
+          std::find(nodes, nodes + 4, b) != nodes + 4) {
+        removed.push_back(o);
+      } else {
+        std::replace(nodes, nodes + 4, b, a);
+      }
+    }
+    ++collapses;
+  }
+  return collapses;
+}
+
+// Drops the points no cell uses (after collapses), renumbering the rest in order.
+void remove_unused_points(mesh::Mesh& mesh) {
+  std::vector<Index> new_id(static_cast<std::size_t>(mesh.num_points()), -1);
+  for (const Index v : mesh.connectivity) new_id[v] = 0;
+  Index next = 0;
+  for (std::int64_t p = 0; p < mesh.num_points(); ++p) {
+    if (new_id[p] < 0) continue;
+    std::copy_n(mesh.points.begin() + 3 * p, 3, mesh.points.begin() + 3 * next);
+    new_id[p] = next++;
+  }
+  mesh.points.resize(static_cast<std::size_t>(3 * next));
+  for (Index& v : mesh.connectivity) v = new_id[v];
+}
+
 }  // namespace
 
 Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOptions& options,
@@ -347,214 +580,254 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
     // Flips re-split cells, so they need plain tet storage without per-cell data.
     const bool flips = options.flips && mesh.uniform_type == mesh::CellType::kTetrahedron &&
                        mesh.cell_data.empty() && mesh.face_sets.empty();
+    // Collapses also drop points, so they need no per-node data either.
+    const bool collapses =
+        options.collapses && flips && mesh.point_data.empty() && mesh.node_sets.empty();
     std::vector<std::int64_t> removed;
-    const detail::BoundaryGraph g = detail::build_boundary_graph(mesh, incidence, planes);
+    detail::BoundaryGraph g = detail::build_boundary_graph(mesh, incidence, planes);
+    // Nodes of collapsed regions, whose roles, neighbours and triangles in g are stale:
+    // they no longer move until g is rebuilt (4 s on a 20 M-tet mesh, so once at most).
+    std::vector<char> frozen(static_cast<std::size_t>(n), 0);
     auto movable = [&](Index p) {
-      if (g.non_tet[p]) return false;
+      if (g.non_tet[p] || frozen[p]) return false;
       return g.role[p] == NodeRole::kInterior || g.role[p] == NodeRole::kSurface ||
              g.role[p] == NodeRole::kCurve;
     };
     std::vector<std::int32_t> slot(static_cast<std::size_t>(n), -1);
     std::vector<Vec3> normal;
-    for (int pass = 0; pass < options.max_passes && !scan.bad.empty(); ++pass) {
-      ++rep.passes;
-      // The movable nodes of the bad tets, ascending.
-      std::vector<Index> work;
-      for (const std::int64_t c : scan.bad) {
-        const Index* t = mesh.cell_nodes(c);
-        for (int k = 0; k < 4; ++k) {
-          if (movable(t[k])) work.push_back(t[k]);
+    // Two rounds at most: when bad tets are left with frozen nodes after the first, g is
+    // rebuilt, the nodes thawed, and the passes start again.
+    for (int round = 0, pass = 0; round < 2; ++round, pass = 0) {
+      if (round == 1) {
+        bool stale = false;
+        for (const std::int64_t c : scan.bad) {
+          const Index* t = mesh.cell_nodes(c);
+          for (int k = 0; k < 4; ++k) stale = stale || frozen[t[k]];
         }
+        if (!stale) break;
+        g = detail::build_boundary_graph(mesh, incidence, planes);
+        std::fill(frozen.begin(), frozen.end(), 0);
       }
-      std::sort(work.begin(), work.end());
-      work.erase(std::unique(work.begin(), work.end()), work.end());
-      // Surface normals of the nodes among them, from the current positions (used for
-      // the surface nodes).
-      normal.resize(work.size());
-      for (std::size_t i = 0; i < work.size(); ++i) slot[work[i]] = static_cast<std::int32_t>(i);
-      detail::surface_normals(mesh, g, slot, normal);
-
-      std::int64_t moved = 0;
-      std::vector<Vec3> candidates;
-      std::vector<double> key_before, largest_before;  // smallest / largest angle keys
-      for (std::size_t wi = 0; wi < work.size(); ++wi) {
-        const Index p = work[wi];
-        double* x = mesh.points.data() + 3 * static_cast<std::int64_t>(p);
-        // The node's own constraint: the unit vector a move is projected off (surface:
-        // its normal) or onto (curve: its tangent).
-        Vec3 unit{0, 0, 0};
-        if (g.role[p] == NodeRole::kSurface) {
-          const double len = std::sqrt(dot(normal[wi], normal[wi]));
-          if (len == 0) continue;
-          for (int d = 0; d < 3; ++d) unit[d] = normal[wi][d] / len;
-        } else if (g.role[p] == NodeRole::kCurve) {
-          const Vec3 t =
-              sub(mesh.point(g.neighbours[g.start[p] + 1]), mesh.point(g.neighbours[g.start[p]]));
-          const double len = std::sqrt(dot(t, t));
-          if (len == 0) continue;
-          for (int d = 0; d < 3; ++d) unit[d] = t[d] / len;
-        }
-        // Surface nodes move at most a third of their mean surface edge, so the surface
-        // moves by O(step^2 / radius) only.
-        double cap = 0;
-        if (g.role[p] == NodeRole::kSurface) {
-          for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
-            const Vec3 d = sub(mesh.point(g.neighbours[e]), x);
-            cap += std::sqrt(dot(d, d));
+      for (; pass < options.max_passes && !scan.bad.empty(); ++pass) {
+        ++rep.passes;
+        // The movable nodes of the bad tets, ascending.
+        std::vector<Index> work;
+        for (const std::int64_t c : scan.bad) {
+          const Index* t = mesh.cell_nodes(c);
+          for (int k = 0; k < 4; ++k) {
+            if (movable(t[k])) work.push_back(t[k]);
           }
-          cap /= 3.0 * static_cast<double>(std::max<std::int64_t>(1, g.start[p + 1] - g.start[p]));
         }
-        auto constrain = [&](Vec3 s) {
-          if (g.role[p] == NodeRole::kSurface) s = project(s, unit, false);
-          if (g.role[p] == NodeRole::kCurve) s = project(s, unit, true);
-          s = detail::constrain_to_border(g, p, s);
-          const double len = std::sqrt(dot(s, s));
-          if (cap > 0 && len > cap) {
-            for (double& v : s) v *= cap / len;
-          }
-          return s;
-        };
-        // The state around the node now.
-        int bad0 = 0;
-        double worst0 = -2;
-        key_before.clear();
-        largest_before.clear();
-        for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-          const quality::TetKeys keys = detail::keys_with(mesh, *c, -1, nullptr);
-          const double k = keys.max_key;
-          key_before.push_back(k);
-          largest_before.push_back(keys.min_key);
-          worst0 = std::max(worst0, k);
-          if (k > bound_key) ++bad0;
-        }
-        if (bad0 == 0) continue;  // repaired by an earlier move
+        std::sort(work.begin(), work.end());
+        work.erase(std::unique(work.begin(), work.end()), work.end());
+        // Surface normals of the nodes among them, from the current positions (used for
+        // the surface nodes).
+        normal.resize(work.size());
+        for (std::size_t i = 0; i < work.size(); ++i) slot[work[i]] = static_cast<std::int32_t>(i);
+        detail::surface_normals(mesh, g, slot, normal);
 
-        candidates.clear();
-        {
-          Vec3 centroid{0, 0, 0};
-          double count = 0;
-          if (g.role[p] == NodeRole::kInterior) {
-            for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-              const Index* t = mesh.cell_nodes(*c);
-              for (int k = 0; k < 4; ++k) {
-                if (t[k] == p) continue;
-                for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(t[k])[d];
+        std::int64_t moved = 0;
+        std::vector<Vec3> candidates;
+        std::vector<double> key_before, largest_before;  // smallest / largest angle keys
+        for (std::size_t wi = 0; wi < work.size(); ++wi) {
+          const Index p = work[wi];
+          double* x = mesh.points.data() + 3 * static_cast<std::int64_t>(p);
+          // The node's own constraint: the unit vector a move is projected off (surface:
+          // its normal) or onto (curve: its tangent).
+          Vec3 unit{0, 0, 0};
+          if (g.role[p] == NodeRole::kSurface) {
+            const double len = std::sqrt(dot(normal[wi], normal[wi]));
+            if (len == 0) continue;
+            for (int d = 0; d < 3; ++d) unit[d] = normal[wi][d] / len;
+          } else if (g.role[p] == NodeRole::kCurve) {
+            const Vec3 t =
+                sub(mesh.point(g.neighbours[g.start[p] + 1]), mesh.point(g.neighbours[g.start[p]]));
+            const double len = std::sqrt(dot(t, t));
+            if (len == 0) continue;
+            for (int d = 0; d < 3; ++d) unit[d] = t[d] / len;
+          }
+          // Surface nodes move at most a third of their mean surface edge, so the surface
+          // moves by O(step^2 / radius) only.
+          double cap = 0;
+          if (g.role[p] == NodeRole::kSurface) {
+            for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+              const Vec3 d = sub(mesh.point(g.neighbours[e]), x);
+              cap += std::sqrt(dot(d, d));
+            }
+            cap /=
+                3.0 * static_cast<double>(std::max<std::int64_t>(1, g.start[p + 1] - g.start[p]));
+          }
+          auto constrain = [&](Vec3 s) {
+            if (g.role[p] == NodeRole::kSurface) s = project(s, unit, false);
+            if (g.role[p] == NodeRole::kCurve) s = project(s, unit, true);
+            s = detail::constrain_to_border(g, p, s);
+            const double len = std::sqrt(dot(s, s));
+            if (cap > 0 && len > cap) {
+              for (double& v : s) v *= cap / len;
+            }
+            return s;
+          };
+          // The state around the node now.
+          int bad0 = 0;
+          double worst0 = -2;
+          key_before.clear();
+          largest_before.clear();
+          for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
+            const quality::TetKeys keys = detail::keys_with(mesh, *c, -1, nullptr);
+            const double k = keys.max_key;
+            key_before.push_back(k);
+            largest_before.push_back(keys.min_key);
+            worst0 = std::max(worst0, k);
+            if (k > bound_key) ++bad0;
+          }
+          if (bad0 == 0) continue;  // repaired by an earlier move
+
+          candidates.clear();
+          {
+            Vec3 centroid{0, 0, 0};
+            double count = 0;
+            if (g.role[p] == NodeRole::kInterior) {
+              for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
+                const Index* t = mesh.cell_nodes(*c);
+                for (int k = 0; k < 4; ++k) {
+                  if (t[k] == p) continue;
+                  for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(t[k])[d];
+                  count += 1;
+                }
+              }
+            } else {
+              for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+                for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(g.neighbours[e])[d];
                 count += 1;
               }
             }
-          } else {
-            for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
-              for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(g.neighbours[e])[d];
-              count += 1;
+            if (count > 0) {
+              Vec3 s;
+              for (int d = 0; d < 3; ++d) s[d] = centroid[d] / count - x[d];
+              s = constrain(s);
+              for (const double f : {1.0, 0.5, 0.25}) {
+                candidates.push_back({f * s[0], f * s[1], f * s[2]});
+              }
             }
           }
-          if (count > 0) {
-            Vec3 s;
-            for (int d = 0; d < 3; ++d) s[d] = centroid[d] / count - x[d];
-            s = constrain(s);
-            for (const double f : {1.0, 0.5, 0.25}) {
+          for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
+            if (key_before[c - incidence.begin(p)] <= bound_key) continue;
+            const Index* t = mesh.cell_nodes(*c);
+            const double* q[3];
+            int m = 0;
+            double edge_sum = 0;
+            for (int a = 0; a < 4; ++a) {
+              if (t[a] != p) q[m++] = mesh.point(t[a]);
+              for (int b = a + 1; b < 4; ++b) {
+                const Vec3 e = sub(mesh.point(t[a]), mesh.point(t[b]));
+                edge_sum += std::sqrt(dot(e, e));
+              }
+            }
+            Vec3 away = detail::cross(sub(q[1], q[0]), sub(q[2], q[0]));
+            const double len = std::sqrt(dot(away, away));
+            if (len == 0) continue;
+            if (dot(away, sub(x, q[0])) < 0) {
+              for (double& v : away) v = -v;
+            }
+            const double h = edge_sum / 6.0;
+            Vec3 s = constrain({away[0] / len * h, away[1] / len * h, away[2] / len * h});
+            for (const double f : {0.3, 0.15, 0.05})
               candidates.push_back({f * s[0], f * s[1], f * s[2]});
+            // Down the gradient of this tet's smallest-angle key (central differences), the
+            // steepest way up for its worst angle, whatever its shape.
+            Vec3 grad{0, 0, 0};
+            const double dh = 1e-4 * h;
+            for (int d = 0; d < 3; ++d) {
+              double plus[3] = {x[0], x[1], x[2]}, minus[3] = {x[0], x[1], x[2]};
+              plus[d] += dh;
+              minus[d] -= dh;
+              grad[d] = (detail::keys_with(mesh, *c, p, plus).max_key -
+                         detail::keys_with(mesh, *c, p, minus).max_key) /
+                        (2 * dh);
+            }
+            Vec3 down = constrain({-grad[0], -grad[1], -grad[2]});
+            const double glen = std::sqrt(dot(down, down));
+            if (glen > 0) {
+              for (const double f : {0.2, 0.1, 0.05, 0.02}) {
+                candidates.push_back(
+                    {f * h * down[0] / glen, f * h * down[1] / glen, f * h * down[2] / glen});
+              }
             }
           }
-        }
-        for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-          if (key_before[c - incidence.begin(p)] <= bound_key) continue;
-          const Index* t = mesh.cell_nodes(*c);
-          const double* q[3];
-          int m = 0;
-          double edge_sum = 0;
-          for (int a = 0; a < 4; ++a) {
-            if (t[a] != p) q[m++] = mesh.point(t[a]);
-            for (int b = a + 1; b < 4; ++b) {
-              const Vec3 e = sub(mesh.point(t[a]), mesh.point(t[b]));
-              edge_sum += std::sqrt(dot(e, e));
-            }
-          }
-          Vec3 away = detail::cross(sub(q[1], q[0]), sub(q[2], q[0]));
-          const double len = std::sqrt(dot(away, away));
-          if (len == 0) continue;
-          if (dot(away, sub(x, q[0])) < 0) {
-            for (double& v : away) v = -v;
-          }
-          const double h = edge_sum / 6.0;
-          Vec3 s = constrain({away[0] / len * h, away[1] / len * h, away[2] / len * h});
-          for (const double f : {0.3, 0.15, 0.05})
-            candidates.push_back({f * s[0], f * s[1], f * s[2]});
-          // Down the gradient of this tet's smallest-angle key (central differences), the
-          // steepest way up for its worst angle, whatever its shape.
-          Vec3 grad{0, 0, 0};
-          const double dh = 1e-4 * h;
-          for (int d = 0; d < 3; ++d) {
-            double plus[3] = {x[0], x[1], x[2]}, minus[3] = {x[0], x[1], x[2]};
-            plus[d] += dh;
-            minus[d] -= dh;
-            grad[d] = (detail::keys_with(mesh, *c, p, plus).max_key -
-                       detail::keys_with(mesh, *c, p, minus).max_key) /
-                      (2 * dh);
-          }
-          Vec3 down = constrain({-grad[0], -grad[1], -grad[2]});
-          const double glen = std::sqrt(dot(down, down));
-          if (glen > 0) {
-            for (const double f : {0.2, 0.1, 0.05, 0.02}) {
-              candidates.push_back(
-                  {f * h * down[0] / glen, f * h * down[1] / glen, f * h * down[2] / glen});
-            }
-          }
-        }
 
-        int best_bad = bad0;
-        double best_worst = worst0;
-        const Vec3* best = nullptr;
-        for (const Vec3& s : candidates) {
-          if (dot(s, s) == 0) continue;
-          const double at[3] = {x[0] + s[0], x[1] + s[1], x[2] + s[2]};
-          int bad = 0;
-          double worst = -2;
-          bool ok = true;
-          for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
-            const double before = key_before[c - incidence.begin(p)];
-            const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
-            ok = k.volume6 > 0 && k.max_key <= std::max(bound_key, worst0) &&
-                 (before > bound_key || k.max_key <= bound_key) &&
-                 k.min_key >= std::min(cap_key, largest_before[c - incidence.begin(p)]);
-            worst = std::max(worst, k.max_key);
-            if (k.max_key > bound_key) ++bad;
+          int best_bad = bad0;
+          double best_worst = worst0;
+          const Vec3* best = nullptr;
+          for (const Vec3& s : candidates) {
+            if (dot(s, s) == 0) continue;
+            const double at[3] = {x[0] + s[0], x[1] + s[1], x[2] + s[2]};
+            int bad = 0;
+            double worst = -2;
+            bool ok = true;
+            for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
+              const double before = key_before[c - incidence.begin(p)];
+              const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
+              ok = k.volume6 > 0 && k.max_key <= std::max(bound_key, worst0) &&
+                   (before > bound_key || k.max_key <= bound_key) &&
+                   k.min_key >= std::min(cap_key, largest_before[c - incidence.begin(p)]);
+              worst = std::max(worst, k.max_key);
+              if (k.max_key > bound_key) ++bad;
+            }
+            if (!ok) continue;
+            if (bad < best_bad || (bad == best_bad && worst < best_worst - 1e-12)) {
+              best_bad = bad;
+              best_worst = worst;
+              best = &s;
+            }
           }
-          if (!ok) continue;
-          if (bad < best_bad || (bad == best_bad && worst < best_worst - 1e-12)) {
-            best_bad = bad;
-            best_worst = worst;
-            best = &s;
+          if (best == nullptr) continue;  // only strict improvements are kept as best
+          for (int d = 0; d < 3; ++d) x[d] += (*best)[d];
+          ++moved;
+          ++(g.role[p] == NodeRole::kInterior  ? rep.interior_moves
+             : g.role[p] == NodeRole::kSurface ? rep.surface_moves
+                                               : rep.curve_moves);
+        }
+        for (const Index p : work) slot[p] = -1;
+        // Relocation never makes a tet bad, so the bad ones are among the last ones.
+        scan.bad.erase(std::remove_if(scan.bad.begin(), scan.bad.end(),
+                                      [&](std::int64_t c) {
+                                        return detail::keys_with(mesh, c, -1, nullptr).max_key <=
+                                               bound_key;
+                                      }),
+                       scan.bad.end());
+        // Flips, then collapses, sharing one pass (cells changed in it are left alone by
+        // the rest of it), one compaction and one rebuild of the incidence.
+        std::int64_t changed = 0;
+        if (flips) {
+          std::vector<char> touched(static_cast<std::size_t>(mesh.num_cells()), 0);
+          std::vector<char> locked(static_cast<std::size_t>(n), 0);
+          const FlipPass f =
+              flip_bad_tets(mesh, incidence, scan.bad, cap_key, removed, touched, locked);
+          rep.flips_2_3 += f.two_three;
+          rep.edge_removals += f.edge_removals;
+          changed = f.two_three + f.edge_removals;
+          if (collapses) {
+            const std::int64_t merged = collapse_bad_edges(
+                mesh, incidence, scan.bad, planes, cap_key, removed, touched, locked, frozen);
+            rep.collapses += merged;
+            changed += merged;
+          }
+          if (changed > 0) {
+            remove_tets(mesh, removed);
+            incidence = mesh::node_cells(mesh);
+            scan = scan_tets(mesh, bound_key);
           }
         }
-        if (best == nullptr) continue;  // only strict improvements are kept as best
-        for (int d = 0; d < 3; ++d) x[d] += (*best)[d];
-        ++moved;
-        ++(g.role[p] == NodeRole::kInterior  ? rep.interior_moves
-           : g.role[p] == NodeRole::kSurface ? rep.surface_moves
-                                             : rep.curve_moves);
+        if (moved == 0 && changed == 0) break;
       }
-      for (const Index p : work) slot[p] = -1;
-      std::int64_t flipped = 0;
-      if (flips) {
-        scan = scan_tets(mesh, bound_key);
-        const FlipPass f = flip_bad_tets(mesh, incidence, scan.bad, cap_key, removed);
-        rep.flips_2_3 += f.two_three;
-        rep.edge_removals += f.edge_removals;
-        flipped = f.two_three + f.edge_removals;
-        if (flipped > 0) {
-          remove_tets(mesh, removed);
-          incidence = mesh::node_cells(mesh);
-        }
-      }
-      scan = scan_tets(mesh, bound_key);
-      if (moved == 0 && flipped == 0) break;
     }
+    scan = scan_tets(mesh, bound_key);
     for (const std::int64_t c : scan.bad) {
       const Index* t = mesh.cell_nodes(c);
       if (!movable(t[0]) && !movable(t[1]) && !movable(t[2]) && !movable(t[3])) ++rep.bad_fixed;
     }
   }
+  if (rep.collapses > 0) remove_unused_points(mesh);
   rep.bad_after = static_cast<std::int64_t>(scan.bad.size());
   rep.min_dihedral_after_deg =
       mesh.num_cells() > 0 ? quality::dihedral_deg_from_key(scan.worst_key) : 0;

@@ -55,6 +55,9 @@ struct SliverRepairOptions {
   // After each relocation pass, 2-3 flips and edge removals of the bad tets inside one label
   // (meshes of tets only, without per-cell data or face sets; others are left unflipped).
   bool flips = true;
+  // Then collapses of short edges of bad tets (needs flips' conditions, and no per-node
+  // data or node sets: merged nodes are dropped).
+  bool collapses = true;
   Status validate() const;
 };
 
@@ -67,6 +70,7 @@ struct SliverRepairReport {
   // Flips taken: 2-3 (one more cell each) and edge removals (n tets around an edge become
   // 2n - 4, n = 3..7).
   std::int64_t flips_2_3 = 0, edge_removals = 0;
+  std::int64_t collapses = 0;  // edges collapsed (one node and the tets around the edge fewer)
   int passes = 0;
   double seconds = 0;
 };
