@@ -431,7 +431,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
         sr.min_dihedral_before_deg, sr.min_dihedral_after_deg,
         static_cast<long long>(sr.interior_moves), static_cast<long long>(sr.surface_moves),
         static_cast<long long>(sr.curve_moves), static_cast<long long>(sr.flips_2_3),
-        static_cast<long long>(sr.edge_removals), static_cast<long long>(sr.collapses), sr.passes, static_cast<long long>(sr.bad_fixed));
+        static_cast<long long>(sr.edge_removals), static_cast<long long>(sr.collapses), sr.passes,
+        static_cast<long long>(sr.bad_fixed));
   }
   if (options.shift.enabled()) {
     std::printf(
