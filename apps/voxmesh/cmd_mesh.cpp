@@ -68,6 +68,8 @@ struct MeshArgs {
   // Sliver repair bound (degrees), 0: off; unset: 10 with --boundary marching, else off.
   std::optional<double> repair_below;
   int repair_passes = 5;
+  double repair_leave = 0.1;
+  bool repair_no_topology = false;
   bool quality_report = false;  // the per-element report of `voxmesh quality`
   int worst = 10;
 };
@@ -270,6 +272,8 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     boundary::SliverRepairOptions repair;
     repair.below_deg = repair_below;
     repair.max_passes = a.repair_passes;
+    repair.leave_surface = a.repair_leave;
+    repair.flips = repair.collapses = !a.repair_no_topology;
     if (auto s = repair.validate(); !s) return report_error(option_error("--repair-below", s));
     if (a.element == "hex" || a.element == "hybrid") {
       return report_error(Status::error(ErrorCode::kInvalidArgument,
@@ -424,15 +428,16 @@ int run_mesh(const MeshArgs& a, const GlobalOptions& global) {
     const auto& sr = *rep.sliver_repair;
     std::printf(
         "sliver repair: tets below %.3g deg %lld -> %lld, min dihedral %.3g -> %.3g deg; %lld "
-        "interior, %lld surface and %lld curve nodes relocated, %lld 2-3 flips, %lld edge "
+        "interior, %lld surface and %lld curve nodes relocated (%lld leaving it), %lld 2-3 flips, "
+        "%lld edge "
         "removals and %lld edge collapses in %d "
         "passes; %lld left with no node free to move\n",
         sr.below_deg, static_cast<long long>(sr.bad_before), static_cast<long long>(sr.bad_after),
         sr.min_dihedral_before_deg, sr.min_dihedral_after_deg,
         static_cast<long long>(sr.interior_moves), static_cast<long long>(sr.surface_moves),
-        static_cast<long long>(sr.curve_moves), static_cast<long long>(sr.flips_2_3),
-        static_cast<long long>(sr.edge_removals), static_cast<long long>(sr.collapses), sr.passes,
-        static_cast<long long>(sr.bad_fixed));
+        static_cast<long long>(sr.curve_moves), static_cast<long long>(sr.off_surface_moves),
+        static_cast<long long>(sr.flips_2_3), static_cast<long long>(sr.edge_removals),
+        static_cast<long long>(sr.collapses), sr.passes, static_cast<long long>(sr.bad_fixed));
   }
   if (options.shift.enabled()) {
     std::printf(
@@ -578,6 +583,13 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
                   "marching, else off");
   app->add_option("--repair-passes", a->repair_passes, "Sliver repair: passes, in [1, 100]")
       ->capture_default_str();
+  app->add_option("--repair-leave", a->repair_leave,
+                  "Sliver repair: a boundary node whose moves within its surface or curve all "
+                  "fail may leave it by this fraction of its mean boundary edge in total, in "
+                  "[0, 0.5]; 0: never")
+      ->capture_default_str();
+  app->add_flag("--repair-no-topology", a->repair_no_topology,
+                "Sliver repair: relocate nodes only (no flips, no edge collapses)");
   app->add_flag("--quality-report", a->quality_report,
                 "Also print (and with --json write) the per-element report of `voxmesh quality`: "
                 "radius and aspect ratios per label, histograms, the worst elements");

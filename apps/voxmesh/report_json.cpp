@@ -266,6 +266,7 @@ nlohmann::json mesh_report_json(const MeshRunInfo& run, const pipeline::VoxelMes
                           {"flips_2_3", sr.flips_2_3},
                           {"edge_removals", sr.edge_removals},
                           {"collapses", sr.collapses},
+                          {"off_surface_moves", sr.off_surface_moves},
                           {"passes", sr.passes},
                           {"seconds", sr.seconds}};
   } else {

@@ -364,6 +364,29 @@ TEST(SliverRepair, FlattenedInteriorTetIsRepaired) {
   for (std::int64_t c = 0; c < m.num_cells(); ++c) EXPECT_GT(signed_volume(m, c), 0.0);
 }
 
+// Sliver repair of two copies of `mesh`: with `o` as given (the mesh is returned) and
+// with `off` applied to it (the report only), so a test can say what one step adds.
+struct RepairedTwice {
+  mesh::Mesh mesh;
+  boundary::SliverRepairReport with, without;
+};
+template <class Off>
+RepairedTwice repair_with_and_without(const mesh::Mesh& mesh, boundary::SliverRepairOptions o,
+                                      Off off) {
+  RepairedTwice out;
+  mesh::Mesh other = mesh;
+  boundary::SliverRepairOptions less = o;
+  off(less);
+  auto without = boundary::repair_slivers(other, less);
+  EXPECT_TRUE(without) << without.status().message();
+  if (without) out.without = *without;
+  out.mesh = mesh;
+  auto with = boundary::repair_slivers(out.mesh, o);
+  EXPECT_TRUE(with) << with.status().message();
+  if (with) out.with = *with;
+  return out;
+}
+
 // The boundary and interface triangles of a tet mesh: sorted node ids and the labels on
 // either side (0 outside), smaller first.
 std::vector<std::array<Index, 5>> interface_triangles(const mesh::Mesh& m) {
@@ -397,16 +420,12 @@ TEST(SliverRepair, FlipsKeepEveryInterfaceAndDoBetter) {
   boundary::SliverRepairOptions o;
   o.below_deg = 20;
   o.collapses = false;  // they merge interface nodes (their own test below)
-  mesh::Mesh relocated = before->mesh;
-  o.flips = false;
-  auto alone = boundary::repair_slivers(relocated, o);
-  ASSERT_TRUE(alone);
-  mesh::Mesh m = before->mesh;
-  o.flips = true;
-  auto r = boundary::repair_slivers(m, o);
-  ASSERT_TRUE(r) << r.status().message();
+  RepairedTwice twice =
+      repair_with_and_without(before->mesh, o, [](auto& less) { less.flips = false; });
+  const mesh::Mesh& m = twice.mesh;
+  const boundary::SliverRepairReport* r = &twice.with;
   EXPECT_GT(r->flips_2_3 + r->edge_removals, 0);
-  EXPECT_LT(r->bad_after, alone->bad_after);
+  EXPECT_LT(r->bad_after, twice.without.bad_after);
   EXPECT_GE(r->min_dihedral_after_deg, r->min_dihedral_before_deg);
   std::int64_t bad = 0;
   for (std::int64_t c = 0; c < m.num_cells(); ++c) {
@@ -462,6 +481,32 @@ TEST(SliverRepair, EdgeRemovalCuresAWedgeRing) {
     volume += signed_volume(m, c);
   }
   EXPECT_NEAR(volume, 1.1 * 2.0 / 3.0, 0.01);  // ring area 1.1, height 2
+}
+
+// Leaving the surface (second attempt of a boundary node, within 0.1 of its mean boundary
+// edge in total): fewer tets stay bad than when boundary nodes stay in their surfaces,
+// and the interfaces stay where they were (mean within 0.01 voxel, max within 0.1).
+TEST(SliverRepair, LeavingTheSurfaceIsBoundedAndHelps) {
+  const SmallPhantom s = small_phantom();
+  auto before = pipeline::mesh_label_image(s.image, marching(0));
+  ASSERT_TRUE(before);
+  boundary::SliverRepairOptions o;
+  o.below_deg = 20;
+  o.flips = o.collapses = false;
+  RepairedTwice twice =
+      repair_with_and_without(before->mesh, o, [](auto& less) { less.leave_surface = 0; });
+  const mesh::Mesh& m = twice.mesh;
+  EXPECT_EQ(twice.without.off_surface_moves, 0);
+  EXPECT_GT(twice.with.off_surface_moves, 0);
+  EXPECT_LT(twice.with.bad_after, twice.without.bad_after);
+  for (std::int64_t c = 0; c < m.num_cells(); ++c) ASSERT_GT(signed_volume(m, c), 0.0);
+  auto error = [&](const mesh::Mesh& mm) {
+    return validate::sphere_interface_error(mm, Eigen::Vector3d::Zero(), s.options.radii, 1.0);
+  };
+  EXPECT_NEAR(error(m).mean, error(before->mesh).mean, 0.01);
+  EXPECT_LT(error(m).max, error(before->mesh).max + 0.1);
+  o.leave_surface = 0.6;
+  EXPECT_EQ(o.validate().code(), ErrorCode::kInvalidArgument);
 }
 
 // Three overlapping balls of labels 1-3 in background 0: surfaces, curves where three
@@ -549,16 +594,12 @@ TEST(SliverRepair, CollapsesKeepLabelAndInterfaceTopology) {
   ASSERT_TRUE(before) << before.status().message();
   boundary::SliverRepairOptions o;
   o.below_deg = 20;
-  mesh::Mesh without = before->mesh;
-  o.collapses = false;
-  auto alone = boundary::repair_slivers(without, o);
-  ASSERT_TRUE(alone);
-  mesh::Mesh m = before->mesh;
-  o.collapses = true;
-  auto r = boundary::repair_slivers(m, o);
-  ASSERT_TRUE(r) << r.status().message();
+  RepairedTwice twice =
+      repair_with_and_without(before->mesh, o, [](auto& less) { less.collapses = false; });
+  const mesh::Mesh& m = twice.mesh;
+  const boundary::SliverRepairReport* r = &twice.with;
   EXPECT_GT(r->collapses, 0);
-  EXPECT_LT(r->bad_after, alone->bad_after);
+  EXPECT_LT(r->bad_after, twice.without.bad_after);
   EXPECT_LT(m.num_points(), before->mesh.num_points());
   std::vector<char> used(static_cast<std::size_t>(m.num_points()), 0);
   for (const Index v : m.connectivity) used[v] = 1;

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <string>
 #include <tuple>
+#include <unordered_map>
 #include <vector>
 
 #include "boundary_graph.h"
@@ -27,6 +28,11 @@ Status SliverRepairOptions::validate() const {
     return Status::error(ErrorCode::kInvalidArgument,
                          "sliver repair largest-angle bound must be in (90, 180] degrees, got " +
                              std::to_string(max_dihedral_deg));
+  }
+  if (!(leave_surface >= 0 && leave_surface <= 0.5)) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "sliver repair leave-surface fraction must be in [0, 0.5], got " +
+                             std::to_string(leave_surface));
   }
   if (max_passes < 1 || max_passes > 100) {
     return Status::error(
@@ -595,6 +601,8 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
     };
     std::vector<std::int32_t> slot(static_cast<std::size_t>(n), -1);
     std::vector<Vec3> normal;
+    // Where surface and curve nodes were before they first left their surface or curve.
+    std::unordered_map<Index, Vec3> anchor_of;
     // Two rounds at most: when bad tets are left with frozen nodes after the first, g is
     // rebuilt, the nodes thawed, and the passes start again.
     for (int round = 0, pass = 0; round < 2; ++round, pass = 0) {
@@ -657,13 +665,37 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
             cap /=
                 3.0 * static_cast<double>(std::max<std::int64_t>(1, g.start[p + 1] - g.start[p]));
           }
+          // Second attempt, when no move within the surface or curve helps: the node may
+          // leave it, to within `leave_radius` of where it was before its first such move.
+          bool leave = false;
+          double leave_radius = 0;
+          Vec3 anchor{x[0], x[1], x[2]};
+          if (g.role[p] == NodeRole::kSurface || g.role[p] == NodeRole::kCurve) {
+            for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+              const Vec3 d = sub(mesh.point(g.neighbours[e]), x);
+              leave_radius += std::sqrt(dot(d, d));
+            }
+            leave_radius *= options.leave_surface / static_cast<double>(std::max<std::int64_t>(
+                                                        1, g.start[p + 1] - g.start[p]));
+            if (const auto it = anchor_of.find(p); it != anchor_of.end()) anchor = it->second;
+          }
           auto constrain = [&](Vec3 s) {
-            if (g.role[p] == NodeRole::kSurface) s = project(s, unit, false);
-            if (g.role[p] == NodeRole::kCurve) s = project(s, unit, true);
+            if (!leave) {
+              if (g.role[p] == NodeRole::kSurface) s = project(s, unit, false);
+              if (g.role[p] == NodeRole::kCurve) s = project(s, unit, true);
+            }
             s = detail::constrain_to_border(g, p, s);
             const double len = std::sqrt(dot(s, s));
-            if (cap > 0 && len > cap) {
+            if (!leave && cap > 0 && len > cap) {
               for (double& v : s) v *= cap / len;
+            }
+            if (leave) {
+              // Clamp to the ball around the anchor (border planes: the anchor is in them).
+              Vec3 r{x[0] + s[0] - anchor[0], x[1] + s[1] - anchor[1], x[2] + s[2] - anchor[2]};
+              const double rl = std::sqrt(dot(r, r));
+              if (rl > leave_radius) {
+                for (int d = 0; d < 3; ++d) s[d] = anchor[d] + r[d] * leave_radius / rl - x[d];
+              }
             }
             return s;
           };
@@ -682,105 +714,113 @@ Result<SliverRepairReport> repair_slivers(mesh::Mesh& mesh, const SliverRepairOp
           }
           if (bad0 == 0) continue;  // repaired by an earlier move
 
-          candidates.clear();
-          {
-            Vec3 centroid{0, 0, 0};
-            double count = 0;
-            if (g.role[p] == NodeRole::kInterior) {
-              for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-                const Index* t = mesh.cell_nodes(*c);
-                for (int k = 0; k < 4; ++k) {
-                  if (t[k] == p) continue;
-                  for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(t[k])[d];
+          const Vec3* best = nullptr;
+          const int attempts = leave_radius > 0 ? 2 : 1;
+          for (int attempt = 0; attempt < attempts && best == nullptr; ++attempt) {
+            leave = attempt == 1;
+            candidates.clear();
+            {
+              Vec3 centroid{0, 0, 0};
+              double count = 0;
+              if (g.role[p] == NodeRole::kInterior) {
+                for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
+                  const Index* t = mesh.cell_nodes(*c);
+                  for (int k = 0; k < 4; ++k) {
+                    if (t[k] == p) continue;
+                    for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(t[k])[d];
+                    count += 1;
+                  }
+                }
+              } else {
+                for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
+                  for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(g.neighbours[e])[d];
                   count += 1;
                 }
               }
-            } else {
-              for (std::int64_t e = g.start[p]; e < g.start[p + 1]; ++e) {
-                for (int d = 0; d < 3; ++d) centroid[d] += mesh.point(g.neighbours[e])[d];
-                count += 1;
+              if (count > 0) {
+                Vec3 s;
+                for (int d = 0; d < 3; ++d) s[d] = centroid[d] / count - x[d];
+                s = constrain(s);
+                for (const double f : {1.0, 0.5, 0.25}) {
+                  candidates.push_back({f * s[0], f * s[1], f * s[2]});
+                }
               }
             }
-            if (count > 0) {
-              Vec3 s;
-              for (int d = 0; d < 3; ++d) s[d] = centroid[d] / count - x[d];
-              s = constrain(s);
-              for (const double f : {1.0, 0.5, 0.25}) {
+            for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
+              if (key_before[c - incidence.begin(p)] <= bound_key) continue;
+              const Index* t = mesh.cell_nodes(*c);
+              const double* q[3];
+              int m = 0;
+              double edge_sum = 0;
+              for (int a = 0; a < 4; ++a) {
+                if (t[a] != p) q[m++] = mesh.point(t[a]);
+                for (int b = a + 1; b < 4; ++b) {
+                  const Vec3 e = sub(mesh.point(t[a]), mesh.point(t[b]));
+                  edge_sum += std::sqrt(dot(e, e));
+                }
+              }
+              Vec3 away = detail::cross(sub(q[1], q[0]), sub(q[2], q[0]));
+              const double len = std::sqrt(dot(away, away));
+              if (len == 0) continue;
+              if (dot(away, sub(x, q[0])) < 0) {
+                for (double& v : away) v = -v;
+              }
+              const double h = edge_sum / 6.0;
+              Vec3 s = constrain({away[0] / len * h, away[1] / len * h, away[2] / len * h});
+              for (const double f : {0.3, 0.15, 0.05})
                 candidates.push_back({f * s[0], f * s[1], f * s[2]});
+              // Down the gradient of this tet's smallest-angle key (central differences), the
+              // steepest way up for its worst angle, whatever its shape.
+              Vec3 grad{0, 0, 0};
+              const double dh = 1e-4 * h;
+              for (int d = 0; d < 3; ++d) {
+                double plus[3] = {x[0], x[1], x[2]}, minus[3] = {x[0], x[1], x[2]};
+                plus[d] += dh;
+                minus[d] -= dh;
+                grad[d] = (detail::keys_with(mesh, *c, p, plus).max_key -
+                           detail::keys_with(mesh, *c, p, minus).max_key) /
+                          (2 * dh);
+              }
+              Vec3 down = constrain({-grad[0], -grad[1], -grad[2]});
+              const double glen = std::sqrt(dot(down, down));
+              if (glen > 0) {
+                for (const double f : {0.2, 0.1, 0.05, 0.02}) {
+                  candidates.push_back(
+                      {f * h * down[0] / glen, f * h * down[1] / glen, f * h * down[2] / glen});
+                }
               }
             }
-          }
-          for (const Index* c = incidence.begin(p); c != incidence.end(p); ++c) {
-            if (key_before[c - incidence.begin(p)] <= bound_key) continue;
-            const Index* t = mesh.cell_nodes(*c);
-            const double* q[3];
-            int m = 0;
-            double edge_sum = 0;
-            for (int a = 0; a < 4; ++a) {
-              if (t[a] != p) q[m++] = mesh.point(t[a]);
-              for (int b = a + 1; b < 4; ++b) {
-                const Vec3 e = sub(mesh.point(t[a]), mesh.point(t[b]));
-                edge_sum += std::sqrt(dot(e, e));
-              }
-            }
-            Vec3 away = detail::cross(sub(q[1], q[0]), sub(q[2], q[0]));
-            const double len = std::sqrt(dot(away, away));
-            if (len == 0) continue;
-            if (dot(away, sub(x, q[0])) < 0) {
-              for (double& v : away) v = -v;
-            }
-            const double h = edge_sum / 6.0;
-            Vec3 s = constrain({away[0] / len * h, away[1] / len * h, away[2] / len * h});
-            for (const double f : {0.3, 0.15, 0.05})
-              candidates.push_back({f * s[0], f * s[1], f * s[2]});
-            // Down the gradient of this tet's smallest-angle key (central differences), the
-            // steepest way up for its worst angle, whatever its shape.
-            Vec3 grad{0, 0, 0};
-            const double dh = 1e-4 * h;
-            for (int d = 0; d < 3; ++d) {
-              double plus[3] = {x[0], x[1], x[2]}, minus[3] = {x[0], x[1], x[2]};
-              plus[d] += dh;
-              minus[d] -= dh;
-              grad[d] = (detail::keys_with(mesh, *c, p, plus).max_key -
-                         detail::keys_with(mesh, *c, p, minus).max_key) /
-                        (2 * dh);
-            }
-            Vec3 down = constrain({-grad[0], -grad[1], -grad[2]});
-            const double glen = std::sqrt(dot(down, down));
-            if (glen > 0) {
-              for (const double f : {0.2, 0.1, 0.05, 0.02}) {
-                candidates.push_back(
-                    {f * h * down[0] / glen, f * h * down[1] / glen, f * h * down[2] / glen});
-              }
-            }
-          }
 
-          int best_bad = bad0;
-          double best_worst = worst0;
-          const Vec3* best = nullptr;
-          for (const Vec3& s : candidates) {
-            if (dot(s, s) == 0) continue;
-            const double at[3] = {x[0] + s[0], x[1] + s[1], x[2] + s[2]};
-            int bad = 0;
-            double worst = -2;
-            bool ok = true;
-            for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
-              const double before = key_before[c - incidence.begin(p)];
-              const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
-              ok = k.volume6 > 0 && k.max_key <= std::max(bound_key, worst0) &&
-                   (before > bound_key || k.max_key <= bound_key) &&
-                   k.min_key >= std::min(cap_key, largest_before[c - incidence.begin(p)]);
-              worst = std::max(worst, k.max_key);
-              if (k.max_key > bound_key) ++bad;
-            }
-            if (!ok) continue;
-            if (bad < best_bad || (bad == best_bad && worst < best_worst - 1e-12)) {
-              best_bad = bad;
-              best_worst = worst;
-              best = &s;
+            int best_bad = bad0;
+            double best_worst = worst0;
+            for (const Vec3& s : candidates) {
+              if (dot(s, s) == 0) continue;
+              const double at[3] = {x[0] + s[0], x[1] + s[1], x[2] + s[2]};
+              int bad = 0;
+              double worst = -2;
+              bool ok = true;
+              for (const Index* c = incidence.begin(p); c != incidence.end(p) && ok; ++c) {
+                const double before = key_before[c - incidence.begin(p)];
+                const quality::TetKeys k = detail::keys_with(mesh, *c, p, at);
+                ok = k.volume6 > 0 && k.max_key <= std::max(bound_key, worst0) &&
+                     (before > bound_key || k.max_key <= bound_key) &&
+                     k.min_key >= std::min(cap_key, largest_before[c - incidence.begin(p)]);
+                worst = std::max(worst, k.max_key);
+                if (k.max_key > bound_key) ++bad;
+              }
+              if (!ok) continue;
+              if (bad < best_bad || (bad == best_bad && worst < best_worst - 1e-12)) {
+                best_bad = bad;
+                best_worst = worst;
+                best = &s;
+              }
             }
           }
           if (best == nullptr) continue;  // only strict improvements are kept as best
+          if (leave) {
+            anchor_of.emplace(p, anchor);
+            ++rep.off_surface_moves;
+          }
           for (int d = 0; d < 3; ++d) x[d] += (*best)[d];
           ++moved;
           ++(g.role[p] == NodeRole::kInterior  ? rep.interior_moves

@@ -1,15 +1,19 @@
-// Sliver repair by node relocation and flips (`voxmesh mesh --repair-below DEG`): the
-// nodes of every tet whose smallest dihedral angle is below a bound are moved, one at a
-// time, to where the worst tet around them is better, without changing the geometry of
-// boundaries and interfaces; then bad tets inside one label are re-split by flips (below).
-// The quality module's repair step for cut and smoothed tet meshes (marching tetrahedra
-// leaves cone tets and tets around warped nodes below 10 degrees).
+// Sliver repair (`voxmesh mesh --repair-below DEG`) by node relocation, flips and edge
+// collapses: the nodes of every tet whose smallest dihedral angle is below a bound are
+// moved, one at a time, to where the worst tet around them is better; then bad tets are
+// re-split by flips inside one label, and short edges of bad tets collapsed where the
+// labels' and interfaces' topology allows. The quality module's repair step for cut and
+// smoothed tet meshes (marching tetrahedra leaves cone tets and tets around warped nodes
+// below 10 degrees).
 //
 // What may move (roles as in boundary_smoothing.h): interior nodes freely; surface nodes
-// only within their tangent plane (the normal from their surface's triangles), at most a
-// third of their mean surface edge, so a boundary moves by O(step^2 / radius); curve nodes
-// only along their curve's tangent; nodes on image border planes stay in them; fixed
-// nodes and the nodes of cells other than tets never move.
+// within their tangent plane (the normal from their surface's triangles), at most a third
+// of their mean surface edge, so a boundary moves by O(step^2 / radius); curve nodes along
+// their curve's tangent; nodes on image border planes stay in them; fixed nodes and the
+// nodes of cells other than tets never move. A surface or curve node none of whose
+// constrained candidates helps tries them again unconstrained, within `leave_surface` of
+// its mean boundary edge of where it was before its first such move (0.1 voxel at the
+// default: the interfaces' mean distance is unchanged, tested).
 //
 // Candidates per node: the smart-Laplacian move towards the centroid of its neighbours
 // (surface and curve nodes: of their surface or curve neighbours, then constrained), at
@@ -32,10 +36,21 @@
 // tets of its label only, taken when the new tets' worst smallest angle is strictly
 // better, none is inverted, the volume is the same and no largest angle grows beyond
 // max(max_dihedral_deg, the old tets' largest). The re-split region keeps its outer faces,
-// so every boundary and interface triangle stays (tested). Measured on the digimouse
-// (0.8 mm, 21 organs): 132 tets below 10 degrees after relocation alone, 30 with flips;
-// colin27 (5 tissues): 431 and 89.
-// Passes repeat until none moves a node or flips.
+// so every boundary and interface triangle stays (tested).
+//
+// Collapses (after the flips, in the same pass): an edge of a bad tet, node b merged into
+// node a, when b's material pairs and border planes are among a's, the interface
+// triangles of the region around a and b, renamed, are exactly those after (so no layer is
+// squeezed out, no component lost: every label's pieces and every interface's Euler
+// characteristic stay, tested), no tet repeats, and the region's worst angle gets strictly
+// better. Merged nodes are dropped at the end (the mesh's node ids change).
+//
+// Measured (tets below 10 degrees after marching -> relocation alone -> with flips -> with
+// collapses -> with leaving): digimouse 9,741 -> 132 -> 30 -> 5 -> 1; colin27 (5 tissues)
+// 36,880 -> 431 -> 89 -> 23 -> 3.
+// Passes repeat until none moves a node, flips or collapses; if bad tets are then left
+// next to collapsed regions (whose nodes are frozen until the boundary graph is rebuilt),
+// the graph is rebuilt once and the passes start again.
 // Sequential and deterministic (the nodes of bad tets are few).
 #pragma once
 
@@ -58,6 +73,10 @@ struct SliverRepairOptions {
   // Then collapses of short edges of bad tets (needs flips' conditions, and no per-node
   // data or node sets: merged nodes are dropped).
   bool collapses = true;
+  // A surface or curve node none of whose moves within its surface or curve helps may
+  // leave it, in total by at most this fraction of its mean surface or curve edge (0:
+  // never), in [0, 0.5].
+  double leave_surface = 0.1;
   Status validate() const;
 };
 
@@ -70,6 +89,7 @@ struct SliverRepairReport {
   // Flips taken: 2-3 (one more cell each) and edge removals (n tets around an edge become
   // 2n - 4, n = 3..7).
   std::int64_t flips_2_3 = 0, edge_removals = 0;
+  std::int64_t off_surface_moves = 0;  // of the surface and curve moves: leaving it
   std::int64_t collapses = 0;  // edges collapsed (one node and the tets around the edge fewer)
   int passes = 0;
   double seconds = 0;
