@@ -577,10 +577,11 @@ Command add_mesh_command(CLI::App& root, const GlobalOptions& global) {
                   "degrees in [0, 60)")
       ->capture_default_str();
   app->add_option("--repair-below", a->repair_below,
-                  "Sliver repair: relocate the nodes of tets whose smallest dihedral angle is "
-                  "below this (degrees, in (0, 60); interior nodes freely, boundary nodes "
-                  "within their surface); tet meshes; 0: off. Default: 10 with --boundary "
-                  "marching, else off");
+                  "Sliver repair of tets whose smallest dihedral angle is below this "
+                  "(degrees, in (0, 60)): node relocation (interior nodes freely, boundary "
+                  "nodes within their surface), flips inside a label, edge collapses that "
+                  "keep the interfaces' topology; tet meshes; 0: off. Default: 10 with "
+                  "--boundary marching, else off");
   app->add_option("--repair-passes", a->repair_passes, "Sliver repair: passes, in [1, 100]")
       ->capture_default_str();
   app->add_option("--repair-leave", a->repair_leave,

@@ -72,6 +72,9 @@ TEST_F(MarchingCli, SmoothedBoundaryIsValidAndReported) {
   EXPECT_LE(sr["bad_after"].get<long>(), sr["bad_before"].get<long>());
   EXPECT_GE(sr["min_dihedral_after_deg"].get<double>(),
             sr["min_dihedral_before_deg"].get<double>());
+  for (const char* key : {"flips_2_3", "edge_removals", "collapses", "off_surface_moves"}) {
+    EXPECT_GE(sr[key].get<long>(), 0) << key;
+  }
   EXPECT_NE(r.out.find("sliver repair: tets below 10 deg"), std::string::npos) << r.out;
   // --quality-report: the per-element report of `voxmesh quality`, also in the JSON.
   EXPECT_NE(r.out.find("min rr"), std::string::npos) << r.out;
@@ -112,6 +115,7 @@ TEST_F(MarchingCli, BadCombinationsAreOneLineAndWriteNothing) {
       {{"--element", "tet", "--smooth-iterations", "-1"}, "--smooth-iterations"},
       {{"--element", "tet", "--smooth-iterations", "2", "--smooth-lambda", "0"}, "lambda"},
       {{"--element", "tet", "--smooth-iterations", "2", "--smooth-min-dihedral", "70"}, "bound"},
+      {{"--element", "tet", "--repair-leave", "0.9"}, "leave-surface"},
   };
   for (const Bad& b : cases) {
     const std::string out = t.file("out.vtu");
