@@ -505,6 +505,11 @@ std::int64_t collapse_bad_edges(mesh::Mesh& mesh, const mesh::NodeCells& inciden
         pairs_at(b, pairs_b);
         if (!std::includes(pairs_a.begin(), pairs_a.end(), pairs_b.begin(), pairs_b.end()))
           continue;
+        // b off the mesh's outer boundary (no pair with the outside, label 0): then the
+        // region's outer faces all stay, and positive tets over them tile exactly the old
+        // region. On the outer boundary a collapse would move the boundary, which no
+        // local test can keep clear of another part of the mesh across a thin gap.
+        if (!pairs_b.empty() && pairs_b.front()[0] == 0) continue;
         // Before, renamed: b -> a, triangles through both dropped.
         std::vector<FaceSides> renamed;
         for (FaceSides f : before) {

@@ -39,7 +39,10 @@
 // so every boundary and interface triangle stays (tested).
 //
 // Collapses (after the flips, in the same pass): an edge of a bad tet, node b merged into
-// node a, when b's material pairs and border planes are among a's, the interface
+// node a, when b is not on the mesh's outer boundary (so the region around a and b keeps
+// its outer faces and its new tets, all positive, tile exactly the old region; an outer
+// boundary moved by a collapse could cross another part of the mesh across a thin gap,
+// which no local test sees), b's material pairs and border planes are among a's, the interface
 // triangles of the region around a and b, renamed, are exactly those after (so no layer is
 // squeezed out, no component lost: every label's pieces and every interface's Euler
 // characteristic stay, tested), no tet repeats, and the region's worst angle gets strictly
