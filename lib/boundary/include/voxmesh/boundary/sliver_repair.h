@@ -50,7 +50,8 @@
 //
 // Measured (tets below 10 degrees after marching -> relocation alone -> with flips -> with
 // collapses -> with leaving): digimouse 9,741 -> 132 -> 30 -> 5 -> 1; colin27 (5 tissues)
-// 36,880 -> 431 -> 89 -> 23 -> 3.
+// 36,880 -> 431 -> 89 -> 23 -> 3 (measured before collapses kept off the outer boundary;
+// with that rule colin27 ends at 5, the mouse still at 1).
 // Passes repeat until none moves a node, flips or collapses; if bad tets are then left
 // next to collapsed regions (whose nodes are frozen until the boundary graph is rebuilt),
 // the graph is rebuilt once and the passes start again.
