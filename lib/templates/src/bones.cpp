@@ -29,20 +29,17 @@ void grow(Eigen::Vector3d* lo, Eigen::Vector3d* hi, const Frustum& f) {
     (*hi)[k] = std::max(
         {(*hi)[k], f.center_bottom[k] + f.radii_bottom[k], f.center_top[k] + f.radii_top[k]});
   }
-  (*lo)[2] = std::min((*lo)[2], f.z_bottom);
-  (*hi)[2] = std::max((*hi)[2], f.z_top);
+  (*lo)[2] = std::min((*lo)[2], f.lower_end());
+  (*hi)[2] = std::max((*hi)[2], f.upper_end());
 }
 
 // The frustum's implicit function (negative inside), roughly in mm.
 double frustum_level(const Frustum& f, const Eigen::Vector3d& p) {
-  const double t = std::clamp((p.z() - f.z_bottom) / (f.z_top - f.z_bottom), 0.0, 1.0);
-  const double cx = f.center_bottom[0] + t * (f.center_top[0] - f.center_bottom[0]);
-  const double cy = f.center_bottom[1] + t * (f.center_top[1] - f.center_bottom[1]);
-  const double ra = f.radii_bottom[0] + t * (f.radii_top[0] - f.radii_bottom[0]);
-  const double rb = f.radii_bottom[1] + t * (f.radii_top[1] - f.radii_bottom[1]);
+  const auto [cx, cy] = f.center_at(p.z());
+  const auto [ra, rb] = f.radii_at(p.z());
   const double dx = (p.x() - cx) / ra, dy = (p.y() - cy) / rb;
   const double radial = (std::sqrt(dx * dx + dy * dy) - 1.0) * std::min(ra, rb);
-  return std::max({radial, f.z_bottom - p.z(), p.z() - f.z_top});
+  return std::max({radial, f.lower_end() - p.z(), p.z() - f.upper_end()});
 }
 
 double ellipsoid_mm(const Superellipsoid& e, const Eigen::Vector3d& p) {
@@ -75,6 +72,16 @@ Status validate_frustum(const Frustum& f, const JsonPath& at) {
   if (!(f.z_bottom < f.z_top)) {
     return key_error(at.child("z_top"),
                      "must be > z_bottom (" + num(f.z_bottom) + "), got " + num(f.z_top));
+  }
+  for (const auto* cut : {&f.cut_bottom, &f.cut_top}) {
+    if (cut->has_value() && !std::isfinite(**cut)) {
+      return key_error(at.child(cut == &f.cut_bottom ? "cut_bottom" : "cut_top"), "must be finite");
+    }
+  }
+  if (!(f.lower_end() < f.upper_end())) {
+    return key_error(at.child("cut_top"), "the top end (" + num(f.upper_end()) +
+                                              ") must lie above the bottom end (" +
+                                              num(f.lower_end()) + ")");
   }
   return Status::ok();
 }
@@ -138,21 +145,32 @@ Status parse_frustum(const nlohmann::json& root, const JsonPath& root_at, Frustu
   auto o = object_key(root, root_at, "shaft");
   if (!o) return o.status();
   const JsonPath at = root_at.child("shaft");
-  VOXMESH_RETURN_IF_ERROR(check_known_keys(
-      **o, at, {"center_bottom", "center_top", "radii_bottom", "radii_top", "z_bottom", "z_top"}));
+  VOXMESH_RETURN_IF_ERROR(
+      check_known_keys(**o, at,
+                       {"center_bottom", "center_top", "radii_bottom", "radii_top", "z_bottom",
+                        "z_top", "cut_bottom", "cut_top"}));
   VOXMESH_RETURN_IF_ERROR(read_array(**o, at, "center_bottom", &f->center_bottom));
   VOXMESH_RETURN_IF_ERROR(read_array(**o, at, "center_top", &f->center_top));
   VOXMESH_RETURN_IF_ERROR(read_array(**o, at, "radii_bottom", &f->radii_bottom));
   VOXMESH_RETURN_IF_ERROR(read_array(**o, at, "radii_top", &f->radii_top));
   VOXMESH_RETURN_IF_ERROR(read_number(**o, at, "z_bottom", &f->z_bottom));
   VOXMESH_RETURN_IF_ERROR(read_number(**o, at, "z_top", &f->z_top));
+  for (const char* key : {"cut_bottom", "cut_top"}) {
+    if (!(*o)->contains(key)) continue;
+    double v = 0;
+    VOXMESH_RETURN_IF_ERROR(read_number(**o, at, key, &v));
+    (std::string(key) == "cut_bottom" ? f->cut_bottom : f->cut_top) = v;
+  }
   return validate_frustum(*f, at);
 }
 
 nlohmann::json frustum_json(const Frustum& f) {
-  return {{"center_bottom", f.center_bottom}, {"center_top", f.center_top},
-          {"radii_bottom", f.radii_bottom},   {"radii_top", f.radii_top},
-          {"z_bottom", f.z_bottom},           {"z_top", f.z_top}};
+  nlohmann::json j = {{"center_bottom", f.center_bottom}, {"center_top", f.center_top},
+                      {"radii_bottom", f.radii_bottom},   {"radii_top", f.radii_top},
+                      {"z_bottom", f.z_bottom},           {"z_top", f.z_top}};
+  if (f.cut_bottom) j["cut_bottom"] = *f.cut_bottom;
+  if (f.cut_top) j["cut_top"] = *f.cut_top;
+  return j;
 }
 
 Status parse_compartment(const nlohmann::json& root, const JsonPath& root_at,
@@ -241,13 +259,22 @@ class TibiaShape : public Shape {
 
 }  // namespace
 
+std::array<double, 2> Frustum::center_at(double z) const {
+  const double t = std::clamp((z - z_bottom) / (z_top - z_bottom), 0.0, 1.0);
+  return {center_bottom[0] + t * (center_top[0] - center_bottom[0]),
+          center_bottom[1] + t * (center_top[1] - center_bottom[1])};
+}
+
+std::array<double, 2> Frustum::radii_at(double z) const {
+  const double t = std::clamp((z - z_bottom) / (z_top - z_bottom), 0.0, 1.0);
+  return {radii_bottom[0] + t * (radii_top[0] - radii_bottom[0]),
+          radii_bottom[1] + t * (radii_top[1] - radii_bottom[1])};
+}
+
 bool Frustum::inside_local(const Eigen::Vector3d& p) const {
-  if (p.z() < z_bottom || p.z() > z_top) return false;
-  const double t = (p.z() - z_bottom) / (z_top - z_bottom);
-  const double cx = center_bottom[0] + t * (center_top[0] - center_bottom[0]);
-  const double cy = center_bottom[1] + t * (center_top[1] - center_bottom[1]);
-  const double ra = radii_bottom[0] + t * (radii_top[0] - radii_bottom[0]);
-  const double rb = radii_bottom[1] + t * (radii_top[1] - radii_bottom[1]);
+  if (p.z() < lower_end() || p.z() > upper_end()) return false;
+  const auto [cx, cy] = center_at(p.z());
+  const auto [ra, rb] = radii_at(p.z());
   const double dx = (p.x() - cx) / ra, dy = (p.y() - cy) / rb;
   return dx * dx + dy * dy <= 1.0;
 }
@@ -355,7 +382,7 @@ Status TibiaParams::validate() const {
   }
   VOXMESH_RETURN_IF_ERROR(validate_superellipsoid(eminence, root.child("eminence")));
   VOXMESH_RETURN_IF_ERROR(validate_frustum(shaft, root.child("shaft")));
-  if (!(shaft.z_top > plateau_z_bottom)) {
+  if (!(shaft.upper_end() > plateau_z_bottom)) {
     return key_error(root.child("shaft.z_top"), "the shaft must reach into the plateau (z_top > " +
                                                     num(plateau_z_bottom) + ")");
   }

@@ -28,6 +28,7 @@
 #include <array>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,17 @@ struct Frustum {
   std::array<double, 2> radii_top{15, 15};
   double z_bottom = 0;
   double z_top = 50;
+  // Where the solid ends along z (its cut planes), by default z_bottom and z_top. A cut
+  // beyond the frustum continues it as an elliptic cylinder with that end's centre and
+  // radii; a cut inside it shortens it with the rest unchanged. A bone's shaft is cut where
+  // the image ends, so a fit gives the template the patient's length this way
+  // (fit_structure.h, open ends). JSON keys "cut_bottom", "cut_top", optional.
+  std::optional<double> cut_bottom, cut_top;
+  double lower_end() const { return cut_bottom.value_or(z_bottom); }
+  double upper_end() const { return cut_top.value_or(z_top); }
+  // The axis point at height z (the end's centre beyond the frustum) and the radii there.
+  std::array<double, 2> center_at(double z) const;
+  std::array<double, 2> radii_at(double z) const;
   bool inside_local(const Eigen::Vector3d& p) const;
 };
 
