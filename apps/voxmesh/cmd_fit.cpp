@@ -34,6 +34,10 @@ struct FitCommonArgs {
   bool no_repair = false;
   bool no_bspline = false;
   bool no_surface_fit = false;
+  double bspline_grid_mm = fit::FitOptions{}.registration.bspline_grid_mm;
+  double bone_bspline_grid_mm = fit::FitOptions{}.bone_bspline_grid_mm;
+  int bspline_levels = static_cast<int>(fit::FitOptions{}.registration.bspline_shrink.size());
+  int bspline_iterations = fit::FitOptions{}.registration.bspline_iterations;
 };
 
 struct FitArgs {
@@ -63,6 +67,14 @@ void add_common_options(CLI::App* app, FitCommonArgs* a) {
   app->add_flag("--no-repair", a->no_repair,
                 "Skip the optimiser: the mapped mesh as the registration left it");
   app->add_flag("--no-bspline", a->no_bspline, "Linear registration only (no B-spline stage)");
+  app->add_option("--bspline-grid", a->bspline_grid_mm,
+                  "B-spline control-point spacing of the first level in mm (default 20)");
+  app->add_option("--bone-bspline-grid", a->bone_bspline_grid_mm,
+                  "The same for the femur and tibia (default 40; 0: --bspline-grid)");
+  app->add_option("--bspline-levels", a->bspline_levels,
+                  "B-spline levels, each halving the spacing (1..4, default 2)");
+  app->add_option("--bspline-iterations", a->bspline_iterations,
+                  "B-spline optimiser iterations per level (default 50)");
   app->add_flag("--no-surface-fit", a->no_surface_fit,
                 "Repair only validity and shape; boundary nodes stay where the mapping put them");
 }
@@ -75,6 +87,21 @@ Result<fit::FitOptions> fit_options(const FitCommonArgs& a, const GlobalOptions&
   o.mesh.size_mm = a.size_mm;
   o.images.spacing_mm = a.spacing_mm;
   o.registration.bspline = !a.no_bspline;
+  o.registration.bspline_grid_mm = a.bspline_grid_mm;
+  o.bone_bspline_grid_mm = a.bone_bspline_grid_mm;
+  o.registration.bspline_iterations = a.bspline_iterations;
+  if (a.bspline_levels < 1 || a.bspline_levels > 4) {
+    return Status::error(
+        ErrorCode::kInvalidArgument,
+        "fit: --bspline-levels must be in 1..4, got " + std::to_string(a.bspline_levels));
+  }
+  // Coarse levels on a shrunk grid, the finest two at full resolution and half of it.
+  o.registration.bspline_shrink.assign(static_cast<std::size_t>(a.bspline_levels), 1);
+  o.registration.bspline_smoothing_mm.assign(static_cast<std::size_t>(a.bspline_levels), 0.0);
+  for (int l = 0; l + 1 < a.bspline_levels; ++l) {
+    o.registration.bspline_shrink[static_cast<std::size_t>(l)] = 2;
+    o.registration.bspline_smoothing_mm[static_cast<std::size_t>(l)] = 1.0;
+  }
   o.registration.threads = global.threads;
   o.repair = !a.no_repair;
   o.repair_options.surface_fit = !a.no_surface_fit;

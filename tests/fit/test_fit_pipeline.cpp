@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <string>
 #include <vector>
@@ -13,7 +14,9 @@
 #include "voxmesh/fit/fit_structure.h"
 #include "voxmesh/image/geometry.h"
 #include "voxmesh/templates/knee_phantom.h"
+#include "voxmesh/templates/open_ends.h"
 #include "voxmesh/templates/template.h"
+#include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::fit {
 namespace {
@@ -110,6 +113,42 @@ TEST(FitPipeline, MirroredFrameGivesTheSameFit) {
   EXPECT_NEAR(a->report.mapped_score.dice, b->report.mapped_score.dice, 0.01);
 }
 
+// A femur whose shaft the image cuts at another height than the template's (the OAI knees:
+// 6-45 mm longer): the fit follows the label past the mapped cut and re-makes the template
+// with the patient's length, both ways.
+TEST(FitPipeline, BoneShaftTakesThePatientsLength) {
+  const auto femur = pipeline_template("distal_femur.json");
+  FitOptions o = pipeline_options();
+  o.repair = false;
+  for (const double cut : {75.0, 40.0}) {
+    auto patient_template = templates::with_open_end(femur, "shaft.cut_top", cut);
+    ASSERT_TRUE(patient_template) << patient_template.status().message();
+    templates::VoxeliseOptions vo;
+    vo.voxel_mm = 1.0;
+    auto patient = templates::voxelise({*patient_template}, vo);
+    ASSERT_TRUE(patient) << patient.status().message();
+    auto fit = fit_structure(femur, nullptr, patient->image, femur.label, {}, o);
+    ASSERT_TRUE(fit) << fit.status().message();
+    const auto& ends = fit->report.open_ends;
+    ASSERT_EQ(ends.size(), 1u) << ends.dump();
+    EXPECT_TRUE(ends[0]["adapted"].get<bool>()) << ends.dump();
+    EXPECT_NEAR(ends[0]["fitted_level"].get<double>(), cut, 3.0) << ends.dump();
+    EXPECT_TRUE(fit->report.connectivity_kept);
+    EXPECT_EQ(fit->report.mapped_quality.inverted, 0);
+    EXPECT_GT(fit->report.mapped_score.dice, 0.95) << "cut " << cut;
+    // The mesh reaches the patient's end: its highest node lies within 3 mm of the cut.
+    const auto& frame = std::get<templates::FemurParams>(femur.params).frame;
+    double top = -1e9;
+    for (std::int64_t p = 0; p < fit->mesh.num_points(); ++p) {
+      const double* x = fit->mesh.point(p);
+      top = std::max(top, frame.to_local(Eigen::Vector3d(x[0], x[1], x[2])).z());
+    }
+    EXPECT_NEAR(top, cut, 3.0);
+    std::printf("[ open end ] patient cut %.1f: fitted %.2f, mapped Dice %.4f, top node %.2f\n",
+                cut, ends[0]["fitted_level"].get<double>(), fit->report.mapped_score.dice, top);
+  }
+}
+
 TEST(FitPipeline, BadInputsAreErrorsNeverMeshes) {
   const auto& ph = pipeline_phantom();
   const auto meniscus = pipeline_template("medial_meniscus.json");
@@ -123,11 +162,11 @@ TEST(FitPipeline, BadInputsAreErrorsNeverMeshes) {
   auto background = fit_structure(meniscus, nullptr, ph.image, 0, {}, o);
   ASSERT_FALSE(background);
   EXPECT_EQ(background.status().code(), ErrorCode::kInvalidArgument);
-  // A meniscus template onto the femur: the two cannot overlap after the initialisation.
+  // A meniscus template onto the femur: some 40 times its volume.
   auto apart = fit_structure(meniscus, nullptr, ph.image, 5, {}, o);
   ASSERT_FALSE(apart);
   EXPECT_EQ(apart.status().code(), ErrorCode::kInvalidArgument);
-  EXPECT_NE(apart.status().message().find("overlap"), std::string::npos)
+  EXPECT_NE(apart.status().message().find("differ too much in size"), std::string::npos)
       << apart.status().message();
   // A template mesh without volume cells.
   mesh::Mesh flat;
@@ -138,6 +177,53 @@ TEST(FitPipeline, BadInputsAreErrorsNeverMeshes) {
   auto surface = fit_structure(meniscus, &flat, ph.image, 10, {}, o);
   ASSERT_FALSE(surface);
   EXPECT_EQ(surface.status().code(), ErrorCode::kInvalidArgument);
+}
+
+// A parent's map (FitContext::premap) places the template first: the registration starts
+// from the identity there, and the fit's map is its own after the parent's.
+TEST(FitPipeline, ParentsMapPlacesTheTemplateFirst) {
+  const auto& ph = pipeline_phantom();
+  const auto t = pipeline_template("medial_meniscus.json");
+  FitOptions o = pipeline_options();
+  o.repair = false;
+  // The patient's meniscus moved by 6 mm; the "parent" knows it.
+  const Eigen::Vector3d shift(6, -3, 2);
+  image::LabelImage moved = ph.image;
+  const auto& g = ph.image.geometry();
+  const Eigen::Vector3d steps = g.direction().transpose() * shift;  // whole voxels (1 mm)
+  const auto& n = g.size();
+  std::fill(moved.labels().begin(), moved.labels().end(), Label(0));
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        if (ph.image.labels()[i + n[0] * (j + n[1] * k)] != 10) continue;
+        const std::int64_t a = i + std::llround(steps[0]), b = j + std::llround(steps[1]),
+                           c = k + std::llround(steps[2]);
+        if (a >= 0 && b >= 0 && c >= 0 && a < n[0] && b < n[1] && c < n[2])
+          moved.labels()[a + n[0] * (b + n[1] * c)] = 10;
+      }
+  FitContext context;
+  context.premap = [&shift](const Eigen::Vector3d& x) { return Eigen::Vector3d(x + shift); };
+  context.premap_name = "the parent";
+  auto fit = fit_structure(t, nullptr, moved, 10, {}, o, context);
+  ASSERT_TRUE(fit) << fit.status().message();
+  const auto& stages = fit->report.registration.at("stages");
+  EXPECT_NE(stages[0].at("stop").get<std::string>().find("the parent"), std::string::npos);
+  EXPECT_TRUE(fit->report.connectivity_kept);
+  EXPECT_EQ(fit->report.mapped_quality.inverted, 0);
+  // As good as the fit of the unmoved meniscus without a parent.
+  auto plain = fit_structure(t, nullptr, ph.image, 10, {}, o);
+  ASSERT_TRUE(plain);
+  EXPECT_GT(fit->report.mapped_score.dice, plain->report.mapped_score.dice - 0.02);
+  // The whole map includes the parent's: the template's centroid lands near the moved one's.
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero(), mapped = Eigen::Vector3d::Zero();
+  for (std::int64_t p = 0; p < plain->mesh.num_points(); ++p) {
+    centre +=
+        Eigen::Vector3d(plain->mesh.point(p)[0], plain->mesh.point(p)[1], plain->mesh.point(p)[2]);
+    mapped += Eigen::Vector3d(fit->mesh.point(p)[0], fit->mesh.point(p)[1], fit->mesh.point(p)[2]);
+  }
+  const double np = double(plain->mesh.num_points());
+  EXPECT_LT(((mapped - centre) / np - g.direction() * steps).norm(), 1.0);
 }
 
 TEST(FitKneeMap, ParsesRolesAndRefusesBadEntries) {

@@ -248,17 +248,65 @@ TEST(Registration, ErrorsAreClear) {
   ro = {};
   ro.min_initial_dice = 2;
   EXPECT_EQ(ro.validate().code(), ErrorCode::kInvalidArgument);
-  // No overlap after initialisation: a patient 1/8 the template's size (Dice of the centred
-  // masks ~ 2 / 513).
+  ro = {};
+  ro.rigid_candidates = 0;
+  EXPECT_EQ(ro.validate().code(), ErrorCode::kInvalidArgument);
+  ro = {};
+  ro.centres = ro.principal_axes = false;  // no start left
+  EXPECT_NE(ro.validate().message().find("no start"), std::string::npos);
+  ro = {};
+  ro.candidates.push_back({"mirror", Eigen::Vector3d(-1, 1, 1).asDiagonal(), {}});
+  EXPECT_NE(ro.validate().message().find("positive determinant"), std::string::npos);
+  ro = {};
+  ro.ignore.push_back({Eigen::Vector3d::Zero(), 0});
+  EXPECT_EQ(ro.validate().code(), ErrorCode::kInvalidArgument);
+  ro = {};
+  ro.max_volume_ratio = 1;
+  EXPECT_EQ(ro.validate().code(), ErrorCode::kInvalidArgument);
+  // A patient 1/8 the template's size: refused for its size, and with that check relaxed
+  // for no overlap after initialisation (Dice of the centred masks ~ 2 / 513).
   const auto small = [](const Eigen::Vector3d& q) -> Eigen::Vector3d { return q * 8.0; };
   const Eigen::AlignedBox3d box(Eigen::Vector3d(-2, -2, -1), Eigen::Vector3d(2, 2, 2));
   auto images = make_registration_images(tmpl, 3, kRegBlobBox, reg_patient(small, box, 0.5), 7);
   ASSERT_TRUE(images) << images.status().message();
-  auto r = register_template(*images);
+  auto sized = register_template(*images);
+  ASSERT_FALSE(sized);
+  EXPECT_NE(sized.status().message().find("differ too much in size"), std::string::npos)
+      << sized.status().message();
+  ro = {};
+  ro.max_volume_ratio = 1e4;
+  auto r = register_template(*images, ro);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.status().code(), ErrorCode::kInvalidArgument);
   EXPECT_NE(r.status().message().find("do not overlap after initialisation"), std::string::npos)
       << r.status().message();
+}
+
+// The caller's start is scored with the others, and the start kept is named.
+TEST(Registration, CallersCandidateIsTriedAndNamed) {
+  const image::LabelImage tmpl = reg_template_image();
+  // The patient: the blob turned by 100 degrees about z and moved, so that neither the
+  // centres (no rotation) nor every principal-axes sign is right.
+  const Eigen::Matrix3d rot =
+      Eigen::AngleAxisd(100 * M_PI / 180, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d shift(3, -2, 1);
+  const auto inverse = [&](const Eigen::Vector3d& q) -> Eigen::Vector3d {
+    return rot.transpose() * (q - shift);
+  };
+  const Eigen::AlignedBox3d box(Eigen::Vector3d(-25, -25, -12), Eigen::Vector3d(25, 25, 14));
+  auto images = make_registration_images(tmpl, 3, kRegBlobBox, reg_patient(inverse, box, 0.5), 7);
+  ASSERT_TRUE(images) << images.status().message();
+  RegistrationOptions ro;
+  ro.bspline = false;
+  ro.centres = ro.principal_axes = false;
+  ro.candidates.push_back({"the truth", rot, shift});
+  auto r = register_template(*images, ro);
+  ASSERT_TRUE(r) << r.status().message();
+  EXPECT_EQ(r->initial_candidate, "the truth");
+  EXPECT_NE(r->stages[0].stop.find("the truth"), std::string::npos);
+  EXPECT_GT(r->stages.back().dice_after, 0.95);
+  const Eigen::Vector3d x(5, 3, 2);
+  EXPECT_LT((r->transform->map(x) - (rot * x + shift)).norm(), 0.5);
 }
 
 }  // namespace

@@ -122,8 +122,8 @@ nlohmann::json KneeFitReport::to_json() const {
 
 namespace {
 
-// The structure whose registration places a structure sharing its label with another
-// (fit_knee: shared labels): the bone it lies on.
+// The bone a structure lies on: its map places the structure's start and tells apart the
+// structures sharing a label (fit_knee.h).
 std::string parent_role(const std::string& role) {
   return role.find("femoral") != std::string::npos ? "femur" : "tibia";
 }
@@ -243,7 +243,10 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
     parts[label] = std::move(components);
   }
   std::vector<Label> free_labels = unused_labels(voxels, extra);
-  std::map<std::string, PointMapFunction> maps;  // role -> its registration's map
+  // role -> its fit's map, and its registration's linear part
+  std::map<std::string, std::pair<PointMapFunction, std::shared_ptr<const RegistrationTransform>>>
+      maps;
+  std::map<std::string, templates::Template> parent_templates;  // role -> its fitted template
   std::set<Label> assigned;
 
   std::vector<mesh::Mesh> fitted;
@@ -264,7 +267,7 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
                                    " is shared; telling its parts apart needs the " + parent +
                                    " fitted (give it in the map)");
         }
-        centre.push_back(maps[parent](node_mean(plan[u].premesh)));
+        centre.push_back(maps[parent].first(node_mean(plan[u].premesh)));
       }
       std::vector<std::size_t> perm(users.size()), best;
       for (std::size_t k = 0; k < perm.size(); ++k) perm[k] = k;
@@ -290,11 +293,39 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
       if (other.work_label != p.work_label &&
           std::find(neighbours.begin(), neighbours.end(), other.work_label) == neighbours.end())
         neighbours.push_back(other.work_label);
-    auto fit = fit_structure(*p.t, &p.premesh, work, p.work_label, neighbours, options.structure);
+    // A structure on a bone starts from the bone's map (a thin shell's own principal axes
+    // say little about its pose): a cartilage from the whole map (it lies on the bone's
+    // surface, which the map carries onto the patient's), a meniscus from its linear part
+    // among its own starts. A bone re-made for its open ends keeps the cartilages' tags.
+    FitContext context;
+    context.mesher = [&](const templates::Template& t) -> Result<mesh::Mesh> {
+      auto premesh = templates::mesh_template(t, options.structure.mesh, cartilages);
+      if (!premesh) return premesh.status();
+      return std::move(premesh->mesh);
+    };
+    const std::string& role = p.structure.role;
+    if (role != "femur" && role != "tibia" && maps.count(parent_role(role))) {
+      const auto& [parent_map, parent] = maps[parent_role(role)];
+      if (role.find("cartilage") != std::string::npos) {
+        const auto parent_plan = std::find_if(plan.begin(), plan.end(), [&](const Planned& q) {
+          return q.structure.role == parent_role(role);
+        });
+        context.parent = &parent_templates.at(parent_role(role));  // with the patient's length
+        context.parent_label = parent_plan->work_label;
+        context.candidates.push_back({parent_role(role) + "'s linear map", parent->linear_matrix(),
+                                      parent->linear_offset()});
+      } else {
+        context.candidates.push_back({parent_role(role) + "'s linear map", parent->linear_matrix(),
+                                      parent->linear_offset()});
+      }
+    }
+    auto fit =
+        fit_structure(*p.t, &p.premesh, work, p.work_label, neighbours, options.structure, context);
     if (!fit) {
       return Status::error(fit.status().code(), p.structure.role + ": " + fit.status().message());
     }
-    maps[p.structure.role] = fit->point_map;
+    maps[p.structure.role] = {fit->point_map, fit->transform};
+    parent_templates.emplace(p.structure.role, fit->fitted_template);
     fit->report.patient_label = label;
     fitted.push_back(std::move(fit->mesh));
     report.structures.push_back(std::move(fit->report));

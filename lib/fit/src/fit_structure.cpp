@@ -3,11 +3,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 
 #include "voxmesh/core/timer.h"
 #include "voxmesh/fit/node_mapping.h"
+#include "voxmesh/templates/open_ends.h"
 #include "voxmesh/templates/voxelise.h"
 
 namespace voxmesh::fit {
@@ -22,6 +25,9 @@ Status FitOptions::validate() const {
   if (auto s = images.validate(); !s) return s;
   if (!(bone_bspline_grid_mm >= 0) || !std::isfinite(bone_bspline_grid_mm)) {
     return Status::error(ErrorCode::kInvalidArgument, "fit: bone B-spline grid must be >= 0 mm");
+  }
+  if (!(open_end_tolerance_mm >= 0) || !std::isfinite(open_end_tolerance_mm)) {
+    return Status::error(ErrorCode::kInvalidArgument, "fit: open end tolerance must be >= 0 mm");
   }
   if (auto s = registration.validate(); !s) return s;
   if (auto s = repair_options.validate(); !s) return s;
@@ -53,6 +59,8 @@ nlohmann::json StructureFitReport::to_json() const {
           {"score", {{"mapped", mapped_score.to_json()}, {"fitted", fitted_score.to_json()}}},
           {"registration", registration},
           {"repair", repair},
+          {"open_ends", open_ends},
+          {"parent_registration", parent_registration},
           {"seconds", seconds.to_json()}};
 }
 
@@ -89,6 +97,14 @@ double template_voxel_mm(const image::LabelImage& patient, const Eigen::AlignedB
   return std::min(spacing, 2.0);
 }
 
+Status check_template_mesh(const mesh::Mesh& mesh, const templates::Template& t) {
+  if (mesh.dimension() != 3) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "fit: the template mesh of " + t.name + " has no volume cells");
+  }
+  return mesh.check_invariants();
+}
+
 // Quality and agreement of the mesh (every cell is the structure, label `label`).
 Status score_stage(const mesh::Mesh& mesh, const image::LabelImage& patient, Label label,
                    const ScoreOptions& options, QualitySummary* quality, LabelAgreement* score) {
@@ -99,12 +115,125 @@ Status score_stage(const mesh::Mesh& mesh, const image::LabelImage& patient, Lab
   return Status::ok();
 }
 
+// Stage 1 and 2-3 for one template: its voxelisation, both distance maps, the registration.
+// With `placed` (the template mesh moved by a parent's map, FitContext::premap) the fixed
+// image is that mesh voxelised, not the template.
+struct Registered {
+  RegistrationResult registration;
+  double maps_seconds = 0, registration_seconds = 0;
+};
+Result<Registered> register_structure(const templates::Template& t, const mesh::Mesh& mesh,
+                                      const mesh::Mesh* placed, const image::LabelImage& patient,
+                                      Label patient_label, const FitOptions& options,
+                                      const RegistrationOptions& ro,
+                                      const templates::Template* with = nullptr) {
+  Registered out;
+  auto stage = Clock::now();
+  templates::VoxeliseOptions vo;
+  const Eigen::AlignedBox3d nodes = node_box(placed != nullptr ? *placed : mesh);
+  vo.voxel_mm = template_voxel_mm(patient, nodes, options.images);
+  vo.supersample = options.template_supersample;
+  vo.margin_mm = 2 * vo.voxel_mm;
+  image::LabelImage fixed_labels;
+  if (placed != nullptr) {
+    std::array<std::int64_t, 3> size{};
+    const Eigen::Vector3d origin = nodes.min().array() - vo.margin_mm;
+    for (int a = 0; a < 3; ++a)
+      size[static_cast<std::size_t>(a)] =
+          static_cast<std::int64_t>(
+              std::ceil((nodes.sizes()[a] + 2 * vo.margin_mm) / vo.voxel_mm)) +
+          1;
+    auto grid =
+        image::ImageGeometry::axis_aligned(size, Eigen::Vector3d::Constant(vo.voxel_mm), origin);
+    if (!grid) return grid.status();
+    auto voxelised = voxelise_mesh_label(*placed, placed->labels.front(), *grid, t.label);
+    if (!voxelised) return voxelised.status();
+    fixed_labels = std::move(*voxelised);
+  } else {
+    // `with`: voxelised too, under t's label (the union with a parent bone).
+    std::vector<templates::Template> list{t};
+    if (with != nullptr) list.push_back(*with);
+    auto voxelised = templates::voxelise(list, vo);
+    if (!voxelised) return voxelised.status();
+    fixed_labels = std::move(voxelised->image);
+    if (with != nullptr)
+      for (Label& l : fixed_labels.labels())
+        if (l == with->label) l = t.label;
+  }
+  auto images = make_registration_images(fixed_labels, t.label, nodes, patient, patient_label,
+                                         options.images);
+  if (!images) return images.status();
+  out.maps_seconds = seconds_since(stage);
+  stage = Clock::now();
+  auto registration = register_template(*images, ro);
+  if (!registration) return registration.status();
+  out.registration = std::move(*registration);
+  out.registration_seconds = seconds_since(stage);
+  return out;
+}
+
+// The part of a shaft next to an open end left out of the first pass's metric (mm).
+constexpr double kOpenEndMarginMm = 15;
+
+// How far the patient's label goes on past an open end of the template under `map`
+// (patient mm along the mapped shaft axis; negative: it stops short), or NaN when the
+// label is not seen around the mapped shaft. The label's voxels within 1.25 shaft radii of
+// the mapped axis are binned along it (bins of the patient's largest spacing). The label
+// ends at the first bin, going outwards from kOpenEndMarginMm inside the end (the part the
+// first pass registered), that holds fewer than half the voxels of the template's end
+// section scaled by the map (a reference count from the label itself fails when the
+// patient stops short of the template's end, and further in the femur's trochlea is
+// within reach).
+double patient_extent_past(const templates::OpenEnd& end, const PointMapFunction& map,
+                           const image::LabelImage& patient, Label label, double* scale_out) {
+  const Eigen::Vector3d p0 = map(end.axis_world(0));
+  const Eigen::Vector3d p1 = map(end.axis_world(10));
+  const double scale = (p0 - p1).norm() / 10;
+  *scale_out = scale;
+  if (!(scale > 0)) return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Vector3d d = (p0 - p1).normalized();
+  const double reach = 1.25 * end.radius * scale;
+  const image::ImageGeometry& g = patient.geometry();
+  const double bin = g.spacing().maxCoeff();
+  const double back = (kOpenEndMarginMm + 5) * scale, ahead = 200;
+  const auto bins = static_cast<std::size_t>(std::ceil((back + ahead) / bin));
+  std::vector<std::int64_t> count(bins, 0);
+  const auto& n = patient.size();
+  const auto& labels = patient.labels();
+  for (std::int64_t k = 0; k < n[2]; ++k)
+    for (std::int64_t j = 0; j < n[1]; ++j)
+      for (std::int64_t i = 0; i < n[0]; ++i) {
+        if (labels[static_cast<std::size_t>(i + n[0] * (j + n[1] * k))] != label) continue;
+        const Eigen::Vector3d x =
+            g.index_to_physical(Eigen::Vector3d(double(i), double(j), double(k)));
+        const double along = (x - p0).dot(d);
+        if (along < -back || along >= ahead) continue;
+        if (((x - p0) - along * d).norm() > reach) continue;
+        ++count[static_cast<std::size_t>((along + back) / bin)];
+      }
+  const double voxel_volume = g.spacing().prod();
+  const double section = M_PI * end.radii[0] * end.radii[1] * scale * scale;
+  const double expected = section * bin / voxel_volume;
+  if (!(expected > 0)) return std::numeric_limits<double>::quiet_NaN();
+  const auto full = [&](std::size_t b) { return 2 * double(count[b]) >= expected; };
+  const auto first = static_cast<std::size_t>(5 * scale / bin);
+  if (full(first)) {
+    for (std::size_t b = first + 1; b < bins; ++b)
+      if (!full(b)) return double(b) * bin - back;
+    return ahead;
+  }
+  // It stops before the margin: the last full bin below.
+  for (std::size_t b = first; b-- > 0;)
+    if (full(b)) return double(b + 1) * bin - back;
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 Result<StructureFit> fit_structure(const templates::Template& t, const mesh::Mesh* template_mesh,
                                    const image::LabelImage& patient, Label patient_label,
-                                   const std::vector<Label>& neighbours,
-                                   const FitOptions& options) {
+                                   const std::vector<Label>& neighbours, const FitOptions& options,
+                                   const FitContext& context) {
   const auto start = Clock::now();
   if (auto s = options.validate(); !s) return s;
   if (patient_label == 0) {
@@ -124,52 +253,167 @@ Result<StructureFit> fit_structure(const templates::Template& t, const mesh::Mes
 
   // 0. The template mesh.
   auto stage = Clock::now();
+  const TemplateMesher mesher =
+      context.mesher
+          ? context.mesher
+          : TemplateMesher([&options](const templates::Template& tt) -> Result<mesh::Mesh> {
+              auto meshed = templates::mesh_template(tt, options.mesh);
+              if (!meshed) return meshed.status();
+              return std::move(meshed->mesh);
+            });
   if (template_mesh != nullptr) {
     fit.mesh = *template_mesh;
   } else {
-    auto meshed = templates::mesh_template(t, options.mesh);
+    auto meshed = mesher(t);
     if (!meshed) return meshed.status();
-    fit.mesh = std::move(meshed->mesh);
+    fit.mesh = std::move(*meshed);
   }
-  if (fit.mesh.dimension() != 3) {
-    return Status::error(ErrorCode::kInvalidArgument,
-                         "fit: the template mesh of " + t.name + " has no volume cells");
-  }
-  if (auto s = fit.mesh.check_invariants(); !s) return s;
-  const std::vector<Index> template_connectivity = fit.mesh.connectivity;
-  const std::vector<Label> template_labels = fit.mesh.labels;
-  r.nodes = fit.mesh.num_points();
-  r.cells = fit.mesh.num_cells();
-  r.template_quality = summarize_quality(fit.mesh);
+  if (auto s = check_template_mesh(fit.mesh, t); !s) return s;
   r.seconds.template_mesh = seconds_since(stage);
 
-  // 1. Distance maps.
-  stage = Clock::now();
-  templates::VoxeliseOptions vo;
-  const Eigen::AlignedBox3d nodes = node_box(fit.mesh);
-  vo.voxel_mm = template_voxel_mm(patient, nodes, options.images);
-  vo.supersample = options.template_supersample;
-  vo.margin_mm = 2 * vo.voxel_mm;
-  auto voxelised = templates::voxelise(std::vector<templates::Template>{t}, vo);
-  if (!voxelised) return voxelised.status();
-  auto images = make_registration_images(voxelised->image, t.label, nodes, patient, patient_label,
-                                         options.images);
-  if (!images) return images.status();
-  r.seconds.distance_maps = seconds_since(stage);
-
-  // 2-3. Registration.
-  stage = Clock::now();
+  // 1-3. Distance maps and registration; with open ends a linear first pass, the ends
+  // moved to the patient's, and the full registration of the adapted template from it.
   RegistrationOptions registration_options = options.registration;
   if ((r.type == "femur" || r.type == "tibia") && options.bone_bspline_grid_mm > 0)
     registration_options.bspline_grid_mm = options.bone_bspline_grid_mm;
-  auto registration = register_template(*images, registration_options);
-  if (!registration) return registration.status();
-  r.registration = registration->to_json();
-  r.seconds.registration = seconds_since(stage);
+  registration_options.candidates.insert(registration_options.candidates.end(),
+                                         context.candidates.begin(), context.candidates.end());
+  const std::vector<templates::OpenEnd> ends = templates::open_ends(t);
+  const bool can_remesh = template_mesh == nullptr || static_cast<bool>(context.mesher);
+  const bool placed_by_parent = static_cast<bool>(context.premap) || context.parent != nullptr;
+  const bool adapt = options.adapt_open_ends && !ends.empty() && can_remesh && !placed_by_parent;
+  if (!ends.empty() && !adapt) {
+    r.open_ends = {{"adapted", false},
+                   {"why", !options.adapt_open_ends ? "off"
+                           : placed_by_parent       ? "placed by a parent's map"
+                                                    : "a given template mesh cannot be re-made"}};
+  }
+  templates::Template fitted_template = t;
+  std::optional<RegistrationResult> first_pass;
+  if (adapt) {
+    // The first pass leaves out the last 15 mm of each shaft and beyond: the patient's length
+    // there is unknown, and a wrong one biases the linear map along the shaft (a femur cut
+    // 13 mm lower than the template's came out 8 mm too long without this).
+    RegistrationOptions linear = registration_options;
+    linear.bspline = false;
+    for (const templates::OpenEnd& end : ends) {
+      const Eigen::Vector3d out = (end.axis_world(0) - end.axis_world(1)).normalized();
+      linear.ignore.push_back({out, out.dot(end.axis_world(kOpenEndMarginMm))});
+    }
+    auto pass = register_structure(t, fit.mesh, nullptr, patient, patient_label, options, linear);
+    if (!pass) return pass.status();
+    r.seconds.distance_maps += pass->maps_seconds;
+    r.seconds.registration += pass->registration_seconds;
+    stage = Clock::now();
+    nlohmann::json report = nlohmann::json::array();
+    bool moved = false;
+    for (const templates::OpenEnd& end : ends) {
+      double scale = 1;
+      const double past =
+          patient_extent_past(end, pass->registration.point_map(), patient, patient_label, &scale);
+      nlohmann::json e = {{"key", end.key}, {"template_level", end.level}};
+      if (!std::isfinite(past)) {
+        e["adapted"] = false;
+        e["why"] = "the label is not seen around the mapped shaft";
+      } else {
+        e["patient_past_end_mm"] = past;
+        const double level = end.level + end.direction * past / scale;
+        e["fitted_level"] = level;
+        if (std::abs(past) < options.open_end_tolerance_mm) {
+          e["adapted"] = false;
+          e["why"] = "within the tolerance";
+        } else if (auto moved_t = templates::with_open_end(fitted_template, end.key, level);
+                   !moved_t) {
+          e["adapted"] = false;
+          e["why"] = moved_t.status().message();
+        } else {
+          fitted_template = std::move(*moved_t);
+          e["adapted"] = true;
+          moved = true;
+        }
+      }
+      report.push_back(e);
+    }
+    r.open_ends = report;
+    if (moved) {
+      auto meshed = mesher(fitted_template);
+      if (!meshed) return meshed.status();
+      fit.mesh = std::move(*meshed);
+      if (auto s = check_template_mesh(fit.mesh, t); !s) return s;
+      // The second pass starts from the first one's linear map.
+      registration_options.centres = false;
+      registration_options.principal_axes = false;
+      registration_options.rigid = false;
+      registration_options.similarity = false;
+      registration_options.candidates = {{"first pass",
+                                          pass->registration.transform->linear_matrix(),
+                                          pass->registration.transform->linear_offset()}};
+      r.seconds.template_mesh += seconds_since(stage);
+    } else {
+      r.seconds.template_mesh += seconds_since(stage);
+      if (!registration_options.bspline) first_pass = std::move(pass->registration);
+    }
+  }
+  r.nodes = fit.mesh.num_points();
+  r.cells = fit.mesh.num_cells();
+  r.template_quality = summarize_quality(fit.mesh);
+  const std::vector<Index> template_connectivity = fit.mesh.connectivity;
+  const std::vector<Label> template_labels = fit.mesh.labels;
+  RegistrationResult registration;
+  PointMapFunction premap = context.premap;
+  std::string premap_name = context.premap_name;
+  if (first_pass) {
+    registration = std::move(*first_pass);
+  } else {
+    // With a parent bone (FitContext::parent): the union of structure and bone registered
+    // first, on both sides, its map the premap.
+    if (context.parent != nullptr) {
+      image::LabelImage joined = patient;
+      for (Label& l : joined.labels())
+        if (l == context.parent_label) l = patient_label;
+      RegistrationOptions union_options = registration_options;
+      union_options.bspline_grid_mm = options.bone_bspline_grid_mm > 0
+                                          ? options.bone_bspline_grid_mm
+                                          : registration_options.bspline_grid_mm;
+      auto pass = register_structure(fitted_template, fit.mesh, nullptr, joined, patient_label,
+                                     options, union_options, context.parent);
+      if (!pass) return pass.status();
+      r.seconds.distance_maps += pass->maps_seconds;
+      r.seconds.registration += pass->registration_seconds;
+      r.parent_registration = pass->registration.to_json();
+      premap = pass->registration.point_map();
+      premap_name = "with " + context.parent->name;
+      registration_options.candidates.clear();
+    }
+    // A parent's map first (premap): the registration starts where it left the
+    // template, with the identity among the starts.
+    std::optional<mesh::Mesh> placed;
+    if (premap) {
+      placed = fit.mesh;
+      if (auto s = map_mesh_nodes(premap, &*placed); !s) return s;
+      registration_options.candidates.insert(
+          registration_options.candidates.begin(),
+          {premap_name, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
+    }
+    auto pass = register_structure(fitted_template, fit.mesh, placed ? &*placed : nullptr, patient,
+                                   patient_label, options, registration_options);
+    if (!pass) return pass.status();
+    r.seconds.distance_maps += pass->maps_seconds;
+    r.seconds.registration += pass->registration_seconds;
+    registration = std::move(pass->registration);
+  }
+  r.registration = registration.to_json();
 
   // 4. Node mapping, then the patient's label on every cell.
   stage = Clock::now();
-  fit.point_map = registration->point_map();
+  fit.point_map = registration.point_map();
+  if (premap) {
+    fit.point_map = [own = fit.point_map, premap](const Eigen::Vector3d& x) {
+      return own(premap(x));
+    };
+  }
+  fit.transform = registration.transform;
+  fit.fitted_template = fitted_template;
   if (auto s = map_mesh_nodes(fit.point_map, &fit.mesh); !s) return s;
   std::fill(fit.mesh.labels.begin(), fit.mesh.labels.end(), patient_label);
   fit.mesh.label_names.clear();

@@ -184,11 +184,19 @@ Moments inside_moments(const image::ScalarImage& field) {
   return m;
 }
 
+bool ignored(const std::vector<RegistrationOptions::HalfSpace>& ignore, const Eigen::Vector3d& x) {
+  for (const auto& h : ignore)
+    if (h.normal.dot(x) > h.offset) return true;
+  return false;
+}
+
 // Mean squares and Dice of a map, on the fixed grid subsampled with a stride so that at most
 // ~1.5 M voxels are visited (stride 1 on test-sized grids).
 class Evaluator {
  public:
-  explicit Evaluator(const RegistrationImages& images) : images_(images), moving_(images.moving) {
+  Evaluator(const RegistrationImages& images,
+            const std::vector<RegistrationOptions::HalfSpace>& ignore)
+      : images_(images), moving_(images.moving), ignore_(ignore) {
     const double n = double(images.fixed.num_voxels());
     stride_ = std::max<std::int64_t>(1, std::int64_t(std::ceil(std::cbrt(n / 1.5e6))));
   }
@@ -216,8 +224,9 @@ class Evaluator {
             for (std::int64_t j = 0; j < n[1]; j += stride_)
               for (std::int64_t i = 0; i < n[0]; i += stride_) {
                 const double fv = f.at(i, j, k);
-                const Eigen::Vector3d y =
-                    map(f.geometry().index_to_physical(Eigen::Vector3d(i, j, k)));
+                const Eigen::Vector3d x = f.geometry().index_to_physical(Eigen::Vector3d(i, j, k));
+                if (ignored(ignore_, x)) continue;
+                const Eigen::Vector3d y = map(x);
                 const Eigen::Vector3d c = mg.physical_to_index(y);
                 bool inside_domain = true;
                 for (int d = 0; d < 3; ++d) {
@@ -259,6 +268,7 @@ class Evaluator {
  private:
   const RegistrationImages& images_;
   image::TrilinearField moving_;
+  const std::vector<RegistrationOptions::HalfSpace>& ignore_;
   std::int64_t stride_ = 1;
 };
 
@@ -555,7 +565,16 @@ std::string candidate_name(const Eigen::Vector3d& s) {
 }
 
 nlohmann::json options_json(const RegistrationOptions& o) {
-  return {{"principal_axes", o.principal_axes},
+  nlohmann::json extra = nlohmann::json::array();
+  for (const LinearCandidate& c : o.candidates) extra.push_back(c.name);
+  nlohmann::json ignore = nlohmann::json::array();
+  for (const auto& h : o.ignore)
+    ignore.push_back({{"normal", {h.normal[0], h.normal[1], h.normal[2]}}, {"offset", h.offset}});
+  return {{"centres", o.centres},
+          {"ignore", ignore},
+          {"principal_axes", o.principal_axes},
+          {"candidates", extra},
+          {"rigid_candidates", o.rigid_candidates},
           {"rigid", o.rigid},
           {"similarity", o.similarity},
           {"affine", o.affine},
@@ -575,6 +594,7 @@ nlohmann::json options_json(const RegistrationOptions& o) {
           {"scale_rounds", o.scale_rounds},
           {"seed", o.seed},
           {"threads", o.threads},
+          {"max_volume_ratio", o.max_volume_ratio},
           {"min_initial_dice", o.min_initial_dice}};
 }
 
@@ -622,8 +642,26 @@ Status RegistrationOptions::validate() const {
     return bad("bspline_sampling must be in (0, 1]");
   }
   if (scale_rounds < 1 || scale_rounds > 10) return bad("scale_rounds must be in [1, 10]");
+  for (const auto& h : ignore) {
+    if (!h.normal.allFinite() || !std::isfinite(h.offset) || !(h.normal.norm() > 0)) {
+      return bad("ignore: half-spaces need a finite, non-zero normal and a finite offset");
+    }
+  }
+  if (rigid_candidates < 1 || rigid_candidates > 16)
+    return bad("rigid_candidates must be in [1, 16]");
+  if (!centres && !principal_axes && candidates.empty()) {
+    return bad("no start: centres, principal_axes and candidates are all off");
+  }
+  for (const LinearCandidate& c : candidates) {
+    if (!c.matrix.allFinite() || !c.offset.allFinite() || !(c.matrix.determinant() > 0)) {
+      return bad("candidate '" + c.name + "' must be finite with a positive determinant");
+    }
+  }
   if (!std::isfinite(band_mm) || band_mm < 0) return bad("band_mm must be >= 0 (0: no band)");
   if (threads < 0) return bad("threads must be >= 0 (0: all cores)");
+  if (!std::isfinite(max_volume_ratio) || !(max_volume_ratio > 1)) {
+    return bad("max_volume_ratio must be > 1");
+  }
   if (!std::isfinite(min_initial_dice) || min_initial_dice < 0 || min_initial_dice > 1) {
     return bad("min_initial_dice must be in [0, 1]");
   }
@@ -667,12 +705,32 @@ Result<RegistrationResult> register_template(const RegistrationImages& images,
   const Moments mm = inside_moments(images.moving);
   if (mf.count == 0) return bad("the template's distance map has no inside voxel");
   if (mm.count == 0) return bad("the patient's distance map has no inside voxel");
-  const Evaluator evaluate(images);
-  Linear current;
-  current.b = mm.centroid - mf.centroid;
-  Evaluator::Value value = evaluate(current);
+  {
+    // Both grids have the same spacing: counts compare as volumes.
+    const double ratio =
+        std::max(double(mf.count) / double(mm.count), double(mm.count) / double(mf.count));
+    if (ratio > options.max_volume_ratio) {
+      std::ostringstream msg;
+      msg << "template and segmentation differ too much in size (volume ratio " << ratio
+          << " > max_volume_ratio " << options.max_volume_ratio << "): is it the right label?";
+      return bad(msg.str());
+    }
+  }
+  const Evaluator evaluate(images, options.ignore);
   const double identity_metric = evaluate(Linear{}).metric;
-  result.initial_candidate = "centres";
+
+  // The candidate starts, best mean squares first.
+  struct Candidate {
+    std::string name;
+    Linear map;
+    Evaluator::Value value;
+  };
+  std::vector<Candidate> candidates;
+  if (options.centres) {
+    Linear l;
+    l.b = mm.centroid - mf.centroid;
+    candidates.push_back({"centres", l, {}});
+  }
   if (options.principal_axes) {
     // Eigenvectors in ascending order of eigenvalue, made proper rotations.
     const auto proper = [](const Eigen::Matrix3d& cov) {
@@ -686,19 +744,32 @@ Result<RegistrationResult> register_template(const RegistrationImages& images,
     const std::array<Eigen::Vector3d, 4> signs = {
         Eigen::Vector3d(1, 1, 1), Eigen::Vector3d(1, -1, -1), Eigen::Vector3d(-1, 1, -1),
         Eigen::Vector3d(-1, -1, 1)};
-    value.metric = std::numeric_limits<double>::infinity();
     for (const Eigen::Vector3d& s : signs) {
       Linear l;
       l.a = vm * s.asDiagonal() * vf.transpose();
       l.b = mm.centroid - l.a * mf.centroid;
-      const Evaluator::Value v = evaluate(l);
-      if (v.metric < value.metric) {
-        value = v;
-        current = l;
-        result.initial_candidate = candidate_name(s);
-      }
+      candidates.push_back({candidate_name(s), l, {}});
     }
   }
+  for (const LinearCandidate& c : options.candidates) {
+    Linear l;
+    l.a = c.matrix;
+    l.b = c.offset;
+    candidates.push_back({c.name, l, {}});
+  }
+  for (Candidate& c : candidates) c.value = evaluate(c.map);
+  // Best mean squares first, among the starts that overlap the patient at all (a far-off
+  // start can score a lower mean squares on a thin shell's grid, where the far field
+  // dominates).
+  std::stable_sort(
+      candidates.begin(), candidates.end(),
+      [](const Candidate& a, const Candidate& b) { return a.value.metric < b.value.metric; });
+  std::stable_partition(candidates.begin(), candidates.end(), [&](const Candidate& c) {
+    return c.value.dice >= options.min_initial_dice;
+  });
+  Linear current = candidates.front().map;
+  Evaluator::Value value = candidates.front().value;
+  result.initial_candidate = candidates.front().name;
   {
     RegistrationStage init;
     init.name = "init";
@@ -706,7 +777,10 @@ Result<RegistrationResult> register_template(const RegistrationImages& images,
     init.metric_after = value.metric;
     init.dice_after = value.dice;
     init.seconds = since(t0);
-    init.stop = result.initial_candidate;
+    std::ostringstream tried;
+    for (const Candidate& c : candidates)
+      tried << (&c == &candidates.front() ? "" : ", ") << c.name << " " << c.value.metric;
+    init.stop = result.initial_candidate + " (mean squares: " + tried.str() + ")";
     result.stages.push_back(init);
   }
   if (!(value.dice >= options.min_initial_dice)) {
@@ -728,22 +802,61 @@ Result<RegistrationResult> register_template(const RegistrationImages& images,
     ctx.moving = *m;
     ctx.original_moving = *m;
   }
-  if (options.band_mm > 0) {
+  if (options.band_mm > 0 || !options.ignore.empty()) {
     auto band = itk::Image<unsigned char, 3>::New();
     band->CopyInformation(ctx.fixed);
     band->SetRegions(ctx.fixed->GetLargestPossibleRegion());
     band->Allocate();
     const std::vector<float>& fv = images.fixed.values();
+    const auto& n = images.fixed.size();
     unsigned char* out = band->GetBufferPointer();
-    for (std::size_t i = 0; i < fv.size(); ++i) out[i] = std::abs(fv[i]) <= options.band_mm;
+    for (std::size_t i = 0; i < fv.size(); ++i) {
+      const auto ii = static_cast<std::int64_t>(i);
+      const Eigen::Vector3d x = images.fixed.geometry().index_to_physical(Eigen::Vector3d(
+          double(ii % n[0]), double((ii / n[0]) % n[1]), double(ii / (n[0] * n[1]))));
+      out[i] = (options.band_mm <= 0 || std::abs(fv[i]) <= options.band_mm) &&
+               !ignored(options.ignore, x);
+    }
     ctx.mask = Mask::New();
     ctx.mask->SetImage(band);
     ctx.mask->Update();
   }
 
+  // Rigid: from each of the best rigid_candidates starts, the lowest mean squares kept.
+  if (options.rigid) {
+    t0 = std::chrono::steady_clock::now();
+    RegistrationStage stage;
+    stage.name = "rigid";
+    stage.metric_before = value.metric;
+    const std::size_t runs =
+        std::min(candidates.size(), static_cast<std::size_t>(options.rigid_candidates));
+    Linear best;
+    Evaluator::Value best_value;
+    best_value.metric = std::numeric_limits<double>::infinity();
+    std::string best_name, stop;
+    int iterations = 0;
+    for (std::size_t c = 0; c < runs; ++c) {
+      Linear l = candidates[c].map;
+      if (Status s = rescale_moving(&ctx, l); !s) return s;
+      if (Status s = run_rigid(ctx, &l, &stage); !s) return s;
+      iterations += stage.iterations;
+      const Evaluator::Value v = evaluate(l);
+      if (v.metric < best_value.metric) {
+        best = l, best_value = v, best_name = candidates[c].name, stop = stage.stop;
+      }
+    }
+    stage.iterations = iterations;
+    stage.stop = stop + " (from " + best_name + ", best of " + std::to_string(runs) + ")";
+    if (keep_if_not_worse(best_value, &value, &stage)) {
+      current = best;
+      result.initial_candidate = best_name;
+    }
+    stage.seconds = since(t0);
+    result.stages.push_back(stage);
+  }
+
   using LinearRun = Status (*)(const Context&, Linear*, RegistrationStage*);
-  const std::array<std::tuple<bool, const char*, LinearRun>, 3> linear_stages = {
-      std::make_tuple(options.rigid, "rigid", &run_rigid),
+  const std::array<std::tuple<bool, const char*, LinearRun>, 2> linear_stages = {
       std::make_tuple(options.similarity, "similarity", &run_similarity),
       std::make_tuple(options.affine, "affine", &run_affine)};
   for (const auto& [enabled, name, run] : linear_stages) {
@@ -752,12 +865,11 @@ Result<RegistrationResult> register_template(const RegistrationImages& images,
     RegistrationStage stage;
     stage.name = name;
     stage.metric_before = value.metric;
-    // Rigid: one round (its scale is 1); similarity, affine: scale_rounds rounds, the moving
-    // map divided by the previous round's scale (rescale_moving).
-    const int rounds = std::string(name) == "rigid" ? 1 : options.scale_rounds;
+    // scale_rounds rounds, the moving map divided by the previous round's scale
+    // (rescale_moving).
     const Linear before = current;
     int iterations = 0;
-    for (int round = 0; round < rounds; ++round) {
+    for (int round = 0; round < options.scale_rounds; ++round) {
       if (Status s = rescale_moving(&ctx, current); !s) return s;
       if (Status s = run(ctx, &current, &stage); !s) return s;
       iterations += stage.iterations;

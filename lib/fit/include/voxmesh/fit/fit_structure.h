@@ -7,6 +7,16 @@
 //                         (registration_images.h)
 //   2-3. registration     template = fixed, patient = moving: moments + principal axes,
 //                         rigid, similarity, affine, B-spline (registration.h)
+//        open ends        a bone's shaft is cut where the template's source image ended
+//                         (templates/open_ends.h). After a linear first pass the
+//                         patient's label is followed past the mapped cut along the mapped
+//                         shaft axis; the cut is moved to where the label ends (longer or
+//                         shorter), the template re-voxelised and re-meshed, and the
+//                         registration run again from the first pass's map (affine,
+//                         B-spline). Measured on the OAI femurs: their shafts are 6-45 mm
+//                         longer than the default template's.
+//        parents          (FitContext) a structure on a bone may be placed by the bone's
+//                         map first, or registered together with the bone first
 //   4. node mapping       every node through the composite map (node_mapping.h)
 //   5. repair             the optimiser: valid, well-shaped elements, boundary nodes on the
 //                         patient's surface, anchored to the mapping (repair.h)
@@ -16,6 +26,8 @@
 // name, and the template mesh's sets and point data ("param", "surface_tags") unchanged.
 #pragma once
 
+#include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -52,6 +64,11 @@ struct FitOptions {
   // with the control points (femur of the 0.5 mm phantom: Dice 0.988 in 7-17 s at 40 mm,
   // 0.995 in 49 s at 20 mm; the repair closes the rest). 0: registration's own.
   double bone_bspline_grid_mm = 40;
+  // Open ends (above): adapted when the template has one and its mesh can be re-made
+  // (no given template mesh without a TemplateMesher). A move smaller than
+  // open_end_tolerance_mm is not made.
+  bool adapt_open_ends = true;
+  double open_end_tolerance_mm = 2.0;
   // Stage 5; off: the mapped mesh is the result (its inverted elements are reported).
   bool repair = true;
   RepairOptions repair_options;
@@ -77,6 +94,10 @@ struct StructureFitReport {
   LabelAgreement fitted_score;  // the result
   nlohmann::json registration;  // RegistrationResult::to_json
   nlohmann::json repair;        // RepairReport::to_json (null when off)
+  // Per open end: key, template level, patient's level, adapted or why not (null: none).
+  nlohmann::json open_ends;
+  // With FitContext::parent: the registration of the union (RegistrationResult::to_json).
+  nlohmann::json parent_registration;
   StageTimes seconds;
   nlohmann::json to_json() const;
 };
@@ -84,7 +105,35 @@ struct StructureFitReport {
 struct StructureFit {
   mesh::Mesh mesh;  // the fitted mesh (patient labels)
   StructureFitReport report;
-  PointMapFunction point_map;  // the registration's map, template -> patient (mm)
+  PointMapFunction point_map;  // the whole map, template -> patient (mm)
+  // The registration's own map (with a FitContext::premap: the part after it).
+  std::shared_ptr<const RegistrationTransform> transform;
+  // The template the mesh was made from: `t`, or t with its open ends moved.
+  templates::Template fitted_template;
+};
+
+// Makes a template's pre-mesh (fit_knee: with the cartilages that tag a bone's faces).
+using TemplateMesher = std::function<Result<mesh::Mesh>(const templates::Template&)>;
+
+// Starts the registration tries besides its own (registration.h): a parent bone's map
+// for the structures on it (fit_knee).
+struct FitContext {
+  std::vector<LinearCandidate> candidates;
+  // A parent's whole map (fit_knee: the femoral cartilage on the femur's), applied to the
+  // template mesh before the registration, which then registers the placed mesh's
+  // voxelisation; the fit's map is registration o premap. Empty: none. No open-end
+  // adaptation then (the structures on a bone have none).
+  PointMapFunction premap;
+  std::string premap_name = "parent's map";
+  // A parent bone to register with: the template together with the bone's template, onto
+  // the patient's structure together with the bone's label (parent_label), a thick shape
+  // where a thin shell alone is ill-posed; that map is then the premap of the structure's
+  // own registration. Null: none.
+  const templates::Template* parent = nullptr;
+  Label parent_label = 0;
+  // Re-meshes an adapted template (open ends); empty: templates::mesh_template with
+  // options.mesh when no template mesh is given, else no adaptation.
+  TemplateMesher mesher;
 };
 
 // `template_mesh`: the template's pre-mesh (null: meshed here with options.mesh), in the
@@ -94,6 +143,7 @@ struct StructureFit {
 // the initialisation), kEmptyLabels (patient_label has no voxel), the stages' own.
 Result<StructureFit> fit_structure(const templates::Template& t, const mesh::Mesh* template_mesh,
                                    const image::LabelImage& patient, Label patient_label,
-                                   const std::vector<Label>& neighbours, const FitOptions& options);
+                                   const std::vector<Label>& neighbours, const FitOptions& options,
+                                   const FitContext& context = {});
 
 }  // namespace voxmesh::fit

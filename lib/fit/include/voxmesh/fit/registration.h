@@ -2,10 +2,16 @@
 // onto the patient's (MOVING image), so that the transform maps template points onto the
 // patient (ITK maps fixed-space points to moving-space points; references.md).
 //
-//   init        centres of mass + principal axes of the two masks (distance < 0); the
-//               eigenvector sign ambiguities are resolved by trying the 4 proper-rotation
-//               candidates R = V_patient S V_template^T, S = diag(+-1, +-1, +-1), det S = 1,
-//               the lowest mean squares wins.
+//   init        candidate linear maps, each scored by the mean squares on the fixed grid:
+//               the centres of mass matched with no rotation (templates are authored in
+//               a scanner-like frame, and a distal femur's principal axes are nearly
+//               degenerate: pymskt's femur, the template's own source, came out rotated
+//               at Dice 0.77 from them, 0.87 unrotated); the principal axes of the two
+//               masks (distance < 0), whose sign ambiguities give the 4 proper-rotation
+//               candidates R = V_patient S V_template^T, S = diag(+-1, +-1, +-1),
+//               det S = 1; and the caller's own (a parent bone's map, an earlier pass).
+//               The rigid stage runs from the best `rigid_candidates` of them and keeps
+//               the lowest mean squares.
 //   rigid       VersorRigid3DTransform     } ITK v4 (ImageRegistrationMethodv4), mean
 //   similarity  Similarity3DTransform      } squares of the two distance maps,
 //   affine      AffineTransform            } RegularStepGradientDescentOptimizerv4 with
@@ -35,10 +41,24 @@
 
 namespace voxmesh::fit {
 
+// A start for the registration: x -> matrix * x + offset (template mm -> patient mm).
+struct LinearCandidate {
+  std::string name;
+  Eigen::Matrix3d matrix = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+};
+
 struct RegistrationOptions {
-  // Moments init: centres of mass + principal axes, candidates tried (see above); false:
-  // centres only (identity rotation).
+  // Moments init: the centres candidate, plus the 4 principal-axes candidates when
+  // principal_axes (see above). false for both: only `candidates`.
+  bool centres = true;
   bool principal_axes = true;
+  // The caller's own starts, scored with the others (names as given).
+  std::vector<LinearCandidate> candidates;
+  // The rigid stage runs from this many of the best-scored candidates (>= 1); the one
+  // with the lowest mean squares after it is kept. Each costs one rigid stage (1-2 s for a
+  // femur).
+  int rigid_candidates = 3;
   bool rigid = true, similarity = true, affine = true, bspline = true;  // stages to run
 
   // Linear stages (rigid, similarity, affine): one multi-resolution schedule. Shrink
@@ -85,8 +105,22 @@ struct RegistrationOptions {
   std::uint32_t seed = 1;
   int threads = 0;  // ITK work units; 0: all cores
 
-  // Masks' Dice after the initialisation below this: kInvalidArgument "template and
-  // segmentation do not overlap after initialisation (Dice ...)". In [0, 1].
+  // Half-spaces of the fixed (template) space left out of the metric and the Dice: fixed
+  // points x with normal . x > offset. A first pass of a bone with an open end leaves out
+  // its shaft's end, whose length the patient's image decides (fit_structure.h).
+  struct HalfSpace {
+    Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+    double offset = 0;
+  };
+  std::vector<HalfSpace> ignore;
+
+  // Template and patient masks whose volumes differ by more than this factor (either way):
+  // kInvalidArgument "... differ too much in size ...", a wrong label or template (a
+  // meniscus onto a femur is 40x). > 1.
+  double max_volume_ratio = 5;
+  // Starts whose masks' Dice is below this come last, whatever their mean squares; when
+  // every start is below it: kInvalidArgument "template and segmentation do not overlap
+  // after initialisation (Dice ...)". In [0, 1].
   double min_initial_dice = 0.05;
   Status validate() const;  // kInvalidArgument, the message names the field
 };
@@ -128,7 +162,7 @@ struct RegistrationResult {
   std::shared_ptr<const RegistrationTransform> transform;
   PointMapFunction point_map() const;  // holds the shared_ptr
   std::vector<RegistrationStage> stages;
-  std::string initial_candidate;  // e.g. "S=diag(+1,-1,-1)" or "centres"
+  std::string initial_candidate;  // the start kept: "S=diag(+1,-1,-1)", "centres", a caller's
   double seconds = 0;
   nlohmann::json to_json() const;  // stages, candidate, linear map, options used
   nlohmann::json options;          // the options used (filled by register_template)
