@@ -48,6 +48,7 @@ struct FitArgs {
   // knee
   std::string knee_file = std::string(VOXMESH_TEMPLATES_DIR) + "/default_right_knee.json";
   std::string map;
+  bool cartilage_alone = false;
 };
 
 void add_common_options(CLI::App* app, FitCommonArgs* a) {
@@ -193,6 +194,7 @@ int run_fit_knee(const FitArgs& a, const GlobalOptions& global) {
   if (!options) return report_error(options.status());
   fit::KneeFitOptions knee_options;
   knee_options.structure = *options;
+  knee_options.cartilage_with_bone = !a.cartilage_alone;
   std::vector<fit::KneeStructure> map = fit::default_knee_map();
   if (!a.map.empty()) {
     auto parsed = fit::parse_knee_map(a.map);
@@ -262,6 +264,9 @@ Command add_fit_command(CLI::App& root, const GlobalOptions& global) {
                    "ROLE=LABEL,... (default femur=5,tibia=6,femoral_cartilage=1,"
                    "medial_tibial_cartilage=2,lateral_tibial_cartilage=3,medial_meniscus=10,"
                    "lateral_meniscus=9; roles left out are not fitted)");
+  knee->add_flag("--cartilage-alone", args->cartilage_alone,
+                 "Register each cartilage on its own, its bone's linear map among the starts "
+                 "(default: together with its bone first)");
   add_common_options(knee, &args->common);
   set_help_footer(knee, "voxmesh fit knee --segmentation knee.nii.gz -o knee.vtu --json r.json");
   // The structure form parses the same options into its own copy (CLI11 options belong to

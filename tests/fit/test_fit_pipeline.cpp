@@ -310,6 +310,35 @@ TEST(FitKnee, SharedLabelPartsGoToTheirOwnStructures) {
   EXPECT_NE(alone.status().message().find("tibia"), std::string::npos);
 }
 
+// A cartilage is registered with its bone first (the union of both), then alone from
+// there; with cartilage_with_bone off, alone with the bone's linear map among its starts.
+TEST(FitKnee, CartilageStartsFromItsBone) {
+  const auto& ph = pipeline_phantom();
+  auto knee = templates::read_templates(kPipelineTemplates + "/default_right_knee.json");
+  ASSERT_TRUE(knee);
+  for (const bool with_bone : {true, false}) {
+    KneeFitOptions o;
+    o.structure = pipeline_options();
+    o.structure.repair = false;
+    o.cartilage_with_bone = with_bone;
+    auto fit = fit_knee(*knee, ph.image, {{"tibia", 6}, {"medial_tibial_cartilage", 2}}, o);
+    ASSERT_TRUE(fit) << fit.status().message();
+    const auto& cartilage = fit->report.structures.at(1);
+    const std::string starts = cartilage.registration.at("stages")[0].at("stop");
+    if (with_bone) {
+      EXPECT_FALSE(cartilage.parent_registration.is_null());
+      EXPECT_EQ(cartilage.registration.at("initial_candidate"), "with proximal_tibia");
+    } else {
+      EXPECT_TRUE(cartilage.parent_registration.is_null());
+      EXPECT_NE(starts.find("tibia's linear map"), std::string::npos) << starts;
+    }
+    EXPECT_TRUE(cartilage.connectivity_kept);
+    EXPECT_GT(cartilage.mapped_score.dice, 0.7) << with_bone;
+    std::printf("[ cartilage ] with bone %d: mapped Dice %.4f\n", int(with_bone),
+                cartilage.mapped_score.dice);
+  }
+}
+
 TEST(FitKnee, EmptyRequestedLabelIsAnErrorAndAbsentOnesAreSkipped) {
   const auto& ph = pipeline_phantom();
   auto knee = templates::read_templates(kPipelineTemplates + "/default_right_knee.json");

@@ -306,7 +306,7 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
     const std::string& role = p.structure.role;
     if (role != "femur" && role != "tibia" && maps.count(parent_role(role))) {
       const auto& [parent_map, parent] = maps[parent_role(role)];
-      if (role.find("cartilage") != std::string::npos) {
+      if (role.find("cartilage") != std::string::npos && options.cartilage_with_bone) {
         const auto parent_plan = std::find_if(plan.begin(), plan.end(), [&](const Planned& q) {
           return q.structure.role == parent_role(role);
         });

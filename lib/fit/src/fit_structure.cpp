@@ -383,17 +383,17 @@ Result<StructureFit> fit_structure(const templates::Template& t, const mesh::Mes
       r.parent_registration = pass->registration.to_json();
       premap = pass->registration.point_map();
       premap_name = "with " + context.parent->name;
-      registration_options.candidates.clear();
     }
-    // A parent's map first (premap): the registration starts where it left the
-    // template, with the identity among the starts.
+    // A parent's map first (premap): the registration starts where it left the template,
+    // from there only (a thin shell's own starts can score a lower mean squares far off:
+    // an OAI medial tibial cartilage took a flipped one, Dice 0.70).
     std::optional<mesh::Mesh> placed;
     if (premap) {
       placed = fit.mesh;
       if (auto s = map_mesh_nodes(premap, &*placed); !s) return s;
-      registration_options.candidates.insert(
-          registration_options.candidates.begin(),
-          {premap_name, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()});
+      registration_options.centres = registration_options.principal_axes = false;
+      registration_options.candidates = {
+          {premap_name, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()}};
     }
     auto pass = register_structure(fitted_template, fit.mesh, placed ? &*placed : nullptr, patient,
                                    patient_label, options, registration_options);

@@ -71,6 +71,9 @@ struct KneeFitOptions {
   // A structure whose label has no voxel: skipped with a notice (the default map, where a
   // knee may lack menisci) or, false, an error (labels the user asked for).
   bool skip_empty = true;
+  // Cartilage registered together with its bone first (above); false: alone, with the
+  // bone's linear map among its starts (as a meniscus).
+  bool cartilage_with_bone = true;
   Status validate() const { return structure.validate(); }
 };
 
