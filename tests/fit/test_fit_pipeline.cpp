@@ -224,6 +224,16 @@ TEST(FitPipeline, ParentsMapPlacesTheTemplateFirst) {
   }
   const double np = double(plain->mesh.num_points());
   EXPECT_LT(((mapped - centre) / np - g.direction() * steps).norm(), 1.0);
+
+  // A parent's placement 60 mm off overlaps nothing: the own starts are scored after all.
+  FitContext off;
+  off.premap = [](const Eigen::Vector3d& x) {
+    return Eigen::Vector3d(x + Eigen::Vector3d(60, 0, 0));
+  };
+  auto recovered = fit_structure(t, nullptr, ph.image, 10, {}, o, off);
+  ASSERT_TRUE(recovered) << recovered.status().message();
+  EXPECT_TRUE(recovered->report.registration.at("options").contains("fallback"));
+  EXPECT_GT(recovered->report.mapped_score.dice, plain->report.mapped_score.dice - 0.05);
 }
 
 TEST(FitKneeMap, ParsesRolesAndRefusesBadEntries) {

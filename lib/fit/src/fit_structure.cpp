@@ -387,17 +387,33 @@ Result<StructureFit> fit_structure(const templates::Template& t, const mesh::Mes
     // A parent's map first (premap): the registration starts where it left the template,
     // from there only (a thin shell's own starts can score a lower mean squares far off:
     // an OAI medial tibial cartilage took a flipped one, Dice 0.70).
+    // When that start does not overlap the label at all (a thin shell placed 1-2 mm off:
+    // an OAI medial tibial cartilage), the own starts are scored with it after all.
     std::optional<mesh::Mesh> placed;
+    RegistrationOptions own_starts = registration_options;
     if (premap) {
       placed = fit.mesh;
       if (auto s = map_mesh_nodes(premap, &*placed); !s) return s;
+      const LinearCandidate identity{premap_name, Eigen::Matrix3d::Identity(),
+                                     Eigen::Vector3d::Zero()};
       registration_options.centres = registration_options.principal_axes = false;
-      registration_options.candidates = {
-          {premap_name, Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero()}};
+      registration_options.candidates = {identity};
+      own_starts.candidates.insert(own_starts.candidates.begin(), identity);
     }
     auto pass = register_structure(fitted_template, fit.mesh, placed ? &*placed : nullptr, patient,
                                    patient_label, options, registration_options);
+    bool fell_back = false;
+    if (!pass && placed && pass.status().code() == ErrorCode::kInvalidArgument &&
+        pass.status().message().find("do not overlap") != std::string::npos) {
+      pass = register_structure(fitted_template, fit.mesh, &*placed, patient, patient_label,
+                                options, own_starts);
+      fell_back = true;
+    }
     if (!pass) return pass.status();
+    if (fell_back) {
+      pass->registration.options["fallback"] =
+          "the parent's placement did not overlap the label; its own starts were scored too";
+    }
     r.seconds.distance_maps += pass->maps_seconds;
     r.seconds.registration += pass->registration_seconds;
     registration = std::move(pass->registration);
