@@ -559,33 +559,61 @@ class Optimizer {
       start = "Laplacian start: " + std::to_string(initial) + " -> " + std::to_string(count) +
               " elements below the threshold; ";
     }
-    // A few solves: each restarts the trust region from the last state.
-    for (int solve_no = 0; solve_no < 3 && count > 0; ++solve_no) {
-      ceres::Problem problem;
+    // First around the cells below the threshold only (their nodes grown by `rings` rings,
+    // every other node constant), then, if cells are still below it, over the whole
+    // region. A fold is local, and the hinges of cells far from it are zero and stay so:
+    // measured on a fitted femur (58 k hexes, 29 k problem cells, a few below the
+    // threshold after a projection), the whole-region solve took 91 iterations and 34 s.
+    bool first = true;
+    auto solves = [&](const std::vector<char>& fixed_here) {
+      for (int solve_no = 0; solve_no < 3 && count > 0; ++solve_no) {
+        ceres::Problem problem;
+        for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+          const Index c = reg.cells[i];
+          if (!has_movable(reg, fixed_here, c)) continue;
+          problem.AddResidualBlock(
+              detail::make_untangle_cost(mesh_.cell_type(c), beta(c, reg.cell_size[i])), nullptr,
+              blocks(c));
+        }
+        // No surface or anchor residuals here: they cannot all vanish, and with them LM no
+        // longer solves a zero-residual problem (measured, 8 mm phantom held on its label
+        // surfaces: 603 iterations, 37 s, 6 cells still below the threshold). Held nodes
+        // move only as far as the hinges push them; the shape stage pulls them back.
+        set_constant_blocks(problem, reg, fixed_here);
+        StageReport s = solve("untangle", problem, false);
+        if (first) {
+          st = s;
+          first = false;
+        } else {
+          st.iterations += s.iterations;
+          st.final_cost = s.final_cost;
+          st.termination = s.termination;
+        }
+        const std::int64_t now = below();
+        const bool progress = now < count;
+        count = now;
+        if (!progress) break;
+      }
+    };
+    if (count > 0) {
+      std::vector<char> near(mesh_.num_points(), 0);
+      std::vector<Index> layer;
       for (std::size_t i = 0; i < reg.cells.size(); ++i) {
         const Index c = reg.cells[i];
-        if (!has_movable(reg, frozen, c)) continue;
-        problem.AddResidualBlock(
-            detail::make_untangle_cost(mesh_.cell_type(c), beta(c, reg.cell_size[i])), nullptr,
-            blocks(c));
+        if (evaluate_cell(mesh_, c).min_det >= 0.5 * beta(c, reg.cell_size[i])) continue;
+        const Index* nodes = mesh_.cell_nodes(c);
+        for (int k = 0; k < mesh_.cell_size(c); ++k) {
+          if (!near[nodes[k]] && movable(reg, frozen, nodes[k])) {
+            near[nodes[k]] = 1;
+            layer.push_back(nodes[k]);
+          }
+        }
       }
-      // No surface or anchor residuals here: they cannot all vanish, and with them LM no
-      // longer solves a zero-residual problem (measured, 8 mm phantom held on its label
-      // surfaces: 603 iterations, 37 s, 6 cells still below the threshold). Held nodes move
-      // only as far as the hinges push them; the shape stage pulls them back.
-      set_constant_blocks(problem, reg, frozen);
-      StageReport s = solve("untangle", problem, false);
-      if (solve_no == 0) {
-        st = s;
-      } else {
-        st.iterations += s.iterations;
-        st.final_cost = s.final_cost;
-        st.termination = s.termination;
-      }
-      const std::int64_t now = below();
-      const bool progress = now < count;
-      count = now;
-      if (!progress) break;
+      grow_rings(layer, near, [&](Index q) { return movable(reg, frozen, q); });
+      std::vector<char> local = frozen;
+      for (Index p : reg.free_nodes) local[p] = local[p] || !near[p];
+      solves(local);
+      if (count > 0) solves(frozen);
     }
     if (st.termination.empty()) st.termination = "no solve needed";
     st.termination =
