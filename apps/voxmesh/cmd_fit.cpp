@@ -49,6 +49,8 @@ struct FitArgs {
   std::string knee_file = std::string(VOXMESH_TEMPLATES_DIR) + "/default_right_knee.json";
   std::string map;
   bool cartilage_alone = false;
+  bool no_separation = false;
+  bool label_exclusion = false;
 };
 
 void add_common_options(CLI::App* app, FitCommonArgs* a) {
@@ -195,6 +197,10 @@ int run_fit_knee(const FitArgs& a, const GlobalOptions& global) {
   fit::KneeFitOptions knee_options;
   knee_options.structure = *options;
   knee_options.cartilage_with_bone = !a.cartilage_alone;
+  knee_options.separate = !a.no_separation;
+  knee_options.exclude_fitted_meshes = !a.label_exclusion;
+  knee_options.separation.floor_scaled_jacobian =
+      options->repair_options.optimize.target_scaled_jacobian;
   std::vector<fit::KneeStructure> map = fit::default_knee_map();
   if (!a.map.empty()) {
     auto parsed = fit::parse_knee_map(a.map);
@@ -222,6 +228,17 @@ int run_fit_knee(const FitArgs& a, const GlobalOptions& global) {
   for (const auto& r : fitted->report.structures) {
     print_structure(r);
     valid &= r.fitted_quality.inverted == 0;
+  }
+  if (knee_options.separate && !fitted->report.separation.is_null()) {
+    const nlohmann::json& sep = fitted->report.separation;
+    std::printf(
+        "separation: %lld nodes inside another structure (max %.3f mm) -> %lld (max %.3f "
+        "mm), %d round(s), %.1f s\n",
+        static_cast<long long>(sep["inside_before"].get<std::int64_t>()),
+        sep["max_depth_before_mm"].get<double>(),
+        static_cast<long long>(sep["inside_after"].get<std::int64_t>()),
+        sep["max_depth_after_mm"].get<double>(), sep["rounds"].get<int>(),
+        sep["seconds"].get<double>());
   }
   std::printf("interpenetration: max depth %.3f mm\n", fitted->report.max_penetration_mm);
   if (auto s = io::write_mesh(fitted->mesh, a.common.output); !s) return report_error(s);
@@ -267,6 +284,12 @@ Command add_fit_command(CLI::App& root, const GlobalOptions& global) {
   knee->add_flag("--cartilage-alone", args->cartilage_alone,
                  "Register each cartilage on its own, its bone's linear map among the starts "
                  "(default: together with its bone first)");
+  knee->add_flag("--label-exclusion", args->label_exclusion,
+                 "Exclude each structure from the others by their labels only (default: from "
+                 "the structures fitted before it by their fitted meshes)");
+  knee->add_flag("--no-separation", args->no_separation,
+                 "Leave the fitted structures as repaired (default: nodes inside another "
+                 "structure are moved out onto its surface, cells kept valid)");
   add_common_options(knee, &args->common);
   set_help_footer(knee, "voxmesh fit knee --segmentation knee.nii.gz -o knee.vtu --json r.json");
   // The structure form parses the same options into its own copy (CLI11 options belong to

@@ -349,6 +349,57 @@ TEST(FitKnee, CartilageStartsFromItsBone) {
   }
 }
 
+// A cartilage on its bone, both fitted to one label interface: excluded from the fitted
+// bone's mesh (not its label), the bone repaired again against the cartilage's mesh, then
+// separated, the structures overlap less than with label exclusion alone, and stay valid.
+TEST(FitKnee, FittedMeshExclusionAndSeparationReduceInterpenetration) {
+  const auto& ph = pipeline_phantom();
+  auto knee = templates::read_templates(kPipelineTemplates + "/default_right_knee.json");
+  ASSERT_TRUE(knee);
+  const std::vector<KneeStructure> map = {{"tibia", 6}, {"medial_tibial_cartilage", 2}};
+  const auto inside = [](const KneeFitReport& r) {
+    std::int64_t n = 0;
+    for (const Interpenetration& i : r.interpenetration) n += i.nodes;
+    return n;
+  };
+  KneeFitOptions labels_only;
+  labels_only.structure = pipeline_options();
+  labels_only.exclude_fitted_meshes = false;
+  labels_only.separate = false;
+  auto before = fit_knee(*knee, ph.image, map, labels_only);
+  ASSERT_TRUE(before) << before.status().message();
+  KneeFitOptions o;
+  o.structure = pipeline_options();
+  auto after = fit_knee(*knee, ph.image, map, o);
+  ASSERT_TRUE(after) << after.status().message();
+  const KneeFitReport& a = before->report;
+  const KneeFitReport& b = after->report;
+  std::printf(
+      "[ knee ] labels only: %lld nodes inside, max %.3f mm; meshes + separation: %lld, "
+      "max %.3f mm (as fitted %.3f mm)\n",
+      static_cast<long long>(inside(a)), a.max_penetration_mm, static_cast<long long>(inside(b)),
+      b.max_penetration_mm, b.max_penetration_fitted_mm);
+  ASSERT_GT(inside(a), 0);  // else the phantom does not exercise it
+  EXPECT_LT(inside(b), inside(a));
+  EXPECT_LE(b.max_penetration_mm, a.max_penetration_mm + 1e-9);
+  EXPECT_LE(b.max_penetration_mm, b.max_penetration_fitted_mm + 1e-9);
+  ASSERT_FALSE(b.separation.is_null());
+  EXPECT_LE(b.separation.at("inside_after").get<std::int64_t>(),
+            b.separation.at("inside_before").get<std::int64_t>());
+  EXPECT_TRUE(a.separation.is_null());
+  ASSERT_EQ(b.structures.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_TRUE(b.structures[i].connectivity_kept);
+    EXPECT_EQ(b.structures[i].fitted_quality.inverted, 0);
+    // The report scores the final mesh.
+    auto score = score_against_label(after->mesh, map[i].label, ph.image, map[i].label);
+    ASSERT_TRUE(score);
+    EXPECT_NEAR(score->dice, b.structures[i].fitted_score.dice, 1e-9);
+    EXPECT_GT(b.structures[i].fitted_score.dice, a.structures[i].fitted_score.dice - 0.02);
+  }
+  EXPECT_EQ(after->mesh.num_cells(), before->mesh.num_cells());
+}
+
 TEST(FitKnee, EmptyRequestedLabelIsAnErrorAndAbsentOnesAreSkipped) {
   const auto& ph = pipeline_phantom();
   auto knee = templates::read_templates(kPipelineTemplates + "/default_right_knee.json");

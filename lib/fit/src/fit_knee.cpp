@@ -10,6 +10,8 @@
 #include <utility>
 
 #include "label_components.h"
+#include "voxmesh/core/timer.h"
+#include "voxmesh/fit/structure_field.h"
 #include "voxmesh/mesh/operations.h"
 #include "voxmesh/templates/cartilage.h"
 #include "voxmesh/templates/meniscus.h"
@@ -109,14 +111,19 @@ Result<const templates::Template*> template_for_role(const std::vector<templates
 
 nlohmann::json KneeFitReport::to_json() const {
   nlohmann::json s = nlohmann::json::array(), k = nlohmann::json::array(),
-                 p = nlohmann::json::array();
+                 p = nlohmann::json::array(), f = nlohmann::json::array();
   for (const auto& r : structures) s.push_back(r.to_json());
   for (const auto& [role, why] : skipped) k.push_back({{"structure", role}, {"reason", why}});
   for (const auto& i : interpenetration) p.push_back(i.to_json());
+  for (const auto& i : interpenetration_fitted) f.push_back(i.to_json());
   return {{"structures", s},
           {"skipped", k},
           {"interpenetration", p},
           {"max_penetration_mm", max_penetration_mm},
+          {"interpenetration_fitted", f},
+          {"max_penetration_fitted_mm", max_penetration_fitted_mm},
+          {"separation", separation},
+          {"second_repairs", second_repairs},
           {"seconds", seconds}};
 }
 
@@ -250,6 +257,7 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
   std::set<Label> assigned;
 
   std::vector<mesh::Mesh> fitted;
+  std::vector<FittedNeighbour> fitted_fields;  // of the structures fitted so far
   for (std::size_t i = 0; i < plan.size(); ++i) {
     Planned& p = plan[i];
     const Label label = p.structure.label;
@@ -319,6 +327,7 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
                                       parent->linear_offset()});
       }
     }
+    if (options.exclude_fitted_meshes) context.fitted_neighbours = fitted_fields;
     auto fit =
         fit_structure(*p.t, &p.premesh, work, p.work_label, neighbours, options.structure, context);
     if (!fit) {
@@ -327,8 +336,86 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
     maps[p.structure.role] = {fit->point_map, fit->transform};
     parent_templates.emplace(p.structure.role, fit->fitted_template);
     fit->report.patient_label = label;
+    if (options.exclude_fitted_meshes) {
+      auto field = structure_surface_field(fit->mesh, p.work_label);
+      if (!field) return field.status();
+      fitted_fields.push_back({p.work_label, std::move(*field)});
+    }
     fitted.push_back(std::move(fit->mesh));
     report.structures.push_back(std::move(fit->report));
+  }
+
+  // A structure was repaired against the labels of the structures fitted after it: where
+  // its nodes lie inside one of their fitted meshes, it is repaired once more, from where
+  // it is (anchored there, no pre-fit, no unfolding pass, the region around the bad nodes),
+  // against every other structure's fitted mesh.
+  if (options.exclude_fitted_meshes && options.structure.repair) {
+    report.second_repairs = nlohmann::json::array();
+    for (std::size_t i = 0; i + 1 < plan.size(); ++i) {
+      const auto inside_later = [&]() {
+        std::int64_t n = 0;
+        for (std::size_t j = i + 1; j < plan.size(); ++j) {
+          for (std::int64_t p = 0; p < fitted[i].num_points(); ++p) {
+            n += fitted_fields[j].field->value(fitted[i].point(p), nullptr) <
+                         -kInterpenetrationTolerance
+                     ? 1
+                     : 0;
+          }
+        }
+        return n;
+      };
+      const std::int64_t before = inside_later();
+      if (before == 0) continue;
+      const auto stage = std::chrono::steady_clock::now();
+      RepairOptions again = options.structure.repair_options;
+      again.prefit = false;
+      again.unfold_pass = false;
+      again.optimize.region = optimize::Region::kBad;
+      std::vector<Label> others;
+      std::vector<FittedNeighbour> fields;
+      for (std::size_t j = 0; j < plan.size(); ++j) {
+        if (j == i) continue;
+        others.push_back(plan[j].work_label);
+        fields.push_back(fitted_fields[j]);
+      }
+      auto r = repair_mapped_mesh(&fitted[i], work, plan[i].work_label, others, again, fields);
+      if (!r)
+        return Status::error(r.status().code(),
+                             plan[i].structure.role + " (second repair): " + r.status().message());
+      auto field = structure_surface_field(fitted[i], plan[i].work_label);
+      if (!field) return field.status();
+      fitted_fields[i].field = std::move(*field);
+      const double repair_seconds = seconds_since(stage);
+      // Scored again: the report's "fitted" numbers are the final mesh's.
+      StructureFitReport& sr = report.structures[i];
+      const auto score_stage = std::chrono::steady_clock::now();
+      const QualitySummary quality = summarize_quality(fitted[i]);
+      auto score = score_against_label(fitted[i], plan[i].work_label, work, plan[i].work_label,
+                                       options.structure.score);
+      if (!score) return score.status();
+      report.second_repairs.push_back(
+          {{"structure", plan[i].structure.role},
+           {"label", plan[i].structure.label},
+           {"nodes_inside_later_before", before},
+           {"nodes_inside_later_after", inside_later()},
+           {"before",
+            {{"dice", sr.fitted_score.dice},
+             {"surface_distance_mean_mm", sr.fitted_score.distance.mean},
+             {"hex_min_sj", sr.fitted_quality.hex_min_sj},
+             {"hex_fraction_sj_05", sr.fitted_quality.hex_fraction_sj_05}}},
+           {"after",
+            {{"dice", score->dice},
+             {"surface_distance_mean_mm", score->distance.mean},
+             {"hex_min_sj", quality.hex_min_sj},
+             {"hex_fraction_sj_05", quality.hex_fraction_sj_05}}},
+           {"seconds", repair_seconds},
+           {"repair", r->to_json()}});
+      sr.fitted_quality = quality;
+      sr.fitted_score = *score;
+      sr.seconds.repair += repair_seconds;
+      sr.seconds.score += seconds_since(score_stage);
+      sr.seconds.total += seconds_since(stage);
+    }
   }
 
   std::vector<const mesh::Mesh*> pointers;
@@ -338,15 +425,58 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
   out.mesh = std::move(*joined);
 
   // Interpenetration per ordered pair, on the working labels (distinct per structure).
-  for (const auto& a : plan)
-    for (const auto& b : plan) {
-      if (a.work_label == b.work_label) continue;
-      Interpenetration i = measure_interpenetration(out.mesh, a.work_label, b.work_label);
-      i.a = a.structure.label;
-      i.b = b.structure.label;
-      report.max_penetration_mm = std::max(report.max_penetration_mm, i.max_depth_mm);
-      report.interpenetration.push_back(i);
+  const auto measure_pairs = [&](std::vector<Interpenetration>* pairs, double* deepest) {
+    pairs->clear();
+    *deepest = 0;
+    for (const auto& a : plan)
+      for (const auto& b : plan) {
+        if (a.work_label == b.work_label) continue;
+        Interpenetration i = measure_interpenetration(out.mesh, a.work_label, b.work_label);
+        i.a = a.structure.label;
+        i.b = b.structure.label;
+        *deepest = std::max(*deepest, i.max_depth_mm);
+        pairs->push_back(i);
+      }
+  };
+  if (options.separate && plan.size() >= 2) {
+    measure_pairs(&report.interpenetration_fitted, &report.max_penetration_fitted_mm);
+    std::vector<Label> work_labels;
+    for (const auto& p : plan) work_labels.push_back(p.work_label);
+    auto separation = separate_structures(&out.mesh, work_labels, options.separation);
+    if (!separation) return separation.status();
+    report.separation = separation->to_json();
+    // The structures whose nodes moved are scored again (the report's "fitted" numbers are
+    // the final mesh's); what they were before is kept in the separation's entry.
+    for (std::size_t i = 0; i < plan.size(); ++i) {
+      const SeparationStructure& s = separation->structures[i];
+      nlohmann::json& entry = report.separation["structures"][i];
+      entry["structure"] = plan[i].structure.role;
+      entry["label"] = plan[i].structure.label;
+      if (s.moved_nodes == 0) continue;
+      StructureFitReport& r = report.structures[i];
+      const auto stage = std::chrono::steady_clock::now();
+      const QualitySummary quality = summarize_quality(out.mesh, {plan[i].work_label});
+      auto score = score_against_label(out.mesh, plan[i].work_label, work, plan[i].work_label,
+                                       options.structure.score);
+      if (!score) return score.status();
+      entry["before"] = {{"dice", r.fitted_score.dice},
+                         {"surface_distance_mean_mm", r.fitted_score.distance.mean},
+                         {"hex_min_sj", r.fitted_quality.hex_min_sj},
+                         {"hex_fraction_sj_05", r.fitted_quality.hex_fraction_sj_05},
+                         {"tet_min_sj", r.fitted_quality.tet_min_sj}};
+      entry["after"] = {{"dice", score->dice},
+                        {"surface_distance_mean_mm", score->distance.mean},
+                        {"hex_min_sj", quality.hex_min_sj},
+                        {"hex_fraction_sj_05", quality.hex_fraction_sj_05},
+                        {"tet_min_sj", quality.tet_min_sj}};
+      r.fitted_quality = quality;
+      r.fitted_score = *score;
+      const double seconds = seconds_since(stage);
+      r.seconds.score += seconds;
+      r.seconds.total += seconds;
     }
+  }
+  measure_pairs(&report.interpenetration, &report.max_penetration_mm);
 
   // The patient's labels (the values of the map) and names on the cells.
   std::map<Label, Label> patient_of;

@@ -446,8 +446,8 @@ Result<StructureFit> fit_structure(const templates::Template& t, const mesh::Mes
   // 5. Repair.
   if (options.repair) {
     stage = Clock::now();
-    auto repaired =
-        repair_mapped_mesh(&fit.mesh, patient, patient_label, neighbours, options.repair_options);
+    auto repaired = repair_mapped_mesh(&fit.mesh, patient, patient_label, neighbours,
+                                       options.repair_options, context.fitted_neighbours);
     if (!repaired) return repaired.status();
     r.repair = repaired->to_json();
     r.seconds.repair = seconds_since(stage);

@@ -285,7 +285,8 @@ nlohmann::json RepairReport::to_json() const {
 
 Result<RepairReport> repair_mapped_mesh(mesh::Mesh* mesh, const image::LabelImage& patient,
                                         Label label, const std::vector<Label>& neighbours,
-                                        const RepairOptions& options) {
+                                        const RepairOptions& options,
+                                        const std::vector<FittedNeighbour>& fitted) {
   const auto t0 = Clock::now();
   if (mesh == nullptr) return Status::error(ErrorCode::kInvalidArgument, "repair: no mesh");
   if (Status s = options.validate(); !s) return s;
@@ -335,6 +336,13 @@ Result<RepairReport> repair_mapped_mesh(mesh::Mesh* mesh, const image::LabelImag
       continue;
     }
     if (local_counts.count(n) == 0) continue;  // no voxel near this structure
+    const auto mesh_field = std::find_if(fitted.begin(), fitted.end(), [&](const auto& f) {
+      return f.label == n && f.field != nullptr;
+    });
+    if (mesh_field != fitted.end()) {
+      c.surfaces.push_back(mesh_field->field);
+      continue;
+    }
     auto f = optimize::label_boundary_field(local, n, options.surface);
     if (!f) return f.status();
     c.surfaces.push_back(std::move(*f));
@@ -412,7 +420,7 @@ Result<RepairReport> repair_mapped_mesh(mesh::Mesh* mesh, const image::LabelImag
     optimize::OptimizeOptions o1 = options.optimize;
     o1.region = optimize::Region::kBad;
     const optimize::QualitySnapshot s0 = optimize::measure_snapshot(*mesh, c, o1);
-    if (s0.below_targets > 0) {
+    if (options.unfold_pass && s0.below_targets > 0) {
       optimize::NodeConstraints fixed = c;
       fixed.exclusions.clear();
       for (std::int64_t p = 0; p < np; ++p) {

@@ -19,11 +19,11 @@ Vec3 point_vec(const mesh::Mesh& mesh, Index id) {
   return Vec3(p[0], p[1], p[2]);
 }
 
-double point_segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
+Vec3 closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b) {
   const Vec3 ab = b - a;
   const double l2 = ab.squaredNorm();
   const double t = l2 > 0 ? std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * ab)).norm();
+  return a + t * ab;
 }
 
 }  // namespace
@@ -67,7 +67,8 @@ std::vector<std::int64_t> cells_of_label(const mesh::Mesh& mesh, Label label) {
 
 std::vector<Triangle> boundary_triangles(const mesh::Mesh& mesh,
                                          const std::vector<std::int64_t>& cells,
-                                         std::vector<Index>* nodes) {
+                                         std::vector<Index>* nodes,
+                                         std::vector<std::array<Index, 4>>* triangle_faces) {
   // The structure alone (same points), so that its faces shared with other structures
   // are boundary faces.
   mesh::Mesh sub;
@@ -83,7 +84,13 @@ std::vector<Triangle> boundary_triangles(const mesh::Mesh& mesh,
     const int size = mesh::face_size(sub, f);
     Vec3 corners[4];
     for (int i = 0; i < size; ++i) corners[i] = point_vec(sub, ids[i]);
+    const std::size_t first = tris.size();
     split_face(corners, size, &tris);
+    if (triangle_faces) {
+      std::array<Index, 4> face = ids;
+      if (size == 3) face[3] = -1;
+      triangle_faces->insert(triangle_faces->end(), tris.size() - first, face);
+    }
     if (nodes) nodes->insert(nodes->end(), ids.begin(), ids.begin() + size);
   }
   if (nodes) {
@@ -93,33 +100,40 @@ std::vector<Triangle> boundary_triangles(const mesh::Mesh& mesh,
   return tris;
 }
 
-double point_triangle_distance(const Vec3& p, const Triangle& t) {
+Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t) {
   const Vec3& a = t[0];
   const Vec3& b = t[1];
   const Vec3& c = t[2];
   const Vec3 ab = b - a, ac = c - a, ap = p - a;
   const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return ap.norm();  // vertex a
+  if (d1 <= 0 && d2 <= 0) return a;  // vertex a
   const Vec3 bp = p - b;
   const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return bp.norm();  // vertex b
+  if (d3 >= 0 && d4 <= d3) return b;  // vertex b
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return point_segment_distance(p, a, b);  // edge ab
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return closest_on_segment(p, a, b);  // edge ab
   const Vec3 cp = p - c;
   const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return cp.norm();  // vertex c
+  if (d6 >= 0 && d5 <= d6) return c;  // vertex c
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return point_segment_distance(p, a, c);  // edge ac
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return closest_on_segment(p, a, c);  // edge ac
   const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return point_segment_distance(p, b, c);  // bc
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return closest_on_segment(p, b, c);  // bc
   const double sum = va + vb + vc;
   if (!(std::abs(sum) > 0)) {
     // A degenerate (flat) triangle: its closest point is on an edge.
-    return std::min({point_segment_distance(p, a, b), point_segment_distance(p, a, c),
-                     point_segment_distance(p, b, c)});
+    Vec3 best = closest_on_segment(p, a, b);
+    for (const Vec3& q : {closest_on_segment(p, a, c), closest_on_segment(p, b, c)}) {
+      if ((p - q).squaredNorm() < (p - best).squaredNorm()) best = q;
+    }
+    return best;
   }
   const double v = vb / sum, w = vc / sum;
-  return (p - (a + v * ab + w * ac)).norm();
+  return a + v * ab + w * ac;
+}
+
+double point_triangle_distance(const Vec3& p, const Triangle& t) {
+  return (p - closest_point_on_triangle(p, t)).norm();
 }
 
 TetFrame::TetFrame(const Tet& t) : v0(t[0]) {
@@ -246,7 +260,9 @@ std::int32_t TriangleDistance::build(std::int32_t first, std::int32_t count,
   return id;
 }
 
-double TriangleDistance::distance(const Vec3& p) const {
+double TriangleDistance::distance(const Vec3& p) const { return closest(p, nullptr); }
+
+double TriangleDistance::closest(const Vec3& p, Vec3* point, std::int32_t* triangle) const {
   if (nodes_.empty()) return kInf;
   const auto box_distance = [&](const Node& n) {
     return (p.cwiseMax(n.lo).cwiseMin(n.hi) - p).norm();
@@ -260,7 +276,13 @@ double TriangleDistance::distance(const Vec3& p) const {
     if (box_distance(n) >= best) continue;
     if (n.left < 0) {
       for (std::int32_t i = n.first; i < n.first + n.count; ++i) {
-        best = std::min(best, point_triangle_distance(p, triangles_[order_[i]]));
+        const Vec3 q = closest_point_on_triangle(p, triangles_[order_[i]]);
+        const double d = (p - q).norm();
+        if (d < best) {
+          best = d;
+          if (point != nullptr) *point = q;
+          if (triangle != nullptr) *triangle = order_[i];
+        }
       }
       continue;
     }

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "voxmesh/core/types.h"
@@ -31,14 +32,18 @@ std::vector<std::int64_t> cells_of_label(const mesh::Mesh& mesh, Label label);
 
 // Boundary triangles of the structure made of `cells` (faces of one of those cells only),
 // quads split by split_face; in the order of build_faces (deterministic). `nodes`, when
-// given, receives the ids of the mesh nodes on that boundary, ascending.
-std::vector<Triangle> boundary_triangles(const mesh::Mesh& mesh,
-                                         const std::vector<std::int64_t>& cells,
-                                         std::vector<Index>* nodes = nullptr);
+// given, receives the ids of the mesh nodes on that boundary, ascending; `triangle_faces`,
+// when given, the node ids of each triangle's face (a triangle face: 4th id -1).
+std::vector<Triangle> boundary_triangles(
+    const mesh::Mesh& mesh, const std::vector<std::int64_t>& cells,
+    std::vector<Index>* nodes = nullptr,
+    std::vector<std::array<Index, 4>>* triangle_faces = nullptr);
 
 // Exact Euclidean distance from p to the closed triangle (a, b, c) (Ericson, Real-Time
 // Collision Detection, 5.1.5: the Voronoi regions of vertices, edges and the face).
 double point_triangle_distance(const Vec3& p, const Triangle& t);
+// The point of the closed triangle nearest to p (the same Voronoi regions).
+Vec3 closest_point_on_triangle(const Vec3& p, const Triangle& t);
 
 // Barycentric coordinates of a tet, prepared once for many points: l = inverse (p - v0),
 // inside when l >= -kBarycentricTolerance componentwise and sum(l) <= 1 + tolerance, so a
@@ -92,6 +97,9 @@ class TriangleDistance {
   explicit TriangleDistance(std::vector<Triangle> triangles);
   // +infinity when there are no triangles.
   double distance(const Vec3& p) const;
+  // The same, and the nearest point of the set in `point` and its triangle's index in
+  // triangles() in `triangle` (each when not null and the set is not empty).
+  double closest(const Vec3& p, Vec3* point, std::int32_t* triangle = nullptr) const;
   const std::vector<Triangle>& triangles() const { return triangles_; }
 
  private:
@@ -105,6 +113,15 @@ class TriangleDistance {
   std::vector<std::int32_t> order_;
   std::vector<Node> nodes_;
 };
+
+// One cell's quality measures as summarize_quality (score.h) takes them.
+struct CellQuality {
+  int kind = 0;  // 0 not a volume cell, 1 tet, 2 hex, 3 other volume cell
+  bool inverted = false;
+  double sj = std::numeric_limits<double>::infinity();                 // hex or tet scaled Jacobian
+  double max_dihedral_key = -std::numeric_limits<double>::infinity();  // tets
+};
+CellQuality cell_quality(const mesh::Mesh& mesh, std::int64_t c);
 
 // Point location in a set of volume cells of a mesh (the split above): a bucket grid over
 // the cells' boxes; a query splits only the cells whose box holds the point. Thread safe

@@ -8,6 +8,7 @@
 #include <limits>
 #include <set>
 
+#include "score_geometry.h"
 #include "voxmesh/fit/score.h"
 #include "voxmesh/quality/metrics.h"
 
@@ -39,18 +40,12 @@ double tet_scaled_jacobian(const double* p0, const double* p1, const double* p2,
   return std::sqrt(2.0) * j / lambda;
 }
 
-// One cell's measures; NaN where the type has none.
-struct ScoreCellQuality {
-  int kind = 0;  // 0 other / not selected, 1 tet, 2 hex, 3 other volume cell
-  bool inverted = false;
-  double sj = kInf;                                                    // hex or tet scaled Jacobian
-  double max_dihedral_key = -std::numeric_limits<double>::infinity();  // tets
-};
+}  // namespace
 
-ScoreCellQuality score_cell(const mesh::Mesh& mesh, std::int64_t c) {
+score_detail::CellQuality score_detail::cell_quality(const mesh::Mesh& mesh, std::int64_t c) {
   const mesh::CellTypeInfo& info = mesh::cell_info(mesh.cell_type(c));
   const Index* v = mesh.cell_nodes(c);
-  ScoreCellQuality q;
+  CellQuality q;
   if (info.dimension != 3) return q;
   if (info.num_nodes == 4) {
     q.kind = 1;
@@ -79,6 +74,8 @@ ScoreCellQuality score_cell(const mesh::Mesh& mesh, std::int64_t c) {
   return q;
 }
 
+namespace {
+
 // Nearest rank: the smallest value with at least fraction p of the sorted values <= it.
 double nearest_rank(const std::vector<double>& sorted, double p) {
   const double n = static_cast<double>(sorted.size());
@@ -104,16 +101,17 @@ nlohmann::json QualitySummary::to_json() const {
 QualitySummary summarize_quality(const mesh::Mesh& mesh, const std::vector<Label>& labels) {
   const std::set<Label> wanted(labels.begin(), labels.end());
   const std::int64_t n = mesh.num_cells();
-  std::vector<ScoreCellQuality> per_cell(static_cast<std::size_t>(n));
+  std::vector<score_detail::CellQuality> per_cell(static_cast<std::size_t>(n));
   tbb::parallel_for(tbb::blocked_range<std::int64_t>(0, n, 1024), [&](const auto& r) {
     for (std::int64_t c = r.begin(); c != r.end(); ++c) {
-      if (wanted.empty() || wanted.count(mesh.labels[c])) per_cell[c] = score_cell(mesh, c);
+      if (wanted.empty() || wanted.count(mesh.labels[c]))
+        per_cell[c] = score_detail::cell_quality(mesh, c);
     }
   });
   QualitySummary s;
   std::vector<double> hex_sj;
   double max_key = -kInf;
-  for (const ScoreCellQuality& q : per_cell) {
+  for (const score_detail::CellQuality& q : per_cell) {
     if (q.kind == 0) continue;
     ++s.cells;
     s.inverted += q.inverted;

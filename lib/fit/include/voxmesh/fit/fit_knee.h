@@ -31,10 +31,14 @@
 // tibia's linear map among its starts. Measured on the OAI knee 9001104 (femur, femoral
 // cartilage): femoral cartilage Dice 0.19 on its own principal axes, 0.80 this way.
 //
-// Non-penetration: each structure is repaired with every other structure's label as an
-// excluded region (repair.h), and the result is measured per neighbouring pair in both
-// directions (score.h, measure_interpenetration): nodes of one structure inside the other's
-// cells and their depth.
+// Non-penetration: each structure is repaired with every other structure as an excluded
+// region (repair.h): those fitted before it by their fitted meshes (structure_field.h),
+// the others by their labels; then the fitted structures are separated against each
+// other's meshes (separation.h: structures sharing a label interface, a cartilage on its
+// bone, both end on that one surface with different nodes, whose faces cross it); the
+// result is measured per pair in both directions (score.h, measure_interpenetration):
+// nodes of one structure inside the other's cells and their depth, as fitted and as
+// separated.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -44,6 +48,7 @@
 #include "voxmesh/core/status.h"
 #include "voxmesh/fit/fit_structure.h"
 #include "voxmesh/fit/score.h"
+#include "voxmesh/fit/separation.h"
 #include "voxmesh/image/label_image.h"
 #include "voxmesh/mesh/mesh.h"
 #include "voxmesh/templates/template.h"
@@ -74,15 +79,34 @@ struct KneeFitOptions {
   // Cartilage registered together with its bone first (above); false: alone, with the
   // bone's linear map among its starts (as a meniscus).
   bool cartilage_with_bone = true;
-  Status validate() const { return structure.validate(); }
+  // Each structure's repair excludes it from the structures fitted before it by their
+  // fitted meshes (structure_field.h), not their labels (above); false: by their labels.
+  bool exclude_fitted_meshes = true;
+  // The separation stage (above); its floor is the repair's quality target.
+  bool separate = true;
+  SeparationOptions separation;
+  Status validate() const {
+    if (Status s = structure.validate(); !s) return s;
+    return separation.validate();
+  }
 };
 
 struct KneeFitReport {
   std::vector<StructureFitReport> structures;  // fitted, in fitting order
   // Roles not fitted and why ("label 9 has no voxel in the segmentation").
   std::vector<std::pair<std::string, std::string>> skipped;
-  std::vector<Interpenetration> interpenetration;  // per ordered pair of fitted structures
+  std::vector<Interpenetration> interpenetration;  // per ordered pair, the final mesh
   double max_penetration_mm = 0;
+  // As fitted, before the separation (empty without it), and the separation's report
+  // (SeparationReport::to_json, each structure with its role and patient label, and for
+  // those whose nodes moved their score before and after; null without it).
+  std::vector<Interpenetration> interpenetration_fitted;
+  double max_penetration_fitted_mm = 0;
+  nlohmann::json separation;
+  // The structures repaired once more against the fitted meshes of those after them
+  // (fit_knee.cpp): role, label, their nodes inside those meshes before and after, seconds,
+  // RepairReport::to_json. Null without exclude_fitted_meshes.
+  nlohmann::json second_repairs;
   double seconds = 0;
   nlohmann::json to_json() const;
 };

@@ -134,6 +134,9 @@ struct FitContext {
   // Re-meshes an adapted template (open ends); empty: templates::mesh_template with
   // options.mesh when no template mesh is given, else no adaptation.
   TemplateMesher mesher;
+  // Neighbours fitted already: the repair excludes the structure from their meshes, not
+  // their labels (repair.h).
+  std::vector<FittedNeighbour> fitted_neighbours;
 };
 
 // `template_mesh`: the template's pre-mesh (null: meshed here with options.mesh), in the

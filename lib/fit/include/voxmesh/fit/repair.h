@@ -21,6 +21,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -87,6 +88,10 @@ struct RepairOptions {
   // neighbour -> 0.15 / 1.26 mm, 0.50, none inside).
   bool prefit = true;
   int prefit_iterations = 100;
+  // Pass 1 (repair.cpp: untangle and shape with the boundary fixed where elements are
+  // inverted or below the targets) before the surface fit; false: straight to the surface
+  // fit (a mesh repaired already, fit_knee's repair against the structures fitted after it).
+  bool unfold_pass = true;
   // When nodes are still inside a neighbour after the surface fit (its never-worse
   // floors at optimize.target_scaled_jacobian stop the elements that would have to shear),
   // one more pass with this lower hex target (in [0, 1]; >= the target: no such pass).
@@ -111,10 +116,17 @@ struct RepairReport {
 // `label`, interior nodes free, all anchored to where the mapping put them; boundary
 // nodes excluded from each neighbour's region. Every element valid at the end or the
 // report's optimize.outcome and notes say why not.
+// `fitted`: neighbours already fitted (fit_knee: the structures before this one), excluded
+// against their fitted meshes (structure_field.h) instead of their labels.
 // Errors: kInvalidArgument (options, a mesh without volume cells, non-finite nodes),
 // kEmptyLabels (`label` has no voxel), kTooLarge (fields).
+struct FittedNeighbour {
+  Label label = 0;  // its label in `patient`
+  std::shared_ptr<const optimize::SurfaceField> field;
+};
 Result<RepairReport> repair_mapped_mesh(mesh::Mesh* mesh, const image::LabelImage& patient,
                                         Label label, const std::vector<Label>& neighbours,
-                                        const RepairOptions& options = {});
+                                        const RepairOptions& options = {},
+                                        const std::vector<FittedNeighbour>& fitted = {});
 
 }  // namespace voxmesh::fit
