@@ -6,6 +6,7 @@
 #include <functional>
 #include <limits>
 
+#include "util/hex_blocks.h"
 #include "voxmesh/fit/score.h"
 
 namespace voxmesh::fit {
@@ -14,31 +15,10 @@ namespace {
 using Eigen::Vector3d;
 using ScoreMap = std::function<Vector3d(const Vector3d&)>;
 
-// A block of nx x ny x nz hexes filling the box [lo, hi] of a parameter space, whose
-// points are mapped by `map` (physical coordinates), all of label `label`.
+// A block of hexes over [lo, hi] mapped by `map` (testutil::hex_block).
 mesh::Mesh score_hex_block(const Vector3d& lo, const Vector3d& hi, std::array<int, 3> n,
                            Label label, const ScoreMap& map = {}) {
-  mesh::Mesh m;
-  for (int k = 0; k <= n[2]; ++k)
-    for (int j = 0; j <= n[1]; ++j)
-      for (int i = 0; i <= n[0]; ++i) {
-        Vector3d p =
-            lo + Vector3d(double(i) / n[0] * (hi[0] - lo[0]), double(j) / n[1] * (hi[1] - lo[1]),
-                          double(k) / n[2] * (hi[2] - lo[2]));
-        if (map) p = map(p);
-        m.points.insert(m.points.end(), {p[0], p[1], p[2]});
-      }
-  const auto id = [&](int i, int j, int k) { return Index(i + (n[0] + 1) * (j + (n[1] + 1) * k)); };
-  m.set_uniform(mesh::CellType::kHexahedron);
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const Index v[8] = {
-            id(i, j, k),     id(i + 1, j, k),     id(i + 1, j + 1, k),     id(i, j + 1, k),
-            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
-        m.add_cell(mesh::CellType::kHexahedron, v, label);
-      }
-  return m;
+  return testutil::hex_block(lo, hi, n, label, map);
 }
 
 // The same block as 6 Kuhn tets per hex (cell_type.h's covering tets).
@@ -58,16 +38,7 @@ mesh::Mesh score_tet_block(const mesh::Mesh& hexes) {
   return m;
 }
 
-// Appends mesh b (its own nodes) to a.
-void score_append(mesh::Mesh* a, const mesh::Mesh& b) {
-  const Index offset = Index(a->num_points());
-  a->points.insert(a->points.end(), b.points.begin(), b.points.end());
-  for (std::int64_t c = 0; c < b.num_cells(); ++c) {
-    Index v[8];
-    for (int i = 0; i < b.cell_size(c); ++i) v[i] = b.cell_nodes(c)[i] + offset;
-    a->add_cell(b.cell_type(c), v, b.labels[c]);
-  }
-}
+void score_append(mesh::Mesh* a, const mesh::Mesh& b) { testutil::append_body(a, b); }
 
 // A 20^3 image (spacing `spacing`, direction `direction`, origin `origin`) whose voxels
 // with index in [5, 14] x [4, 13] x [6, 15] hold label 7.

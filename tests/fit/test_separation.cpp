@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <functional>
 
+#include "util/hex_blocks.h"
 #include "voxmesh/fit/score.h"
 #include "voxmesh/fit/separation.h"
 #include "voxmesh/fit/structure_field.h"
@@ -17,40 +18,12 @@ namespace {
 
 using Eigen::Vector3d;
 
-// nx x ny x nz hexes over [lo, hi], each point mapped by `map`, all of label `label`.
 mesh::Mesh sep_block(const Vector3d& lo, const Vector3d& hi, std::array<int, 3> n, Label label,
-                     const std::function<Vector3d(const Vector3d&)>& map) {
-  mesh::Mesh m;
-  for (int k = 0; k <= n[2]; ++k)
-    for (int j = 0; j <= n[1]; ++j)
-      for (int i = 0; i <= n[0]; ++i) {
-        const Vector3d p = map(lo + Vector3d(double(i) / n[0] * (hi[0] - lo[0]),
-                                             double(j) / n[1] * (hi[1] - lo[1]),
-                                             double(k) / n[2] * (hi[2] - lo[2])));
-        m.points.insert(m.points.end(), {p[0], p[1], p[2]});
-      }
-  const auto id = [&](int i, int j, int k) { return Index(i + (n[0] + 1) * (j + (n[1] + 1) * k)); };
-  m.set_uniform(mesh::CellType::kHexahedron);
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i) {
-        const Index v[8] = {
-            id(i, j, k),     id(i + 1, j, k),     id(i + 1, j + 1, k),     id(i, j + 1, k),
-            id(i, j, k + 1), id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)};
-        m.add_cell(mesh::CellType::kHexahedron, v, label);
-      }
-  return m;
+                     const testutil::BlockMap& map) {
+  return testutil::hex_block(lo, hi, n, label, map);
 }
 
-void sep_append(mesh::Mesh* a, const mesh::Mesh& b) {
-  const Index offset = Index(a->num_points());
-  a->points.insert(a->points.end(), b.points.begin(), b.points.end());
-  for (std::int64_t c = 0; c < b.num_cells(); ++c) {
-    Index v[8];
-    for (int i = 0; i < b.cell_size(c); ++i) v[i] = b.cell_nodes(c)[i] + offset;
-    a->add_cell(b.cell_type(c), v, b.labels[c]);
-  }
-}
+void sep_append(mesh::Mesh* a, const mesh::Mesh& b) { testutil::append_body(a, b); }
 
 // A bone (label 1, 2 mm hexes) and a cartilage on it (label 2, 1.5 x 1.5 x 1 mm hexes)
 // that share the wavy interface z = 3 + 0.6 cos(pi x / 3) cos(pi y / 4): both have their
