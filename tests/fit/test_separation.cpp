@@ -256,6 +256,17 @@ TEST(StructureField, SignedDistanceToAFittedBlock) {
     }
   }
   EXPECT_EQ(structure_surface_field(m, 9).status().code(), ErrorCode::kEmptyLabels);
+  EXPECT_FALSE(structure_surface_field(m, 4, 0.0).is_ok());
+  // With a depth limit: flat below it, unchanged above.
+  auto limited = structure_surface_field(m, 4, 0.6);
+  ASSERT_TRUE(limited.is_ok());
+  const double centre[3] = {1, 1, 1}, shallow[3] = {1, 1, 1.5}, out[3] = {3, 1, 1};
+  double gr[3];
+  EXPECT_NEAR((*limited)->value(centre, gr), -0.6, 1e-12);
+  EXPECT_EQ(Vector3d(gr[0], gr[1], gr[2]).norm(), 0);
+  EXPECT_NEAR((*limited)->value(shallow, gr), -0.5, 1e-12);
+  EXPECT_NEAR(gr[2], 1, 1e-12);
+  EXPECT_NEAR((*limited)->value(out, nullptr), 1, 1e-12);
   EXPECT_NE((*f)->description().find("4"), std::string::npos);
 }
 

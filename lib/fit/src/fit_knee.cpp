@@ -337,7 +337,8 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
     parent_templates.emplace(p.structure.role, fit->fitted_template);
     fit->report.patient_label = label;
     if (options.exclude_fitted_meshes) {
-      auto field = structure_surface_field(fit->mesh, p.work_label);
+      auto field =
+          structure_surface_field(fit->mesh, p.work_label, options.separation.max_depth_mm);
       if (!field) return field.status();
       fitted_fields.push_back({p.work_label, std::move(*field)});
     }
@@ -382,7 +383,8 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
       if (!r)
         return Status::error(r.status().code(),
                              plan[i].structure.role + " (second repair): " + r.status().message());
-      auto field = structure_surface_field(fitted[i], plan[i].work_label);
+      auto field =
+          structure_surface_field(fitted[i], plan[i].work_label, options.separation.max_depth_mm);
       if (!field) return field.status();
       fitted_fields[i].field = std::move(*field);
       const double repair_seconds = seconds_since(stage);

@@ -17,9 +17,10 @@ using score_detail::Vec3;
 
 class StructureField final : public optimize::SurfaceField {
  public:
-  StructureField(mesh::Mesh mesh, Label label)
+  StructureField(mesh::Mesh mesh, Label label, double max_depth)
       : mesh_(std::move(mesh)),
         label_(label),
+        max_depth_(max_depth),
         inside_(mesh_, all_cells(mesh_)),
         surface_(score_detail::boundary_triangles(mesh_, all_cells(mesh_))) {
     lo_ = hi_ = Eigen::Map<const Vec3>(mesh_.point(0));
@@ -36,6 +37,11 @@ class StructureField final : public optimize::SurfaceField {
     const double d = surface_.closest(p, &q, &t);
     const bool in =
         (p.array() >= lo_.array()).all() && (p.array() <= hi_.array()).all() && inside_.contains(p);
+    if (in && d > max_depth_) {
+      // Deeper than the limit: flat (a fit's error, not pushed out).
+      if (gradient != nullptr) gradient[0] = gradient[1] = gradient[2] = 0;
+      return -max_depth_;
+    }
     if (gradient != nullptr) {
       Vec3 g;
       if (d > 1e-12) {
@@ -66,6 +72,7 @@ class StructureField final : public optimize::SurfaceField {
 
   mesh::Mesh mesh_;  // before the locator, which refers to it
   Label label_;
+  double max_depth_;
   score_detail::CellLocator inside_;
   score_detail::TriangleDistance surface_;
   Vec3 lo_, hi_;
@@ -74,7 +81,11 @@ class StructureField final : public optimize::SurfaceField {
 }  // namespace
 
 Result<std::shared_ptr<const optimize::SurfaceField>> structure_surface_field(
-    const mesh::Mesh& mesh, Label label) {
+    const mesh::Mesh& mesh, Label label, double max_depth_mm) {
+  if (!(max_depth_mm > 0)) {
+    return Status::error(ErrorCode::kInvalidArgument,
+                         "structure field: the depth limit must be positive");
+  }
   std::vector<char> keep(static_cast<std::size_t>(mesh.num_cells()), 0);
   bool any = false;
   for (std::int64_t c = 0; c < mesh.num_cells(); ++c) {
@@ -100,7 +111,7 @@ Result<std::shared_ptr<const optimize::SurfaceField>> structure_surface_field(
   for (std::int64_t c = 0; c < part->mesh.num_cells(); ++c)
     geometry.add_cell(part->mesh.cell_type(c), part->mesh.cell_nodes(c), label);
   return std::shared_ptr<const optimize::SurfaceField>(
-      std::make_shared<StructureField>(std::move(geometry), label));
+      std::make_shared<StructureField>(std::move(geometry), label, max_depth_mm));
 }
 
 }  // namespace voxmesh::fit

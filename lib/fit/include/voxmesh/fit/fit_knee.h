@@ -80,7 +80,8 @@ struct KneeFitOptions {
   // bone's linear map among its starts (as a meniscus).
   bool cartilage_with_bone = true;
   // Each structure's repair excludes it from the structures fitted before it by their
-  // fitted meshes (structure_field.h), not their labels (above); false: by their labels.
+  // fitted meshes (structure_field.h; overlaps deeper than separation.max_depth_mm are
+  // not pushed), not their labels (above); false: by their labels.
   bool exclude_fitted_meshes = true;
   // The separation stage (above); its floor is the repair's quality target.
   bool separate = true;

@@ -12,6 +12,7 @@
 // exact wherever the nearest point is unique.
 #pragma once
 
+#include <limits>
 #include <memory>
 
 #include "voxmesh/core/status.h"
@@ -22,8 +23,14 @@
 namespace voxmesh::fit {
 
 // The field of the 3-D cells of `label` in `mesh` (copied: the field does not refer to
-// `mesh`). kEmptyLabels when there is none; kInvalidArgument for a non-finite node.
+// `mesh`), flat at -max_depth_mm (zero gradient) deeper inside than that: an exclusion
+// against it pushes out only shallow overlaps. Measured on the OAI knee 9001104, where the
+// fitted tibia lies up to 3.7 mm inside the medial tibial cartilage's label: without a
+// limit that cartilage's repair stalls against those nodes (Dice 0.806 with label
+// exclusion -> 0.737). kEmptyLabels when there is no such cell; kInvalidArgument for a
+// non-finite node or a limit that is not positive.
 Result<std::shared_ptr<const optimize::SurfaceField>> structure_surface_field(
-    const mesh::Mesh& mesh, Label label);
+    const mesh::Mesh& mesh, Label label,
+    double max_depth_mm = std::numeric_limits<double>::infinity());
 
 }  // namespace voxmesh::fit
