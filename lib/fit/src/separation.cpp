@@ -34,7 +34,6 @@ struct StructureGeometry {
   std::unique_ptr<score_detail::CellLocator> inside;
   std::unique_ptr<score_detail::TriangleDistance> surface;
   std::vector<std::array<Index, 4>> faces;  // per triangle of `surface`
-  Vec3 lo, hi;                              // box of its nodes
 };
 
 // A node of one structure inside another: how deep, the nearest point of the other's
@@ -53,10 +52,7 @@ std::vector<Hit> find_inside(const mesh::Mesh& mesh, const std::vector<Index>& n
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, nodes.size(), 256), [&](const auto& r) {
     for (std::size_t k = r.begin(); k != r.end(); ++k) {
       const Vec3 p = node_at(mesh, nodes[k]);
-      if (!p.allFinite() || (p.array() < j.lo.array()).any() || (p.array() > j.hi.array()).any() ||
-          !j.inside->contains(p)) {
-        continue;
-      }
+      if (!p.allFinite() || !j.inside->contains(p)) continue;  // contains checks its box first
       Hit h;
       h.depth = j.surface->closest(p, &h.nearest, &h.triangle);
       if (h.depth > o.tolerance_mm) out[k] = h;
@@ -149,11 +145,6 @@ Result<SeparationReport> separate_structures(mesh::Mesh* mesh, const std::vector
       g[i].inside = std::make_unique<score_detail::CellLocator>(*mesh, cells[i]);
       g[i].surface = std::make_unique<score_detail::TriangleDistance>(
           score_detail::boundary_triangles(*mesh, cells[i], nullptr, &g[i].faces));
-      g[i].lo = g[i].hi = node_at(*mesh, nodes[i].front());
-      for (const Index p : nodes[i]) {
-        g[i].lo = g[i].lo.cwiseMin(node_at(*mesh, p));
-        g[i].hi = g[i].hi.cwiseMax(node_at(*mesh, p));
-      }
     });
     return g;
   };

@@ -22,21 +22,14 @@ class StructureField final : public optimize::SurfaceField {
         label_(label),
         max_depth_(max_depth),
         inside_(mesh_, all_cells(mesh_)),
-        surface_(score_detail::boundary_triangles(mesh_, all_cells(mesh_))) {
-    lo_ = hi_ = Eigen::Map<const Vec3>(mesh_.point(0));
-    for (std::int64_t p = 0; p < mesh_.num_points(); ++p) {
-      lo_ = lo_.cwiseMin(Eigen::Map<const Vec3>(mesh_.point(p)));
-      hi_ = hi_.cwiseMax(Eigen::Map<const Vec3>(mesh_.point(p)));
-    }
-  }
+        surface_(score_detail::boundary_triangles(mesh_, all_cells(mesh_))) {}
 
   double value(const double* x, double* gradient) const override {
     const Vec3 p(x[0], x[1], x[2]);
     Vec3 q;
     std::int32_t t = -1;
     const double d = surface_.closest(p, &q, &t);
-    const bool in =
-        (p.array() >= lo_.array()).all() && (p.array() <= hi_.array()).all() && inside_.contains(p);
+    const bool in = inside_.contains(p);  // checks the cells' box first
     if (in && d > max_depth_) {
       // Deeper than the limit: flat (a fit's error, not pushed out).
       if (gradient != nullptr) gradient[0] = gradient[1] = gradient[2] = 0;
@@ -75,7 +68,6 @@ class StructureField final : public optimize::SurfaceField {
   double max_depth_;
   score_detail::CellLocator inside_;
   score_detail::TriangleDistance surface_;
-  Vec3 lo_, hi_;
 };
 
 }  // namespace
