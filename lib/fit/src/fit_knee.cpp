@@ -172,6 +172,34 @@ std::string shared_name(const std::vector<std::string>& names) {
   return joined;
 }
 
+// The numbers a later stage (second repair, separation) is judged by, before and after.
+nlohmann::json score_summary(const LabelAgreement& score, const QualitySummary& quality) {
+  return {{"dice", score.dice},
+          {"surface_distance_mean_mm", score.distance.mean},
+          {"hex_min_sj", quality.hex_min_sj},
+          {"hex_fraction_sj_05", quality.hex_fraction_sj_05},
+          {"tet_min_sj", quality.tet_min_sj}};
+}
+
+// Scores the structure of `label` in `mesh` again after a later stage moved its nodes, so
+// that the report's "fitted" numbers are the final mesh's; the time goes to its score.
+// Returns {"before", "after"} (score_summary).
+Result<nlohmann::json> rescore(const mesh::Mesh& mesh, Label label, const image::LabelImage& work,
+                               const ScoreOptions& options, StructureFitReport* r) {
+  const auto stage = std::chrono::steady_clock::now();
+  const QualitySummary quality = summarize_quality(mesh, {label});
+  auto score = score_against_label(mesh, label, work, label, options);
+  if (!score) return score.status();
+  nlohmann::json out = {{"before", score_summary(r->fitted_score, r->fitted_quality)},
+                        {"after", score_summary(*score, quality)}};
+  r->fitted_quality = quality;
+  r->fitted_score = *score;
+  const double seconds = seconds_since(stage);
+  r->seconds.score += seconds;
+  r->seconds.total += seconds;
+  return out;
+}
+
 struct Planned {
   KneeStructure structure;  // label: the patient's (the value from the map)
   const templates::Template* t = nullptr;
@@ -388,35 +416,17 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
       if (!field) return field.status();
       fitted_fields[i].field = std::move(*field);
       const double repair_seconds = seconds_since(stage);
-      // Scored again: the report's "fitted" numbers are the final mesh's.
       StructureFitReport& sr = report.structures[i];
-      const auto score_stage = std::chrono::steady_clock::now();
-      const QualitySummary quality = summarize_quality(fitted[i]);
-      auto score = score_against_label(fitted[i], plan[i].work_label, work, plan[i].work_label,
-                                       options.structure.score);
-      if (!score) return score.status();
-      report.second_repairs.push_back(
-          {{"structure", plan[i].structure.role},
-           {"label", plan[i].structure.label},
-           {"nodes_inside_later_before", before},
-           {"nodes_inside_later_after", inside_later()},
-           {"before",
-            {{"dice", sr.fitted_score.dice},
-             {"surface_distance_mean_mm", sr.fitted_score.distance.mean},
-             {"hex_min_sj", sr.fitted_quality.hex_min_sj},
-             {"hex_fraction_sj_05", sr.fitted_quality.hex_fraction_sj_05}}},
-           {"after",
-            {{"dice", score->dice},
-             {"surface_distance_mean_mm", score->distance.mean},
-             {"hex_min_sj", quality.hex_min_sj},
-             {"hex_fraction_sj_05", quality.hex_fraction_sj_05}}},
-           {"seconds", repair_seconds},
-           {"repair", r->to_json()}});
-      sr.fitted_quality = quality;
-      sr.fitted_score = *score;
       sr.seconds.repair += repair_seconds;
-      sr.seconds.score += seconds_since(score_stage);
-      sr.seconds.total += seconds_since(stage);
+      sr.seconds.total += repair_seconds;
+      auto scores = rescore(fitted[i], plan[i].work_label, work, options.structure.score, &sr);
+      if (!scores) return scores.status();
+      nlohmann::json entry = {
+          {"structure", plan[i].structure.role}, {"label", plan[i].structure.label},
+          {"nodes_inside_later_before", before}, {"nodes_inside_later_after", inside_later()},
+          {"seconds", repair_seconds},           {"repair", r->to_json()}};
+      entry.update(*scores);
+      report.second_repairs.push_back(std::move(entry));
     }
   }
 
@@ -455,27 +465,10 @@ Result<KneeFit> fit_knee(const std::vector<templates::Template>& knee,
       entry["structure"] = plan[i].structure.role;
       entry["label"] = plan[i].structure.label;
       if (s.moved_nodes == 0) continue;
-      StructureFitReport& r = report.structures[i];
-      const auto stage = std::chrono::steady_clock::now();
-      const QualitySummary quality = summarize_quality(out.mesh, {plan[i].work_label});
-      auto score = score_against_label(out.mesh, plan[i].work_label, work, plan[i].work_label,
-                                       options.structure.score);
-      if (!score) return score.status();
-      entry["before"] = {{"dice", r.fitted_score.dice},
-                         {"surface_distance_mean_mm", r.fitted_score.distance.mean},
-                         {"hex_min_sj", r.fitted_quality.hex_min_sj},
-                         {"hex_fraction_sj_05", r.fitted_quality.hex_fraction_sj_05},
-                         {"tet_min_sj", r.fitted_quality.tet_min_sj}};
-      entry["after"] = {{"dice", score->dice},
-                        {"surface_distance_mean_mm", score->distance.mean},
-                        {"hex_min_sj", quality.hex_min_sj},
-                        {"hex_fraction_sj_05", quality.hex_fraction_sj_05},
-                        {"tet_min_sj", quality.tet_min_sj}};
-      r.fitted_quality = quality;
-      r.fitted_score = *score;
-      const double seconds = seconds_since(stage);
-      r.seconds.score += seconds;
-      r.seconds.total += seconds;
+      auto scores = rescore(out.mesh, plan[i].work_label, work, options.structure.score,
+                            &report.structures[i]);
+      if (!scores) return scores.status();
+      entry.update(*scores);
     }
   }
   measure_pairs(&report.interpenetration, &report.max_penetration_mm);
