@@ -531,16 +531,17 @@ class Optimizer {
     StageReport st;
     st.name = "untangle";
     const auto t0 = Clock::now();
+    // Half the threshold: the squared hinge approaches det = beta from below (its gradient
+    // vanishes there), so a solved sample ends just under beta.
+    auto below_threshold = [&](std::size_t i) {
+      return evaluate_cell(mesh_, reg.cells[i]).min_det <
+             0.5 * beta(reg.cells[i], reg.cell_size[i]);
+    };
     auto below = [&]() {
       return tbb::parallel_reduce(
           tbb::blocked_range<std::size_t>(0, reg.cells.size(), 1024), std::int64_t{0},
           [&](const tbb::blocked_range<std::size_t>& r, std::int64_t n) {
-            for (std::size_t i = r.begin(); i != r.end(); ++i) {
-              // Half the threshold: the squared hinge approaches det = beta from below
-              // (its gradient vanishes there), so a solved sample ends just under beta.
-              n += evaluate_cell(mesh_, reg.cells[i]).min_det <
-                   0.5 * beta(reg.cells[i], reg.cell_size[i]);
-            }
+            for (std::size_t i = r.begin(); i != r.end(); ++i) n += below_threshold(i);
             return n;
           },
           std::plus<std::int64_t>());
@@ -599,8 +600,8 @@ class Optimizer {
       std::vector<char> near(mesh_.num_points(), 0);
       std::vector<Index> layer;
       for (std::size_t i = 0; i < reg.cells.size(); ++i) {
+        if (!below_threshold(i)) continue;
         const Index c = reg.cells[i];
-        if (evaluate_cell(mesh_, c).min_det >= 0.5 * beta(c, reg.cell_size[i])) continue;
         const Index* nodes = mesh_.cell_nodes(c);
         for (int k = 0; k < mesh_.cell_size(c); ++k) {
           if (!near[nodes[k]] && movable(reg, frozen, nodes[k])) {
